@@ -1,0 +1,50 @@
+"""Reading and checking the pipeline's parameters (params.yaml, composed from conf/)."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from kinodyn.errors import ConfigError
+
+#: The splits made from the authors' split folders; every other split holds out one object.
+FOLDER_SPLITS: tuple[str, ...] = ("random", "zucchini_out")
+MIN_BLOCK_SIZE = 7  # the CNN's kernels (1,5) and (1,3) need M >= 7
+
+
+def load_params(path: str | Path = "params.yaml") -> dict[str, Any]:
+    """Parse params.yaml with the safe loader."""
+    with open(path, encoding="utf-8") as handle:
+        params = yaml.safe_load(handle)
+    if not isinstance(params, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level")
+    return params
+
+
+def split_horizon(split: str, label: dict[str, Any]) -> int:
+    """H of a split: ``label.horizon`` for the random split, else ``label.heldout_horizon``."""
+    return int(label["horizon"] if split == "random" else label["heldout_horizon"])
+
+
+def check_label_params(label: dict[str, Any]) -> None:
+    for key in ("horizon", "heldout_horizon"):
+        value = label[key]
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise ConfigError(f"label.{key} must be an integer >= 1, got {value!r}")
+    if not float(label["threshold"]) >= 0:
+        raise ConfigError(f"label.threshold must be >= 0, got {label['threshold']!r}")
+
+
+def check_block_size(block_size: Any) -> int:
+    if not isinstance(block_size, int) or isinstance(block_size, bool) or (
+            block_size < MIN_BLOCK_SIZE):
+        raise ConfigError(f"encode.block_size must be an integer >= {MIN_BLOCK_SIZE} (the CNN's "
+                          f"kernels (1,5) and (1,3) need it), got {block_size!r}")
+    return block_size
+
+
+def setup_logging() -> None:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")

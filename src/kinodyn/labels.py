@@ -1,0 +1,38 @@
+"""Outcome labels of the relative blocks (REFERENCE.md items 4-6).
+
+C = 1 ("motion inhibited", the negative class) when the relative displacement on the task's
+axis at the last row of the block H ahead is at most the threshold; C = 0 otherwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def inhibited_blocks(relative: np.ndarray, axis: int, threshold: float) -> np.ndarray:
+    """``(n,)`` bool: block k is inhibited when ``|Δp_axis|`` at its last row <= threshold.
+
+    ``relative`` is ``(n, M, L)`` relative blocks of one trial.
+    """
+    return np.abs(relative[:, -1, axis]) <= threshold
+
+
+def binary_labels(inhibited: np.ndarray, horizon: int) -> np.ndarray:
+    """``(n - H,)`` int64: the sample of block k takes the state of block k + H."""
+    if horizon < 1:
+        raise ValueError(f"horizon must be >= 1, got {horizon}")
+    return inhibited[horizon:].astype(np.int64)
+
+
+def multiclass_labels(inhibited: np.ndarray, horizon: int) -> np.ndarray:
+    """``(n - H,)`` int64: the first h in 1..H whose block k + h is inhibited, 0 if none is."""
+    if horizon < 1:
+        raise ValueError(f"horizon must be >= 1, got {horizon}")
+    n_samples = inhibited.shape[0] - horizon
+    labels = np.zeros(max(n_samples, 0), dtype=np.int64)
+    for h in range(horizon, 0, -1):  # smaller h overwrite: the first inhibited one wins
+        ahead = inhibited[h : h + n_samples]
+        labels[ahead] = h
+    return labels

@@ -1,0 +1,40 @@
+"""Stage encode: per split, the kinodynamic images (network and visual) of every block."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from kinodyn.artifacts import read_json, read_parquet, write_npz
+from kinodyn.blocks import trial_blocks
+from kinodyn.config import check_block_size, load_params, setup_logging
+from kinodyn.dataset import SIDES, encode_blocks
+from kinodyn.encoding import color_table
+from kinodyn.scaling import scalers_from_json
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--rows", required=True, type=Path)
+    parser.add_argument("--splits", required=True, type=Path)
+    parser.add_argument("--scalers", required=True, type=Path)
+    parser.add_argument("--out", required=True, type=Path, help="folder of <split>.npz")
+    args = parser.parse_args()
+    setup_logging()
+    params = load_params()["encode"]
+    block_size = check_block_size(params["block_size"])
+    table = color_table(params["colormap"])
+    rows = read_parquet(args.rows)
+    scalers = read_json(args.scalers)
+    for name, members in read_json(args.splits).items():
+        training, visual = scalers_from_json(scalers[name])
+        arrays = {}
+        for side in SIDES:
+            encoded = encode_blocks(trial_blocks(rows, members[side], block_size),
+                                    training, visual, table)
+            arrays.update({f"{side}_{key}": value for key, value in encoded.items()})
+        write_npz(args.out / f"{name}.npz", arrays)
+
+
+if __name__ == "__main__":
+    main()

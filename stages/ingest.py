@@ -1,0 +1,37 @@
+"""Stage ingest: raw trial files -> rows table, trials table, splits (data/interim)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from kinodyn.artifacts import write_json, write_parquet
+from kinodyn.config import check_block_size, check_label_params, load_params, setup_logging
+from kinodyn.ingest import ingest
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--rows", required=True, type=Path)
+    parser.add_argument("--trials", required=True, type=Path)
+    parser.add_argument("--splits", required=True, type=Path)
+    args = parser.parse_args()
+    setup_logging()
+    params = load_params()
+    dataset, label = params["dataset"], params["label"]
+    check_label_params(label)
+    result = ingest(
+        raw_dir=Path(dataset["raw_dir"]),
+        descriptions_path=Path(dataset["descriptions"]),
+        objects=dataset["objects"],
+        unknown_object_fold=dataset["unknown_object_fold"],
+        block_size=check_block_size(params["encode"]["block_size"]),
+        max_horizon=max(label["horizon"], label["heldout_horizon"]),
+    )
+    write_parquet(args.rows, result.rows)
+    write_parquet(args.trials, result.trials)
+    write_json(args.splits, result.splits)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+"""Stage label: per split and side, the binary and multi-class label of every sample."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pandas as pd
+
+from kinodyn.artifacts import read_json, read_parquet, write_parquet
+from kinodyn.blocks import trial_blocks
+from kinodyn.config import (
+    check_block_size,
+    check_label_params,
+    load_params,
+    setup_logging,
+    split_horizon,
+)
+from kinodyn.dataset import SIDES, label_blocks
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--rows", required=True, type=Path)
+    parser.add_argument("--splits", required=True, type=Path)
+    parser.add_argument("--out", required=True, type=Path)
+    args = parser.parse_args()
+    setup_logging()
+    params = load_params()
+    label = params["label"]
+    check_label_params(label)
+    block_size = check_block_size(params["encode"]["block_size"])
+    rows = read_parquet(args.rows)
+    frames = []
+    for name, members in read_json(args.splits).items():
+        horizon = split_horizon(name, label)
+        for side in SIDES:
+            blocks = trial_blocks(rows, members[side], block_size)
+            labelled = label_blocks(blocks, horizon, label["axis"], float(label["threshold"]))
+            labelled.insert(0, "horizon", horizon)
+            labelled.insert(0, "side", side)
+            labelled.insert(0, "split", name)
+            frames.append(labelled)
+    write_parquet(args.out, pd.concat(frames, ignore_index=True))
+
+
+if __name__ == "__main__":
+    main()

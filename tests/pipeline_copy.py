@@ -1,0 +1,59 @@
+"""A throwaway copy of this repository, run with the real `dvc` (for the slow tests)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import yaml
+
+from conftest import PROJECT_ROOT
+
+
+def copy_project(destination: Path, data: Path) -> Path:
+    """Copy the project's files (tracked and untracked-not-ignored) and link the raw data."""
+    listed = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
+        cwd=PROJECT_ROOT, check=True, capture_output=True).stdout.decode().split("\0")
+    for name in filter(None, listed):
+        source = PROJECT_ROOT / name
+        if source.is_file():
+            target = destination / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(source, target)
+    (destination / "data" / "raw").mkdir(parents=True, exist_ok=True)
+    for name in ("cutting_datasets", "dataset_descriptions.csv"):
+        link = destination / "data" / "raw" / name
+        if link.is_symlink() or link.exists():
+            link.unlink()
+        link.symlink_to(data / name)
+    for command in (["git", "init", "-q"], ["git", "add", "-A"],
+                    ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "copy"]):
+        subprocess.run(command, cwd=destination, check=True, capture_output=True)
+    return destination
+
+
+def dvc(project: Path, *args: str) -> str:
+    """Run ``dvc`` in ``project``; return its combined output, failing loudly on error."""
+    result = subprocess.run(["dvc", *args], cwd=project, capture_output=True, text=True)
+    output = result.stdout + result.stderr
+    assert result.returncode == 0, f"dvc {' '.join(args)} failed:\n{output}"
+    return output
+
+
+def ran_stages(repro_output: str) -> set[str]:
+    """Stage names that a ``dvc repro`` log says it ran."""
+    return set(re.findall(r"Running stage '([^']+)'", repro_output))
+
+
+def set_param(project: Path, dotted: str, value: object) -> None:
+    path = project / "params.yaml"
+    params = yaml.safe_load(path.read_text())
+    node = params
+    *parents, leaf = dotted.split(".")
+    for key in parents:
+        node = node[key]
+    node[leaf] = value
+    path.write_text(yaml.safe_dump(params, sort_keys=False))

@@ -1,0 +1,44 @@
+"""DVC reruns exactly what a change touches (real dvc, throwaway copy, real data)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinodyn.artifacts import read_npz, read_parquet
+from kinodyn.dataset import load_split
+from pipeline_copy import copy_project, dvc, ran_stages, set_param
+
+DATA_STAGES = {"ingest", "scale", "encode", "label"}
+
+
+@pytest.mark.slow
+def test_selective_reruns_and_outputs_equal_the_loader(tmp_path, real_data):
+    project = copy_project(tmp_path / "repo", real_data)
+    first = dvc(project, "repro", *DATA_STAGES)
+    assert ran_stages(first) == DATA_STAGES
+    assert "up to date" in dvc(project, "status", *DATA_STAGES)
+
+    # what the stages wrote is what the notebook loader returns
+    labels = read_parquet(project / "data/processed/labels.parquet")
+    images = read_npz(project / "data/processed/images/random.npz")
+    loaded = load_split(real_data / "cutting_datasets", "random", horizon=3)
+    train = labels[(labels["split"] == "random") & (labels["side"] == "train")]
+    assert len(train) == 9179
+    np.testing.assert_array_equal(
+        images["train_images"][train["image_index"].to_numpy()], loaded.train.images)
+    np.testing.assert_array_equal(train["label"].to_numpy(), loaded.train.labels)
+    np.testing.assert_array_equal(train["trial"].to_numpy(str), loaded.train.trial)
+
+    set_param(project, "encode.colormap", "viridis")
+    recolored = dvc(project, "repro", *DATA_STAGES)
+    assert ran_stages(recolored) == {"encode"}
+    assert "up to date" in dvc(project, "status", *DATA_STAGES)
+
+    set_param(project, "label.horizon", 2)
+    relabelled = dvc(project, "repro", *DATA_STAGES)
+    # ingest checks trial lengths against H, so it reruns; its outputs are unchanged, so
+    # scale and encode do not
+    assert "label" in ran_stages(relabelled)
+    assert ran_stages(relabelled).isdisjoint({"scale", "encode"})
+    assert "up to date" in dvc(project, "status", *DATA_STAGES)
