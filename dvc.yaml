@@ -80,3 +80,73 @@ stages:
       - label.heldout_horizon
     outs:
       - ${processed}/labels.parquet
+
+  train:
+    cmd: >-
+      python -m stages.train --images ${processed}/images --labels ${processed}/labels.parquet
+      --models models --curves reports/${dataset.name}/training
+    deps:
+      - stages/train.py
+      - src/kinodyn/experiment.py
+      - src/kinodyn/models.py
+      - src/kinodyn/training.py
+      - ${processed}/images
+      - ${processed}/labels.parquet
+    params:
+      - models
+      - train
+    outs:
+      - models
+    plots:
+      - reports/${dataset.name}/training:
+          cache: false
+          x: epoch
+          y: val_macro_f1
+
+  gradcam:
+    cmd: >-
+      python -m stages.gradcam --images ${processed}/images --labels ${processed}/labels.parquet
+      --models models --out ${processed}/explanations
+    deps:
+      - stages/gradcam.py
+      - src/kinodyn/explain.py
+      - src/kinodyn/gradcam.py
+      - ${processed}/images
+      - ${processed}/labels.parquet
+      - models
+    params:
+      - models
+      - train
+      - gradcam
+    outs:
+      - ${processed}/explanations
+
+  aggregate:
+    cmd: >-
+      python -m stages.aggregate --images ${processed}/images
+      --explanations ${processed}/explanations --report reports/${dataset.name}
+      --metrics reports/${dataset.name}/metrics.json
+    deps:
+      - stages/aggregate.py
+      - src/kinodyn/aggregate.py
+      - src/kinodyn/explain.py
+      - src/kinodyn/evaluation.py
+      - src/kinodyn/figures.py
+      - src/kinodyn/report.py
+      - ${processed}/images
+      - ${processed}/explanations
+    params:
+      - models
+      - train
+      - encode
+      - label
+      - dataset.name
+      - aggregate
+    outs:
+      - reports/${dataset.name}/report.md:
+          cache: false
+      - reports/${dataset.name}/figures:
+          cache: false
+    metrics:
+      - reports/${dataset.name}/metrics.json:
+          cache: false

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from kinodyn.artifacts import read_json, read_parquet, write_npz
 from kinodyn.blocks import trial_blocks
-from kinodyn.config import check_block_size, load_params, setup_logging
+from kinodyn.config import check_block_size, load_params, run_stage
 from kinodyn.dataset import SIDES, encode_blocks
 from kinodyn.encoding import color_table
 from kinodyn.scaling import scalers_from_json
@@ -20,7 +20,6 @@ def main() -> None:
     parser.add_argument("--scalers", required=True, type=Path)
     parser.add_argument("--out", required=True, type=Path, help="folder of <split>.npz")
     args = parser.parse_args()
-    setup_logging()
     params = load_params()["encode"]
     block_size = check_block_size(params["block_size"])
     table = color_table(params["colormap"])
@@ -37,4 +36,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_stage(main)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from kinodyn.artifacts import write_json, write_parquet
-from kinodyn.config import check_block_size, check_label_params, load_params, setup_logging
+from kinodyn.config import check_block_size, check_label_params, load_params, run_stage
 from kinodyn.ingest import ingest
 
 
@@ -16,7 +16,6 @@ def main() -> None:
     parser.add_argument("--trials", required=True, type=Path)
     parser.add_argument("--splits", required=True, type=Path)
     args = parser.parse_args()
-    setup_logging()
     params = load_params()
     dataset, label = params["dataset"], params["label"]
     check_label_params(label)
@@ -34,4 +33,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_stage(main)

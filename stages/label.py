@@ -13,7 +13,7 @@ from kinodyn.config import (
     check_block_size,
     check_label_params,
     load_params,
-    setup_logging,
+    run_stage,
     split_horizon,
 )
 from kinodyn.dataset import SIDES, label_blocks
@@ -25,7 +25,6 @@ def main() -> None:
     parser.add_argument("--splits", required=True, type=Path)
     parser.add_argument("--out", required=True, type=Path)
     args = parser.parse_args()
-    setup_logging()
     params = load_params()
     label = params["label"]
     check_label_params(label)
@@ -45,4 +44,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_stage(main)

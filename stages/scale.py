@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from kinodyn.artifacts import read_json, read_parquet, write_json
-from kinodyn.config import check_block_size, load_params, setup_logging
+from kinodyn.config import check_block_size, load_params, run_stage
 from kinodyn.dataset import fit_split_scalers
 
 
@@ -16,7 +16,6 @@ def main() -> None:
     parser.add_argument("--splits", required=True, type=Path)
     parser.add_argument("--out", required=True, type=Path)
     args = parser.parse_args()
-    setup_logging()
     block_size = check_block_size(load_params()["encode"]["block_size"])
     rows = read_parquet(args.rows)
     scalers = {}
@@ -27,4 +26,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_stage(main)

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import yaml
+from conftest import PROJECT_ROOT
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
-
-from conftest import PROJECT_ROOT
 
 
 def test_params_yaml_equals_the_composition_of_conf():

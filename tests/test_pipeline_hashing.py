@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pipeline_copy import copy_project, dvc, ran_stages, set_param
 
 from kinodyn.artifacts import read_npz, read_parquet
 from kinodyn.dataset import load_split
-from pipeline_copy import copy_project, dvc, ran_stages, set_param
 
 DATA_STAGES = {"ingest", "scale", "encode", "label"}
 

@@ -43,6 +43,11 @@ def write_json(path: str | os.PathLike[str], payload: Any) -> None:
         tmp.write_text(json.dumps(payload, indent=2, sort_keys=True, allow_nan=False) + "\n")
 
 
+def write_text(path: str | os.PathLike[str], text: str) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
 def read_json(path: str | os.PathLike[str]) -> Any:
     return json.loads(Path(path).read_text())
 
@@ -50,6 +55,12 @@ def read_json(path: str | os.PathLike[str]) -> Any:
 def write_parquet(path: str | os.PathLike[str], frame: pd.DataFrame) -> None:
     with atomic_path(path) as tmp:
         frame.to_parquet(tmp, index=False, engine="pyarrow", compression="zstd")
+
+
+def write_tsv(path: str | os.PathLike[str], records: list[dict[str, Any]]) -> None:
+    """Write records as a tab-separated table with a header (for DVC plots)."""
+    with atomic_path(path) as tmp:
+        pd.DataFrame.from_records(records).to_csv(tmp, sep="\t", index=False)
 
 
 def read_parquet(path: str | os.PathLike[str]) -> pd.DataFrame:

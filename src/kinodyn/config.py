@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from kinodyn.errors import ConfigError
+from kinodyn.errors import ConfigError, KinodynError
 
 #: The splits made from the authors' split folders; every other split holds out one object.
 FOLDER_SPLITS: tuple[str, ...] = ("random", "zucchini_out")
@@ -48,3 +49,33 @@ def check_block_size(block_size: Any) -> int:
 
 def setup_logging() -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+
+
+def run_stage(main: Callable[[], None]) -> None:
+    """Run a stage's ``main``; a :class:`KinodynError` becomes one error line and exit code 1."""
+    setup_logging()
+    try:
+        main()
+    except KinodynError as error:
+        logging.getLogger("kinodyn").error("%s", error)
+        raise SystemExit(1) from None
+
+
+def compose_params(conf_dir: str | Path = "conf", overrides: list[str] | None = None) -> dict:
+    """The Hydra composition of ``conf_dir`` (what DVC writes to params.yaml on exp run)."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=str(Path(conf_dir).resolve()), version_base="1.3"):
+        config = compose(config_name="config", overrides=overrides or [])
+    return OmegaConf.to_container(config, resolve=True)  # type: ignore[return-value]
+
+
+def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf") -> None:
+    """Write the composition of ``conf_dir`` to ``path`` (run after editing conf/)."""
+    text = yaml.safe_dump(compose_params(conf_dir), sort_keys=False)
+    Path(path).write_text(text)
+
+
+if __name__ == "__main__":
+    write_params()

@@ -9,6 +9,7 @@ file, the 1-based line and, where it applies, the column.
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import io
 import logging
@@ -97,6 +98,10 @@ def read_topic(path: Path, trial: str, value_columns: Sequence[str]) -> Topic:
             trial, name, f"header line absent: expected a first line starting with "
             f"'{TIME_COLUMN}', found {header[:60]!r}", line=header_line)
     names = header.split(",")
+    duplicated = sorted({column for column in names if names.count(column) > 1})
+    if duplicated:
+        raise RawDataError(trial, name, "column name appears more than once in the header",
+                           line=header_line, column=duplicated[0])
     needed = [TIME_COLUMN, SEQ_COLUMN, STAMP_COLUMN, *value_columns]
     for column in needed:
         if column not in names:
@@ -115,20 +120,25 @@ def read_topic(path: Path, trial: str, value_columns: Sequence[str]) -> Topic:
     line_numbers = np.fromiter((number for number, _ in body), dtype=np.int64, count=len(body))
     body_text = "\n".join(line for _, line in body)
     integer_columns = (SEQ_COLUMN, TIME_COLUMN, STAMP_COLUMN)
-    try:  # fast path: the C parser converts every cell; any failure is located below
+    # No quoting: the exports never quote, and a stray '"' must not merge rows.
+    values: np.ndarray | None
+    try:  # fast path: the C parser converts the value cells; any failure is located below
         table = pd.read_csv(
             io.StringIO(body_text), header=None, names=names, usecols=needed, engine="c",
-            dtype={c: (np.int64 if c in integer_columns else np.float64) for c in needed},
-            na_filter=False)
+            dtype={c: (str if c in integer_columns else np.float64) for c in needed},
+            na_filter=False, quoting=csv.QUOTE_NONE)
         values = table[list(value_columns)].to_numpy(dtype=np.float64)
         if not np.isfinite(values).all():
             raise ValueError("non-finite value")
-        columns = {c: table[c].to_numpy(dtype=np.int64) for c in integer_columns}
     except (ValueError, OverflowError):
         table = pd.read_csv(io.StringIO(body_text), header=None, names=names, usecols=needed,
-                            dtype=str, keep_default_na=False, engine="c")
-        columns = {c: _parse_column(table, c, True, trial, name, line_numbers)
-                   for c in integer_columns}
+                            dtype=str, keep_default_na=False, engine="c",
+                            quoting=csv.QUOTE_NONE)
+        values = None
+    # Integer cells are always checked as text: the C parser would take '1.5e3' or '802.0'.
+    columns = {c: _parse_column(table, c, True, trial, name, line_numbers)
+               for c in integer_columns}
+    if values is None:
         values = np.column_stack([_parse_column(table, c, False, trial, name, line_numbers)
                                   for c in value_columns])
     seq, time_ns, stamp_ns = (columns[c] for c in integer_columns)
@@ -147,6 +157,13 @@ def _parse_column(
     line_numbers: np.ndarray,
 ) -> np.ndarray:
     """Convert one column of text cells, raising on the first cell that is not a valid number."""
+    if integer:  # vectorised check; the cell-by-cell one below only locates a failure
+        text = table[column]
+        if text.str.match(r"\s*[+-]?[0-9]+\s*$").to_numpy(dtype=bool).all():
+            try:
+                return text.astype(np.int64).to_numpy()
+            except OverflowError:
+                pass
     cells = table[column].to_numpy()
     parsed = pd.to_numeric(pd.Series(cells), errors="coerce").to_numpy(dtype=float)
     ok = np.isfinite(parsed)
@@ -157,14 +174,15 @@ def _parse_column(
     first = int(np.flatnonzero(~ok)[0])
     cell = cells[first]
     kind = "NaN or infinite value" if _is_special_float(cell) else "non-numeric cell"
-    expected = "an integer" if integer else "a finite number"
+    expected = "a 64-bit integer" if integer else "a finite number"
     raise RawDataError(trial, name, f"{kind} {cell!r} (expected {expected})",
                        line=int(line_numbers[first]), column=column)
 
 
 def _is_integer_text(cell: str) -> bool:
     text = cell.strip()
-    return text.lstrip("+-").isdigit()
+    digits = text[1:] if text[:1] in "+-" else text
+    return digits.isascii() and digits.isdigit() and -(2**63) <= int(text) < 2**63
 
 
 def _is_special_float(cell: str) -> bool:
@@ -243,7 +261,7 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
             elif key == "object":
                 if cell not in objects:
                     raise RawDataError(
-                        cell and row["Folder name"], name,
+                        row["Folder name"], name,
                         f"unknown object {cell!r} (known: {', '.join(objects)})",
                         line=number, column=column)
                 record[key] = cell

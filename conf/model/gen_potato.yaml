@@ -1,0 +1,5 @@
+# EventNetGen with potato held out (leave-one-object-out, H = label.heldout_horizon).
+architecture: eventnet_c
+split: loo_potato
+learning_rate: 1.0e-03
+epochs: 25

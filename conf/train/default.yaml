@@ -1,0 +1,9 @@
+# Every model of `models` is trained once per seed.
+seeds: [0, 1, 2]
+batch_size: 32
+# validation: keep the epoch of best macro-F1 on validation trials carved from the training
+# trials; last: keep the last epoch. The test trials never choose anything.
+selection: validation
+validation_fraction: 0.2
+# processes training in parallel, one thread each
+workers: 2

@@ -1,0 +1,371 @@
+"""Aggregation of every run into Table I, feature utilisation, transitions, model comparison and
+leave-one-object-out results: the numbers (metrics JSON) and the Markdown report.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from kinodyn.artifacts import write_text
+from kinodyn.blocks import FEATURES
+from kinodyn.evaluation import (
+    OUTCOME_CONVENTION,
+    OUTCOMES,
+    above_threshold_counts,
+    confusion_counts,
+    f1_per_class,
+    feature_utilisation,
+    format_mean_std,
+    main_feature,
+    model_agreement,
+    seed_summary,
+    utilisation_distance,
+)
+from kinodyn.experiment import RunSpec
+from kinodyn.explain import display_maps
+from kinodyn.figures import TransitionRow, plot_transition, plot_utilisation_grid
+from kinodyn.report import figure_link, markdown_table
+
+logger = logging.getLogger(__name__)
+
+MODEL_TITLES = {"c1": "EventNetC1", "c2": "EventNetC2", "clstm": "EventNetCLSTM",
+                "gen_zucchini": "EventNetGen (zucchini out)",
+                "gen_potato": "EventNetGen (potato out)", "gen_carrot": "EventNetGen (carrot out)"}
+SIDES = ("train", "test")
+
+
+def model_title(key: str) -> str:
+    return MODEL_TITLES.get(key, key)
+
+
+@dataclass(frozen=True)
+class SideResult:
+    """One side of one run: labels, predictions ``(N,)``, display maps ``(N, L, M)``."""
+
+    label: np.ndarray
+    predicted: np.ndarray
+    maps: np.ndarray
+    trial: np.ndarray
+    block: np.ndarray
+    image_index: np.ndarray
+
+
+@dataclass(frozen=True)
+class RunResult:
+    spec: RunSpec
+    sides: dict[str, SideResult]
+
+
+def load_run(
+    spec: RunSpec, explanations: dict[str, np.ndarray], size: tuple[int, int]
+) -> RunResult:
+    """Display maps and predictions of a run from its gradcam arrays."""
+    sides = {}
+    for side in SIDES:
+        sides[side] = SideResult(
+            label=explanations[f"{side}_label"], predicted=explanations[f"{side}_predicted"],
+            maps=display_maps(explanations[f"{side}_raw_map"], size),
+            trial=explanations[f"{side}_trial"], block=explanations[f"{side}_block"],
+            image_index=explanations[f"{side}_image_index"])
+    return RunResult(spec, sides)
+
+
+def by_model(runs: list[RunResult]) -> dict[str, list[RunResult]]:
+    grouped: dict[str, list[RunResult]] = {}
+    for run in runs:
+        grouped.setdefault(run.spec.model, []).append(run)
+    return grouped
+
+
+def score_table(runs: list[RunResult], paper_f1: dict[str, Any]) -> tuple[pd.DataFrame, dict]:
+    """Table I: per model, train and test F1 per class, seed mean ± std, the paper's beside.
+
+    Returns the Markdown-ready frame and the metrics (per model: mean, std and per-seed values).
+    """
+    rows, metrics = [], {}
+    for model, model_runs in by_model(runs).items():
+        entry: dict[str, Any] = {"seeds": [r.spec.seed for r in model_runs]}
+        row: dict[str, Any] = {"model": model_title(model), "split": model_runs[0].spec.split,
+                               "seeds": len(model_runs)}
+        for side in SIDES:
+            per_seed = [f1_per_class(r.sides[side].label, r.sides[side].predicted)
+                        for r in model_runs]
+            for klass in (0, 1):
+                values = [scores[klass] for scores in per_seed]
+                mean, std = seed_summary(values)
+                entry[f"{side}_f1_{klass}"] = {"mean": mean, "std": std, "per_seed": values}
+                paper = paper_f1.get(model, {}).get(side)
+                cell = format_mean_std(mean, std)
+                row[f"{side} F1 C={klass}"] = cell + (f" ({paper[klass]:.2f})" if paper else "")
+        counts = [confusion_counts(r.sides["test"].label, r.sides["test"].predicted)
+                  for r in model_runs]
+        entry["test_confusion_per_seed"] = counts
+        row["test TP/TN/FP/FN (seed mean)"] = " / ".join(
+            f"{np.mean([c[o] for c in counts]):.0f}" for o in OUTCOMES)
+        entry["test_samples"] = int(len(model_runs[0].sides["test"].label))
+        row["test samples"] = entry["test_samples"]
+        rows.append(row)
+        metrics[model] = entry
+    return pd.DataFrame(rows), metrics
+
+
+def utilisation_of(runs: list[RunResult], side: str) -> tuple[pd.DataFrame, dict[str, int]]:
+    """Seed-mean share of samples per outcome whose main feature is each row; mean totals."""
+    frames = [feature_utilisation(r.sides[side].maps, r.sides[side].label,
+                                  r.sides[side].predicted, FEATURES) for r in runs]
+    merged = frames[0][["outcome", "feature"]].copy()
+    merged["share"] = np.mean([f["share"].to_numpy() for f in frames], axis=0)
+    merged["share_std"] = (np.std([f["share"].to_numpy() for f in frames], axis=0, ddof=1)
+                           if len(frames) > 1 else 0.0)
+    merged["count"] = np.mean([f["count"].to_numpy() for f in frames], axis=0)
+    totals = {o: int(round(merged.loc[merged["outcome"] == o, "count"].sum())) for o in OUTCOMES}
+    return merged, totals
+
+
+def utilisation_metrics(utilisation: pd.DataFrame) -> dict[str, dict[str, float]]:
+    return {o: {f: float(s) for f, s in zip(g["feature"], g["share"], strict=True)}
+            for o, g in utilisation.groupby("outcome", sort=False)}
+
+
+def above_threshold_table(runs: list[RunResult], threshold: float) -> pd.DataFrame:
+    """Seed-mean count per outcome of samples with a cell above ``threshold`` in each row."""
+    frames = [above_threshold_counts(r.sides["test"].maps, r.sides["test"].label,
+                                     r.sides["test"].predicted, threshold, FEATURES)
+              for r in runs]
+    merged = frames[0][["outcome", "feature"]].copy()
+    merged["count"] = np.mean([f["count"].to_numpy() for f in frames], axis=0)
+    table = merged.pivot(index="outcome", columns="feature", values="count")
+    return table.loc[list(OUTCOMES), list(FEATURES)].reset_index()
+
+
+def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndarray]:
+    """Row positions of the (trial, block) samples that every run has, in a common order."""
+    keys = {name: pd.MultiIndex.from_arrays([r.sides[side].trial, r.sides[side].block])
+            for name, r in runs.items()}
+    common = None
+    for index in keys.values():
+        common = index if common is None else common.intersection(index)
+    assert common is not None
+    common = common.sort_values()
+    return {name: index.get_indexer(common) for name, index in keys.items()}
+
+
+def comparison(model_runs: dict[str, list[RunResult]], compared: list[str]) -> dict[str, Any]:
+    """Agreement of predictions and main features, and utilisation distances, between models.
+
+    Uses each model's first seed on the test samples all compared models have; the agreement
+    between two seeds of the same model is given as the baseline of what "agree" means.
+    """
+    first = {m: model_runs[m][0] for m in compared}
+    rows = aligned(first)
+    predictions = {model_title(m): first[m].sides["test"].predicted[rows[m]] for m in compared}
+    features = {model_title(m): main_feature(first[m].sides["test"].maps[rows[m]])
+                for m in compared}
+    agreement = model_agreement(predictions, features)
+    baseline = []
+    for m in compared:
+        if len(model_runs[m]) > 1:
+            pair = {"a": model_runs[m][0], "b": model_runs[m][1]}
+            seed_rows = aligned(pair)
+            baseline.append({
+                "model": model_title(m),
+                "seeds": f"{pair['a'].spec.seed} vs {pair['b'].spec.seed}",
+                "prediction_agreement": float(np.mean(
+                    pair["a"].sides["test"].predicted[seed_rows["a"]]
+                    == pair["b"].sides["test"].predicted[seed_rows["b"]])),
+                "main_feature_agreement": float(np.mean(
+                    main_feature(pair["a"].sides["test"].maps[seed_rows["a"]])
+                    == main_feature(pair["b"].sides["test"].maps[seed_rows["b"]]))),
+            })
+    distances = []
+    utilisations = {m: utilisation_of(model_runs[m], "test")[0] for m in compared}
+    for a, b in itertools.combinations(compared, 2):
+        frame = utilisation_distance(utilisations[a], utilisations[b])
+        frame.insert(0, "models", f"{model_title(a)} vs {model_title(b)}")
+        distances.append(frame)
+    distance = pd.concat(distances, ignore_index=True).pivot(
+        index="models", columns="outcome", values="js_distance")[list(OUTCOMES)].reset_index()
+    return {"n_samples": int(len(next(iter(rows.values())))), "agreement": agreement,
+            "seed_baseline": pd.DataFrame(baseline), "distance": distance}
+
+
+def choose_transition(runs: dict[str, RunResult], offsets: list[int], trial: str | int,
+                      block: str | int) -> tuple[str, int]:
+    """The test trial and block b of the transition figure.
+
+    ``auto`` picks, in trial order, the first block b whose label differs from b - 1's (0 -> 1)
+    such that every run has a sample at each block b + offset.
+    """
+    available = None
+    for run in runs.values():
+        keys = set(zip(run.sides["test"].trial.tolist(), run.sides["test"].block.tolist(),
+                       strict=True))
+        available = keys if available is None else available & keys
+    assert available is not None
+    reference = next(iter(runs.values())).sides["test"]
+    labels = dict(zip(zip(reference.trial.tolist(), reference.block.tolist(), strict=True),
+                      reference.label.tolist(), strict=True))
+    candidates = sorted(available) if trial == "auto" else sorted(
+        k for k in available if k[0] == trial)
+    for t, b in candidates:
+        if block != "auto" and b != int(block):
+            continue
+        if all((t, b + o) in available for o in offsets) and (t, b - 1) in labels and (
+                block != "auto" or (labels[(t, b - 1)] == 0 and labels[(t, b)] == 1)):
+            return t, b
+    raise ValueError(f"no transition at trial={trial} block={block} that every model covers")
+
+
+def transition_rows(runs: dict[str, RunResult], visual: np.ndarray, trial: str, block: int,
+                    offsets: list[int]) -> list[TransitionRow]:
+    """Figure rows: for each model, its visual images, maps, predictions at b + offsets.
+
+    ``visual`` ``(B, 3, L, M)`` is the test side's visual images of the split (by image index).
+    """
+    rows = []
+    for model, run in runs.items():
+        side = run.sides["test"]
+        position = {(t, b): i for i, (t, b) in enumerate(
+            zip(side.trial.tolist(), side.block.tolist(), strict=True))}
+        picks = [position[(trial, block + o)] for o in offsets]
+        rows.append(TransitionRow(model=model_title(model),
+                                  visual=visual[side.image_index[picks]],
+                                  maps=side.maps[picks], predictions=side.predicted[picks],
+                                  labels=side.label[picks]))
+    return rows
+
+
+def write_report(
+    runs: list[RunResult],
+    params: dict[str, Any],
+    visual_by_split: dict[str, np.ndarray],
+    out_dir: Path,
+) -> dict[str, Any]:
+    """Write ``report.md`` and its figures under ``out_dir``; return the metrics."""
+    settings = params["aggregate"]
+    figures = out_dir / "figures"
+    model_runs = by_model(runs)
+    dataset = params["dataset"]["name"]
+    lines: list[str] = []
+    add = lines.append
+    table, score_metrics = score_table(runs, settings.get("paper_f1", {}))
+    metrics: dict[str, Any] = {"scores": score_metrics}
+    seeds = params["train"]["seeds"]
+    selection = params["train"]["selection"]
+    add(f"# Kinodynamic images: results on the {dataset} data\n")
+    add(f"Generated by `dvc repro` (stage aggregate) from {len(runs)} trained runs: "
+        f"{len(model_runs)} models x {len(seeds)} seeds ({', '.join(map(str, seeds))}). "
+        f"Block length M = {params['encode']['block_size']}, colormap "
+        f"`{params['encode']['colormap']}`, label axis {params['label']['axis']}, threshold "
+        f"{params['label']['threshold']} m, H = {params['label']['horizon']} (random split) and "
+        f"{params['label']['heldout_horizon']} (held-out objects).\n")
+    if selection == "validation":
+        add(f"**Model selection.** Each run keeps the epoch of best macro-F1 on validation trials "
+            f"({params['train']['validation_fraction']:.0%} of the training trials, drawn per "
+            "seed); the test trials choose nothing. The authors kept the epoch of best *test* "
+            "F1, so their numbers are optimistic.\n")
+    else:
+        add("**Model selection.** Each run keeps its last epoch; the test trials choose "
+            "nothing.\n")
+    if "clstm" in model_runs:
+        add("**EventNetCLSTM differs from the published model.** The released loader fed the "
+            "same image three times; here the ConvLSTM sees the three consecutive blocks k-2, "
+            "k-1, k of one trial, so the samples of each test trial's first two blocks are "
+            "left out.\n")
+    add(f"**Outcomes.** {OUTCOME_CONVENTION}\n")
+
+    add("## Table I: F1 scores\n")
+    add("Seed mean ± standard deviation; the paper's value in parentheses.\n")
+    add(markdown_table(table))
+
+    add("\n## Feature utilisation on the test set (Fig. 5)\n")
+    add("Share of the samples of each outcome whose Grad-CAM maximum lies in each feature row "
+        "(seed mean). Maps: ReLU of the signed Grad-CAM, upsampled to 9 x M, averaged over the "
+        "three frames for the ConvLSTM, min-max normalised per sample.\n")
+    compared = [m for m in settings["compared"] if m in model_runs]
+    utilisation_metrics_all: dict[str, Any] = {}
+    grids, totals = {}, {}
+    for m in model_runs:
+        util, total = utilisation_of(model_runs[m], "test")
+        train_util, _ = utilisation_of(model_runs[m], "train")
+        utilisation_metrics_all[m] = {"test": utilisation_metrics(util),
+                                      "train": utilisation_metrics(train_util),
+                                      "test_totals": total}
+        if m in compared:
+            grids[model_title(m)], totals[model_title(m)] = util, total
+    metrics["utilisation"] = utilisation_metrics_all
+    if grids:
+        plot_utilisation_grid(grids, figures / "utilisation_test.png", totals=totals)
+        add(figure_link("figures/utilisation_test.png", "feature utilisation per outcome") + "\n")
+        threshold = float(settings["threshold"])
+        add(f"\nSamples per outcome with a cell above {threshold} in each feature row "
+            "(seed mean):\n")
+        for m in compared:
+            add(f"\n**{model_title(m)}**\n")
+            add(markdown_table(above_threshold_table(model_runs[m], threshold),
+                               float_format="{:.0f}".format))
+        train_grids = {model_title(m): utilisation_of(model_runs[m], "train")[0]
+                       for m in compared}
+        train_totals = {model_title(m): utilisation_of(model_runs[m], "train")[1]
+                        for m in compared}
+        plot_utilisation_grid(train_grids, figures / "utilisation_train.png",
+                              totals=train_totals)
+        add("\nThe same on the training samples: "
+            + figure_link("figures/utilisation_train.png", "feature utilisation on train")
+            + "\n")
+
+    if len(compared) >= 2:
+        add("\n## Transition sequence (Fig. 4)\n")
+        transition = settings["transition"]
+        first = {m: model_runs[m][0] for m in compared}
+        trial, block = choose_transition(first, list(transition["offsets"]),
+                                         transition["trial"], transition["block"])
+        split = first[compared[0]].spec.split
+        plot_transition(transition_rows(first, visual_by_split[split], trial, block,
+                                        list(transition["offsets"])),
+                        [f"b{o:+d}" if o else "b" for o in transition["offsets"]],
+                        figures / "transition.png")
+        metrics["transition"] = {"trial": trial, "block": int(block)}
+        add(f"Test trial `{trial}`, label switch at relative block b = {block} (seed "
+            f"{first[compared[0]].spec.seed} of each model). Each cell: the visual kinodynamic "
+            "image, Grad-CAM contours, and the box on the main feature.\n")
+        add(figure_link("figures/transition.png", "transition sequence") + "\n")
+
+        add("\n## Model comparison\n")
+        result = comparison(model_runs, compared)
+        add(f"On the {result['n_samples']} test samples that every compared model has (first "
+            "seed): how often two models predict the same class and name the same main "
+            "feature.\n")
+        add(markdown_table(result["agreement"]))
+        if not result["seed_baseline"].empty:
+            add("\nBaseline: the same model, two seeds.\n")
+            add(markdown_table(result["seed_baseline"]))
+        add("\nJensen-Shannon distance (base 2; 0 = same, 1 = disjoint) between the models' "
+            "utilisation distributions, per outcome:\n")
+        add(markdown_table(result["distance"]))
+        metrics["comparison"] = {
+            "agreement": result["agreement"].to_dict(orient="records"),
+            "seed_baseline": result["seed_baseline"].to_dict(orient="records"),
+            "distance": result["distance"].to_dict(orient="records")}
+
+    heldout = [m for m in settings["heldout"] if m in model_runs]
+    if heldout:
+        add("\n## Leave one object out (EventNetGen, Fig. 7)\n")
+        add("Each row trains on the other objects and tests on every trial of the held-out "
+            "one. The paper reports the zucchini fold only.\n")
+        add(markdown_table(table[table["model"].isin([model_title(m) for m in heldout])]))
+        grid = {model_title(m): utilisation_of(model_runs[m], "test")[0] for m in heldout}
+        grid_totals = {model_title(m): utilisation_of(model_runs[m], "test")[1]
+                       for m in heldout}
+        plot_utilisation_grid(grid, figures / "utilisation_heldout.png", totals=grid_totals)
+        add("\n" + figure_link("figures/utilisation_heldout.png",
+                               "utilisation per held-out object") + "\n")
+    write_text(out_dir / "report.md", "\n".join(lines))
+    return metrics

@@ -1,0 +1,163 @@
+"""Training the paper's models on the encoded splits (the train stage).
+
+A *run* is one model configuration (``models.<key>`` in params) trained with one seed. Its
+inputs come from the encode and label stages' outputs; only the ``train`` side of a split is
+read for training and model selection — the test side is read by the gradcam stage alone
+(:mod:`kinodyn.explain`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+import pandas as pd
+import torch
+
+from kinodyn.models import model_input_kind
+from kinodyn.training import (
+    TrainConfig,
+    save_checkpoint,
+    seeded_model,
+    sequence_inputs,
+    split_validation_trials,
+    train_classifier,
+)
+
+logger = logging.getLogger(__name__)
+T = TypeVar("T")
+
+SEQUENCE_LENGTH = 3  # EventNetCLSTM sees blocks k-2, k-1, k (REFERENCE.md item 11)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One model trained with one seed."""
+
+    model: str
+    seed: int
+    architecture: str
+    split: str
+    learning_rate: float
+    epochs: int
+    batch_size: int
+    selection: str
+    validation_fraction: float
+
+    @property
+    def run_id(self) -> str:
+        return f"{self.model}-s{self.seed}"
+
+    @property
+    def init_seed(self) -> int:
+        """Seed of initialisation and shuffling, distinct per model: C1 and C2 differ in their
+        random initialisation even under the same seed, as in the paper."""
+        digest = hashlib.sha256(f"{self.model}:{self.seed}".encode()).digest()
+        return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
+
+
+def run_specs(params: dict[str, Any]) -> list[RunSpec]:
+    """Every (model, seed) of params' ``models`` and ``train.seeds``, in a fixed order."""
+    train = params["train"]
+    return [
+        RunSpec(model=key, seed=int(seed), architecture=config["architecture"],
+                split=config["split"], learning_rate=float(config["learning_rate"]),
+                epochs=int(config["epochs"]), batch_size=int(train["batch_size"]),
+                selection=train["selection"],
+                validation_fraction=float(train["validation_fraction"]))
+        for key, config in params["models"].items() for seed in train["seeds"]
+    ]
+
+
+@dataclass(frozen=True)
+class SideInputs:
+    """Network inputs of one side of a split for one architecture.
+
+    ``x`` ``(N, 3, L, M)`` (images) or ``(N, 3, 3, L, M)`` (sequences, oldest first); ``y``,
+    ``trial``, ``block``, ``image_index`` ``(N,)``. For sequences, samples whose block has no
+    two predecessors in its trial are left out.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    trial: np.ndarray
+    block: np.ndarray
+    image_index: np.ndarray
+
+
+def side_inputs(
+    frames: np.ndarray, labels: pd.DataFrame, architecture: str
+) -> SideInputs:
+    """Inputs from one side's encoded ``frames`` ``(B, 3, L, M)`` and its label rows."""
+    index = labels["image_index"].to_numpy(np.int64)
+    block = labels["block"].to_numpy(np.int64)
+    keep = np.ones(len(index), dtype=bool)
+    if model_input_kind(architecture) == "sequence":
+        x, keep = sequence_inputs(frames, index, block, SEQUENCE_LENGTH)
+    else:
+        x = frames[index]
+    return SideInputs(x=np.ascontiguousarray(x, dtype=np.float32),
+                      y=labels["label"].to_numpy(np.int64)[keep],
+                      trial=labels["trial"].to_numpy(str)[keep], block=block[keep],
+                      image_index=index[keep])
+
+
+def side_labels(labels: pd.DataFrame, split: str, side: str) -> pd.DataFrame:
+    rows = labels[(labels["split"] == split) & (labels["side"] == side)]
+    if rows.empty:
+        raise ValueError(f"no {side} samples for split {split!r} in the labels table")
+    return rows.reset_index(drop=True)
+
+
+def train_run(
+    spec: RunSpec, images_dir: Path, labels: pd.DataFrame, checkpoint: Path
+) -> list[dict[str, Any]]:
+    """Train one run on the train side of its split; write its checkpoint; return its curve.
+
+    Validation trials are carved from the training trials; the test side is never loaded.
+    The checkpoint's metadata holds the spec, the selected epoch, the validation trials and the
+    sample counts. The curve has one record per epoch (losses, validation F1, ``selected``).
+    """
+    torch.set_num_threads(1)
+    with np.load(images_dir / f"{spec.split}.npz", allow_pickle=False) as encoded:
+        frames = encoded["train_images"]  # only the train side is read
+    rows = side_labels(labels, spec.split, "train")
+    fit_trials, validation_trials = split_validation_trials(
+        rows["trial"].unique().tolist(), spec.validation_fraction, spec.seed)
+    fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], spec.architecture)
+    validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
+                             spec.architecture)
+    n_features, block_size = frames.shape[2], frames.shape[3]
+    model = seeded_model(spec.architecture, n_features, block_size, seed=spec.init_seed)
+    result = train_classifier(
+        model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
+        torch.from_numpy(validation.x), torch.from_numpy(validation.y),
+        TrainConfig(learning_rate=spec.learning_rate, epochs=spec.epochs,
+                    batch_size=spec.batch_size, seed=spec.init_seed, selection=spec.selection))
+    save_checkpoint(checkpoint, result.state_dict, {
+        "run": spec.run_id, "architecture": spec.architecture, "n_features": int(n_features),
+        "block_size": int(block_size), "selected_epoch": result.selected_epoch,
+        "n_fit": len(fit.y), "n_validation": len(validation.y),
+        "validation_trials": ",".join(validation_trials),
+        "spec": json.dumps(asdict(spec), sort_keys=True)})
+    logger.info("%s: kept epoch %d of %d", spec.run_id, result.selected_epoch, spec.epochs)
+    return [{**{k: v for k, v in record.items() if k != "seconds"},
+             "selected": int(record["epoch"] == result.selected_epoch)}
+            for record in result.history]
+
+
+def parallel_map(function: Callable[..., T], jobs: list[tuple[Any, ...]], workers: int) -> list[T]:
+    """``[function(*job) for job in jobs]`` in ``workers`` spawned processes (in order)."""
+    if workers <= 1:
+        return [function(*job) for job in jobs]
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(function, *job) for job in jobs]
+        return [future.result() for future in futures]

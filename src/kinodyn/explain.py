@@ -1,0 +1,98 @@
+"""Explaining trained runs: predictions and raw Grad-CAM maps (the gradcam stage), and the
+explicit post-processing into display maps (ReLU, upsampling, frame mean, normalisation).
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+from kinodyn.artifacts import read_npz, write_npz
+from kinodyn.errors import ConfigError
+from kinodyn.experiment import RunSpec, side_inputs, side_labels
+from kinodyn.gradcam import (
+    grad_cam,
+    grad_cam_sequence,
+    normalise_per_sample,
+    released_grad_cam,
+    relu,
+    upsample_width,
+)
+from kinodyn.models import model_input_kind
+from kinodyn.training import load_checkpoint, seeded_model
+
+logger = logging.getLogger(__name__)
+
+GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
+
+
+def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any]]:
+    """The trained model of a checkpoint (eval mode) and its metadata."""
+    state_dict, metadata = load_checkpoint(checkpoint)
+    model = seeded_model(str(metadata["architecture"]), int(metadata["n_features"]),
+                         int(metadata["block_size"]))
+    model.load_state_dict(state_dict)
+    model.eval()
+    return model, metadata
+
+
+def explain_run(
+    spec: RunSpec, images_dir: Path, labels: pd.DataFrame, checkpoint: Path, out: Path,
+    variant: str = "paper", batch_size: int = 2048,
+) -> None:
+    """Predictions and raw Grad-CAM maps of one run for every train and test sample.
+
+    ``variant`` ``"paper"``: the signed map ``sum_k w_k A_k`` from the logit (ReLU comes later,
+    in aggregation); ``"released"``: the authors' code, ``sum_k ReLU(w_k A_k)`` from the softmax
+    probability (for the ConvLSTM only the probability score differs). Writes ``out`` (npz) with,
+    per side: ``<side>_raw_map`` ``(N, L, w)`` (CNN: the last conv's ``w = M - 6`` columns) or
+    ``(N, 3, L, M)`` (ConvLSTM: one map per frame), ``_logits`` ``(N, 2)``, ``_predicted``,
+    ``_label``, ``_trial``, ``_block``, ``_image_index`` ``(N,)``.
+    """
+    if variant not in GRADCAM_VARIANTS:
+        raise ConfigError(f"gradcam.variant must be one of {', '.join(GRADCAM_VARIANTS)}, "
+                          f"got {variant!r}")
+    torch.set_num_threads(1)
+    model, _ = load_model(checkpoint)
+    encoded = read_npz(images_dir / f"{spec.split}.npz")
+    score = "logit" if variant == "paper" else "probability"
+    arrays: dict[str, np.ndarray] = {}
+    for side in ("train", "test"):
+        inputs = side_inputs(encoded[f"{side}_images"], side_labels(labels, spec.split, side),
+                             spec.architecture)
+        x = torch.from_numpy(inputs.x)
+        if model_input_kind(spec.architecture) == "sequence":
+            result = grad_cam_sequence(model, x, score=score, batch_size=batch_size)
+            raw_map = result.signed
+        elif variant == "paper":
+            result = grad_cam(model, x, model.target_layer, score=score, batch_size=batch_size)
+            raw_map = result.signed
+        else:
+            released = released_grad_cam(model, x, model.target_layer, score=score,
+                                         batch_size=batch_size)
+            result, raw_map = released, released.maps
+        arrays.update({
+            f"{side}_raw_map": raw_map.numpy().astype(np.float32),
+            f"{side}_logits": result.logits.numpy().astype(np.float32),
+            f"{side}_predicted": result.predicted.numpy().astype(np.int64),
+            f"{side}_label": inputs.y, f"{side}_trial": inputs.trial,
+            f"{side}_block": inputs.block, f"{side}_image_index": inputs.image_index,
+        })
+    write_npz(out, arrays)
+
+
+def display_maps(raw_map: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """The paper's display maps from raw maps: ReLU, upsample to ``size`` = (L, M), average the
+    frames of a sequence model, then min-max normalise per sample.
+
+    ``raw_map`` ``(N, L, w)`` or ``(N, T, L, M)``; returns ``(N, L, M)`` float32 in [0, 1].
+    """
+    maps = upsample_width(relu(torch.from_numpy(raw_map)), size)
+    if maps.dim() == 4:
+        maps = maps.mean(dim=1)
+    return normalise_per_sample(maps).numpy().astype(np.float32)

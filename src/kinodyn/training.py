@@ -1,0 +1,348 @@
+"""Training, validation-based model selection, inference and safetensors checkpoints.
+
+The test set has no way in: :func:`train_classifier` sees training and validation tensors only,
+and the kept epoch is chosen on validation macro-F1 (or is simply the last epoch). The released
+code chose the epoch with the best *test* F1, which lets the test set pick the model.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import math
+import os
+import struct
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+from torch import nn
+from torch.nn import functional
+
+from kinodyn.artifacts import atomic_path
+from kinodyn.models import build_model
+
+logger = logging.getLogger(__name__)
+
+SELECTIONS: tuple[str, ...] = ("validation", "last")
+MetadataValue = str | int | float
+EpochRecord = dict[str, float | int | None]
+
+
+def sequence_inputs(
+    frames: np.ndarray, image_index: np.ndarray, block: np.ndarray, length: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
+    """Image sequences ending at each sample's own image, never crossing two trials.
+
+    ``frames`` ``(B, 3, L, M)`` holds every relative block of a set of trials, contiguous per
+    trial in block order; sample ``i`` is frame ``image_index[i]`` with relative block number
+    ``block[i]`` (0 for a trial's first block). Returns ``(sequences, keep)``: ``keep`` ``(N,)``
+    bool is ``block >= length - 1`` and ``sequences`` ``(N', length, 3, L, M)`` float32 holds,
+    for each kept sample, frames ``image_index - length + 1 .. image_index``, oldest first.
+    """
+    if length < 1:
+        raise ValueError(f"sequence length must be >= 1, got {length}")
+    image_index = np.asarray(image_index, dtype=np.int64)
+    block = np.asarray(block, dtype=np.int64)
+    if image_index.shape != block.shape or image_index.ndim != 1:
+        raise ValueError(
+            f"image_index and block must be equal-length 1-D arrays, got shapes "
+            f"{image_index.shape} and {block.shape}"
+        )
+    keep = block >= length - 1
+    last = image_index[keep]
+    offsets = np.arange(-(length - 1), 1, dtype=np.int64)
+    rows = last[:, None] + offsets[None, :]
+    if rows.size and (rows.min() < 0 or rows.max() >= len(frames)):
+        raise ValueError(
+            f"image_index refers to frames outside 0 .. {len(frames) - 1}: frames must hold every "
+            f"relative block of the samples' trials"
+        )
+    return np.asarray(frames[rows], dtype=np.float32), keep
+
+
+def split_validation_trials(
+    trials: Sequence[str], fraction: float, seed: int
+) -> tuple[list[str], list[str]]:
+    """Hold out whole trials for validation: ``(train_trials, validation_trials)``, each sorted.
+
+    The distinct trial names are sorted, shuffled by ``seed`` and ``round(fraction * n)``
+    of them (at least one, at most n - 1) become validation trials; the result depends only on
+    the set of names, the fraction and the seed.
+    """
+    names = sorted(set(trials))
+    if len(names) < 2:
+        raise ValueError(f"need at least 2 distinct trials to hold one out, got {len(names)}")
+    if not 0.0 < fraction < 1.0:
+        raise ValueError(f"validation fraction must be in (0, 1), got {fraction}")
+    n_validation = min(max(1, round(fraction * len(names))), len(names) - 1)
+    order = np.random.default_rng(seed).permutation(len(names))
+    validation = sorted(names[i] for i in order[:n_validation])
+    train = sorted(names[i] for i in order[n_validation:])
+    return train, validation
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """``selection``: ``"validation"`` keeps the epoch of best validation macro-F1 (the first
+    one on ties), ``"last"`` keeps the last epoch."""
+
+    learning_rate: float
+    epochs: int
+    batch_size: int = 32
+    seed: int = 0
+    selection: str = "validation"
+
+    def __post_init__(self) -> None:
+        if self.selection not in SELECTIONS:
+            raise ValueError(
+                f"selection must be one of {', '.join(SELECTIONS)}, got {self.selection!r}"
+            )
+        if self.epochs < 1 or self.batch_size < 1 or not self.learning_rate > 0:
+            raise ValueError(
+                f"need epochs >= 1, batch_size >= 1 and learning_rate > 0, got epochs="
+                f"{self.epochs}, batch_size={self.batch_size}, learning_rate={self.learning_rate}"
+            )
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """``state_dict`` of the selected epoch (detached copies); ``history`` one record per epoch
+    (``epoch`` 1-based, ``train_loss``, ``val_loss``, ``val_f1_<class>``, ``val_macro_f1``,
+    ``seconds``; without validation data ``val_loss`` and ``val_macro_f1`` are None and there
+    is no ``val_f1_<class>``); ``selected_epoch`` 1-based."""
+
+    state_dict: dict[str, torch.Tensor]
+    history: list[EpochRecord]
+    selected_epoch: int
+
+
+@contextlib.contextmanager
+def deterministic_algorithms() -> Iterator[None]:
+    """Turn on ``torch.use_deterministic_algorithms(True)``; restore the previous setting."""
+    was_enabled = torch.are_deterministic_algorithms_enabled()
+    was_warn_only = torch.is_deterministic_algorithms_warn_only_enabled()
+    torch.use_deterministic_algorithms(True)
+    try:
+        yield
+    finally:
+        torch.use_deterministic_algorithms(was_enabled, warn_only=was_warn_only)
+
+
+def seeded_model(
+    name: str, n_features: int, block_size: int, n_classes: int = 2, seed: int = 0
+) -> nn.Module:
+    """:func:`kinodyn.models.build_model` with its initialisation drawn from ``seed``.
+
+    The global torch RNG is left as it was.
+    """
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return build_model(name, n_features, block_size, n_classes)
+
+
+@contextlib.contextmanager
+def _eval_mode(model: nn.Module) -> Iterator[None]:
+    was_training = model.training
+    model.eval()
+    try:
+        yield
+    finally:
+        model.train(was_training)
+
+
+def predict_logits(model: nn.Module, x: torch.Tensor, batch_size: int = 4096) -> torch.Tensor:
+    """Logits ``(N, C)`` of inputs ``x`` ``(N, ...)``, in eval mode without gradients.
+
+    The model's train/eval mode is restored afterwards.
+    """
+    with _eval_mode(model), torch.no_grad():
+        if len(x) == 0:
+            raise ValueError("predict_logits needs at least one input")
+        return torch.cat([model(x[start : start + batch_size]) for start in
+                          range(0, len(x), batch_size)])
+
+
+def per_class_f1(labels: np.ndarray, predicted: np.ndarray, n_classes: int) -> list[float]:
+    """F1 of each class 0 .. n_classes - 1 (0.0 where a class is neither true nor predicted)."""
+    scores = []
+    for klass in range(n_classes):
+        true_positive = int(np.sum((predicted == klass) & (labels == klass)))
+        false_positive = int(np.sum((predicted == klass) & (labels != klass)))
+        false_negative = int(np.sum((predicted != klass) & (labels == klass)))
+        denominator = 2 * true_positive + false_positive + false_negative
+        scores.append(2 * true_positive / denominator if denominator else 0.0)
+    return scores
+
+
+def _detached_copy(model: nn.Module) -> dict[str, torch.Tensor]:
+    return {name: value.detach().clone() for name, value in model.state_dict().items()}
+
+
+def train_classifier(
+    model: nn.Module,
+    train_x: torch.Tensor,
+    train_y: torch.Tensor,
+    val_x: torch.Tensor | None,
+    val_y: torch.Tensor | None,
+    config: TrainConfig,
+) -> TrainResult:
+    """Train ``model`` in place with Adam and cross-entropy; keep the selected epoch.
+
+    ``train_x`` ``(N, ...)`` float32 and ``train_y`` ``(N,)`` int64 are preloaded tensors; each
+    epoch visits them in a fresh permutation from a ``torch.Generator`` seeded with
+    ``config.seed``, in batches of ``config.batch_size``. ``val_x``/``val_y`` are held-out
+    *validation* data (never the test set), evaluated after each epoch; they are required for
+    ``selection="validation"``. Deterministic algorithms are on during training, so the same
+    initial weights and seed give byte-identical results. On return the model holds the selected
+    epoch's weights and its train/eval mode is restored.
+    """
+    if len(train_x) != len(train_y) or len(train_x) == 0:
+        raise ValueError(
+            f"train_x and train_y must be non-empty and equally long, got {len(train_x)} and "
+            f"{len(train_y)}"
+        )
+    has_validation = val_x is not None and val_y is not None
+    if (val_x is None) != (val_y is None):
+        raise ValueError("give both val_x and val_y, or neither")
+    if config.selection == "validation" and not has_validation:
+        raise ValueError('selection="validation" needs validation data (val_x, val_y)')
+    n_classes: int | None = None
+    val_labels = np.empty(0, dtype=np.int64)
+    if has_validation:
+        assert val_x is not None and val_y is not None
+        if len(val_x) != len(val_y) or len(val_x) == 0:
+            raise ValueError(
+                f"val_x and val_y must be non-empty and equally long, got {len(val_x)} and "
+                f"{len(val_y)}"
+            )
+        val_labels = val_y.cpu().numpy()
+
+    was_training = model.training
+    generator = torch.Generator().manual_seed(config.seed)
+    optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    n_samples = len(train_x)
+    batch_size = config.batch_size
+    history: list[EpochRecord] = []
+    best_state: dict[str, torch.Tensor] | None = None
+    best_f1 = -math.inf
+    selected_epoch = config.epochs
+    try:
+        with deterministic_algorithms():
+            for epoch in range(1, config.epochs + 1):
+                started = time.perf_counter()
+                model.train()
+                order = torch.randperm(n_samples, generator=generator)
+                loss_sum = torch.zeros((), dtype=torch.float64)
+                for start in range(0, n_samples, batch_size):
+                    batch = order[start : start + batch_size]
+                    optimiser.zero_grad(set_to_none=True)
+                    loss = functional.cross_entropy(model(train_x[batch]), train_y[batch])
+                    loss.backward()
+                    optimiser.step()
+                    loss_sum += loss.detach() * len(batch)
+                record: EpochRecord = {"epoch": epoch, "train_loss": loss_sum.item() / n_samples}
+                if has_validation:
+                    assert val_x is not None and val_y is not None
+                    logits = predict_logits(model, val_x)
+                    n_classes = logits.shape[1]
+                    record["val_loss"] = functional.cross_entropy(logits, val_y).item()
+                    f1 = per_class_f1(val_labels, logits.argmax(1).numpy(), n_classes)
+                    for klass, score in enumerate(f1):
+                        record[f"val_f1_{klass}"] = score
+                    record["val_macro_f1"] = float(np.mean(f1))
+                else:
+                    record["val_loss"] = None
+                    record["val_macro_f1"] = None
+                record["seconds"] = time.perf_counter() - started
+                history.append(record)
+                logger.info(
+                    "epoch %d/%d train_loss %.4f val_loss %s val_macro_f1 %s (%.2f s)",
+                    epoch, config.epochs, record["train_loss"], record["val_loss"],
+                    record["val_macro_f1"], record["seconds"],
+                )
+                if config.selection == "validation":
+                    macro_f1 = record["val_macro_f1"]
+                    assert macro_f1 is not None
+                    if macro_f1 > best_f1:
+                        best_f1, selected_epoch = macro_f1, epoch
+                        best_state = _detached_copy(model)
+        if best_state is None:
+            best_state = _detached_copy(model)
+        else:
+            model.load_state_dict(best_state)
+    finally:
+        model.train(was_training)
+    logger.info("kept epoch %d (selection=%s)", selected_epoch, config.selection)
+    return TrainResult(best_state, history, selected_epoch)
+
+
+def save_checkpoint(
+    path: str | os.PathLike[str],
+    state_dict: dict[str, torch.Tensor],
+    metadata: dict[str, MetadataValue],
+) -> None:
+    """Write ``state_dict`` as safetensors, atomically; each ``metadata`` value is stored
+    JSON-encoded as the safetensors string metadata of its key."""
+    encoded: dict[str, str] = {}
+    for key, value in metadata.items():
+        if not isinstance(value, str | int | float):
+            raise TypeError(f"metadata {key!r} must be str, int or float, got {type(value)}")
+        encoded[key] = json.dumps(value, allow_nan=False)
+    tensors = {name: tensor.detach().cpu().contiguous().clone() for name, tensor in
+               state_dict.items()}
+    with atomic_path(path) as tmp:
+        save_file(tensors, str(tmp), metadata=encoded)
+
+
+def _read_safetensors_header(path: Path) -> dict[str, object]:
+    """The JSON header of a safetensors file; ValueError for anything else (never unpickled)."""
+    size = path.stat().st_size
+    with open(path, "rb") as handle:
+        prefix = handle.read(8)
+        if len(prefix) < 8:
+            raise ValueError(f"{path}: not a safetensors file (shorter than its 8-byte header)")
+        (header_length,) = struct.unpack("<Q", prefix)
+        if header_length < 2 or header_length > size - 8:
+            raise ValueError(
+                f"{path}: not a safetensors file (header length {header_length} does not fit "
+                f"a {size}-byte file; a pickle or torch.save file cannot be read here)"
+            )
+        raw = handle.read(header_length)
+    try:
+        header = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path}: not a safetensors file (header is not JSON)") from error
+    if not isinstance(header, dict):
+        raise ValueError(f"{path}: not a safetensors file (header is not a JSON object)")
+    return header
+
+
+def load_checkpoint(
+    path: str | os.PathLike[str],
+) -> tuple[dict[str, torch.Tensor], dict[str, MetadataValue]]:
+    """``(state_dict, metadata)`` of a checkpoint written by :func:`save_checkpoint`.
+
+    Only safetensors is read; any other file (a pickle, a ``torch.save`` zip) is refused with a
+    ValueError before a byte of it is interpreted as anything but a header.
+    """
+    path = Path(path)
+    header = _read_safetensors_header(path)
+    raw_metadata = header.get("__metadata__", {}) or {}
+    if not isinstance(raw_metadata, dict):
+        raise ValueError(f"{path}: safetensors metadata is not a JSON object")
+    try:
+        metadata = {key: json.loads(value) for key, value in raw_metadata.items()}
+    except (TypeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path}: checkpoint metadata is not JSON-encoded") from error
+    try:
+        state_dict = load_file(str(path))
+    except SafetensorError as error:
+        raise ValueError(f"{path}: invalid safetensors file: {error}") from error
+    return state_dict, metadata

@@ -1,0 +1,33 @@
+"""Stage aggregate: Table I, utilisation, transition, comparison, leave-one-object-out report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from kinodyn.aggregate import load_run, write_report
+from kinodyn.artifacts import read_npz, write_json
+from kinodyn.config import load_params, run_stage
+from kinodyn.experiment import run_specs
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--images", required=True, type=Path)
+    parser.add_argument("--explanations", required=True, type=Path)
+    parser.add_argument("--report", required=True, type=Path, help="report folder")
+    parser.add_argument("--metrics", required=True, type=Path)
+    args = parser.parse_args()
+    params = load_params()
+    specs = run_specs(params)
+    size = (9, int(params["encode"]["block_size"]))
+    runs = [load_run(spec, read_npz(args.explanations / f"{spec.run_id}.npz"), size)
+            for spec in specs]
+    visual = {split: read_npz(args.images / f"{split}.npz")["test_visual"]
+              for split in sorted({spec.split for spec in specs})}
+    metrics = write_report(runs, params, visual, args.report)
+    write_json(args.metrics, metrics)
+
+
+if __name__ == "__main__":
+    run_stage(main)

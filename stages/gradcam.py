@@ -1,0 +1,36 @@
+"""Stage gradcam: predictions and raw Grad-CAM maps of every run, train and test samples."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from kinodyn.artifacts import read_parquet
+from kinodyn.config import load_params, run_stage
+from kinodyn.experiment import RunSpec, parallel_map, run_specs
+from kinodyn.explain import explain_run
+
+
+def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,
+                variant: str, batch_size: int) -> None:
+    explain_run(spec, images, read_parquet(labels), models / f"{spec.run_id}.safetensors",
+                out / f"{spec.run_id}.npz", variant=variant, batch_size=batch_size)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--images", required=True, type=Path)
+    parser.add_argument("--labels", required=True, type=Path)
+    parser.add_argument("--models", required=True, type=Path)
+    parser.add_argument("--out", required=True, type=Path, help="folder of <run>.npz")
+    args = parser.parse_args()
+    params = load_params()
+    settings = params["gradcam"]
+    specs = sorted(run_specs(params), key=lambda spec: spec.architecture != "eventnet_clstm")
+    parallel_map(explain_one, [(s, args.images, args.labels, args.models, args.out,
+                                settings["variant"], int(settings["batch_size"]))
+                               for s in specs], int(params["train"]["workers"]))
+
+
+if __name__ == "__main__":
+    run_stage(main)
