@@ -32,6 +32,7 @@ logger = logging.getLogger(__name__)
 
 SELECTIONS: tuple[str, ...] = ("validation", "last")
 MetadataValue = str | int | float
+METADATA_KEY = "kinodyn"
 EpochRecord = dict[str, float | int | None]
 
 
@@ -288,13 +289,16 @@ def save_checkpoint(
     state_dict: dict[str, torch.Tensor],
     metadata: dict[str, MetadataValue],
 ) -> None:
-    """Write ``state_dict`` as safetensors, atomically; each ``metadata`` value is stored
-    JSON-encoded as the safetensors string metadata of its key."""
-    encoded: dict[str, str] = {}
+    """Write ``state_dict`` as safetensors, atomically and byte-reproducibly.
+
+    ``metadata`` is stored as one key-sorted JSON string under the safetensors metadata key
+    :data:`METADATA_KEY`: safetensors keeps its string metadata in a hash map whose order
+    changes from process to process, so several keys would give different bytes each time.
+    """
     for key, value in metadata.items():
         if not isinstance(value, str | int | float):
             raise TypeError(f"metadata {key!r} must be str, int or float, got {type(value)}")
-        encoded[key] = json.dumps(value, allow_nan=False)
+    encoded = {METADATA_KEY: json.dumps(metadata, allow_nan=False, sort_keys=True)}
     tensors = {name: tensor.detach().cpu().contiguous().clone() for name, tensor in
                state_dict.items()}
     with atomic_path(path) as tmp:
@@ -338,9 +342,11 @@ def load_checkpoint(
     if not isinstance(raw_metadata, dict):
         raise ValueError(f"{path}: safetensors metadata is not a JSON object")
     try:
-        metadata = {key: json.loads(value) for key, value in raw_metadata.items()}
+        metadata = json.loads(raw_metadata.get(METADATA_KEY, "{}"))
     except (TypeError, json.JSONDecodeError) as error:
         raise ValueError(f"{path}: checkpoint metadata is not JSON-encoded") from error
+    if not isinstance(metadata, dict):
+        raise ValueError(f"{path}: checkpoint metadata is not a JSON object")
     try:
         state_dict = load_file(str(path))
     except SafetensorError as error:
