@@ -88,6 +88,7 @@ stages:
     deps:
       - stages/train.py
       - src/kinodyn/experiment.py
+      - src/kinodyn/parallel.py
       - src/kinodyn/models.py
       - src/kinodyn/training.py
       - ${processed}/images
@@ -124,7 +125,8 @@ stages:
   aggregate:
     cmd: >-
       python -m stages.aggregate --images ${processed}/images
-      --explanations ${processed}/explanations --report reports/${dataset.name}
+      --explanations ${processed}/explanations --curves reports/${dataset.name}/training
+      --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
     deps:
       - stages/aggregate.py
@@ -135,6 +137,7 @@ stages:
       - src/kinodyn/report.py
       - ${processed}/images
       - ${processed}/explanations
+      - reports/${dataset.name}/training
     params:
       - models
       - train

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import pandas as pd
+
 from kinodyn.aggregate import load_run, write_report
 from kinodyn.artifacts import read_npz, write_json
 from kinodyn.config import load_params, run_stage
@@ -15,6 +17,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--images", required=True, type=Path)
     parser.add_argument("--explanations", required=True, type=Path)
+    parser.add_argument("--curves", required=True, type=Path, help="folder of <run>.tsv")
     parser.add_argument("--report", required=True, type=Path, help="report folder")
     parser.add_argument("--metrics", required=True, type=Path)
     args = parser.parse_args()
@@ -25,7 +28,9 @@ def main() -> None:
             for spec in specs]
     visual = {split: read_npz(args.images / f"{split}.npz")["test_visual"]
               for split in sorted({spec.split for spec in specs})}
-    metrics = write_report(runs, params, visual, args.report)
+    curves = {spec.run_id: pd.read_csv(args.curves / f"{spec.run_id}.tsv", sep="\t")
+              .to_dict(orient="records") for spec in specs}
+    metrics = write_report(runs, params, visual, curves, args.report)
     write_json(args.metrics, metrics)
 
 

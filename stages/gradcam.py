@@ -7,8 +7,9 @@ from pathlib import Path
 
 from kinodyn.artifacts import read_parquet
 from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import RunSpec, parallel_map, run_specs
+from kinodyn.experiment import RunSpec, run_specs
 from kinodyn.explain import explain_run
+from kinodyn.parallel import parallel_map
 
 
 def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,

@@ -8,7 +8,8 @@ from typing import Any
 
 from kinodyn.artifacts import read_parquet, write_tsv
 from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import RunSpec, parallel_map, run_specs, train_run
+from kinodyn.experiment import RunSpec, run_specs, train_run
+from kinodyn.parallel import parallel_map
 
 
 def train_one(spec: RunSpec, images: Path, labels: Path, models: Path) -> list[dict[str, Any]]:

@@ -30,7 +30,12 @@ from kinodyn.evaluation import (
 )
 from kinodyn.experiment import RunSpec
 from kinodyn.explain import display_maps
-from kinodyn.figures import TransitionRow, plot_transition, plot_utilisation_grid
+from kinodyn.figures import (
+    TransitionRow,
+    plot_training_curves,
+    plot_transition,
+    plot_utilisation_grid,
+)
 from kinodyn.report import figure_link, markdown_table
 
 logger = logging.getLogger(__name__)
@@ -246,9 +251,13 @@ def write_report(
     runs: list[RunResult],
     params: dict[str, Any],
     visual_by_split: dict[str, np.ndarray],
+    curves: dict[str, list[dict[str, Any]]],
     out_dir: Path,
 ) -> dict[str, Any]:
-    """Write ``report.md`` and its figures under ``out_dir``; return the metrics."""
+    """Write ``report.md`` and its figures under ``out_dir``; return the metrics.
+
+    ``curves`` maps run id to its per-epoch records (the train stage's TSV rows).
+    """
     settings = params["aggregate"]
     figures = out_dir / "figures"
     model_runs = by_model(runs)
@@ -284,6 +293,15 @@ def write_report(
     add("## Table I: F1 scores\n")
     add("Seed mean ± standard deviation; the paper's value in parentheses.\n")
     add(markdown_table(table))
+    for model in model_runs:
+        histories = {r: curves[r] for r in curves if r.rsplit("-s", 1)[0] == model}
+        if histories:
+            selected = {r: next(int(e["epoch"]) for e in h if e["selected"])
+                        for r, h in histories.items()}
+            plot_training_curves(histories, figures / f"training_{model}.png", selected)
+    add("\nTraining curves (train loss, validation macro-F1; the star marks the kept epoch): "
+        + ", ".join(f"[{model_title(m)}](figures/training_{m}.png)" for m in model_runs)
+        + ".\n")
 
     add("\n## Feature utilisation on the test set (Fig. 5)\n")
     add("Share of the samples of each outcome whose Grad-CAM maximum lies in each feature row "

@@ -11,12 +11,9 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
-from multiprocessing import get_context
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -33,7 +30,6 @@ from kinodyn.training import (
 )
 
 logger = logging.getLogger(__name__)
-T = TypeVar("T")
 
 SEQUENCE_LENGTH = 3  # EventNetCLSTM sees blocks k-2, k-1, k (REFERENCE.md item 11)
 
@@ -152,12 +148,3 @@ def train_run(
     return [{**{k: v for k, v in record.items() if k != "seconds"},
              "selected": int(record["epoch"] == result.selected_epoch)}
             for record in result.history]
-
-
-def parallel_map(function: Callable[..., T], jobs: list[tuple[Any, ...]], workers: int) -> list[T]:
-    """``[function(*job) for job in jobs]`` in ``workers`` spawned processes (in order)."""
-    if workers <= 1:
-        return [function(*job) for job in jobs]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(function, *job) for job in jobs]
-        return [future.result() for future in futures]
