@@ -354,7 +354,7 @@ def test_descriptions_unknown_object(tmp_path: Path, obj: str) -> None:
 @pytest.mark.parametrize(
     ("column", "index", "text"),
     [("Ka", 1, "0,0,1"), ("Duration (s)", 2, "two"), ("Repetitions", 4, ""),
-     ("Z decrements (m)", 5, "nan")],
+     ("Z decrements (m)", 5, "nan"), ("Ka", 1, "1_0"), ("Repetitions", 4, "1,5")],
 )
 def test_descriptions_malformed_number(tmp_path: Path, column: str, index: int, text: str) -> None:
     dataset(tmp_path)
@@ -366,7 +366,8 @@ def test_descriptions_malformed_number(tmp_path: Path, column: str, index: int, 
     with pytest.raises(RawDataError) as caught:
         read_descriptions(path, OBJECTS)
     assert_located(caught.value, "12_05/01", "dataset_descriptions.csv", 4, column)
-    assert caught.value.reason == f"malformed number {text!r}"
+    expected = "an integer" if column == "Repetitions" else "a number"
+    assert caught.value.reason == f"malformed number {text!r} (expected {expected})"
 
 
 def test_descriptions_parse_decimal_commas(tmp_path: Path) -> None:
@@ -611,3 +612,13 @@ def test_real_trial_ending_with_a_blank_line(real_data: Path) -> None:
         0.00974759605548, -1.53398886718, 2.20528443799])
     np.testing.assert_array_equal(trial.features[-1, :3],
                                   [0.498142424296, -0.192777601313, 0.173906444525])
+
+
+def test_descriptions_not_utf8(tmp_path: Path) -> None:
+    dataset(tmp_path)
+    path = descriptions_path(tmp_path)
+    path.write_bytes(path.read_bytes().replace(b"zucchini", b"zucch\xe9ni", 1))
+    with pytest.raises(RawDataError) as caught:
+        read_descriptions(path, OBJECTS)
+    assert (caught.value.file, caught.value.line) == ("dataset_descriptions.csv", 2)
+    assert caught.value.reason == "is not UTF-8 text"

@@ -8,7 +8,6 @@ import sys
 from pathlib import Path
 
 import yaml
-
 from conftest import PROJECT_ROOT
 from rawfactory import data_line, minimal_trials, set_cell, write_dataset
 

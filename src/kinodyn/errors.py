@@ -40,3 +40,7 @@ class RawDataError(KinodynError, ValueError):
 
 class ConfigError(KinodynError, ValueError):
     """A parameter value that is rejected before any computation starts."""
+
+
+class ArtifactError(KinodynError, ValueError):
+    """A pipeline artifact that is not what it claims to be (and is therefore not read)."""

@@ -14,6 +14,7 @@ import hashlib
 import io
 import logging
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +43,8 @@ GET_DATA_HINT = (
     "data/cutting_datasets -o data/raw/cutting_datasets` (and data/dataset_descriptions.csv "
     "beside it), or point ingest.raw_dir at a copy"
 )
+_DECIMAL_COMMA_NUMBER = re.compile(r"[+-]?[0-9]+(?:[.,][0-9]+)?(?:[eE][+-]?[0-9]+)?")
+_INTEGER = re.compile(r"[+-]?[0-9]+")
 DESCRIPTION_COLUMNS: dict[str, str] = {
     "Folder name": "trial",
     "Ka": "Ka",
@@ -236,7 +239,12 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
     name = path.name
     if not path.is_file():
         raise RawDataError(None, name, f"descriptions file is missing at {path}; {GET_DATA_HINT}")
-    lines = path.read_bytes().decode("utf-8-sig").splitlines()
+    raw = path.read_bytes()
+    try:
+        lines = raw.decode("utf-8-sig").splitlines()
+    except UnicodeDecodeError as error:
+        raise RawDataError(None, name, "is not UTF-8 text",
+                           line=raw[: error.start].count(b"\n") + 1) from None
     numbered = [(number, line) for number, line in enumerate(lines, start=1) if line.strip()]
     if not numbered:
         raise RawDataError(None, name, "file is empty")
@@ -266,13 +274,13 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
                         line=number, column=column)
                 record[key] = cell
             else:
-                try:
-                    value = float(cell.replace(",", "."))
-                except ValueError:
-                    value = math.nan
-                if not math.isfinite(value):
+                pattern = _INTEGER if key == "repetitions" else _DECIMAL_COMMA_NUMBER
+                if not pattern.fullmatch(cell):
+                    expected = "an integer" if key == "repetitions" else "a number"
                     raise RawDataError(row["Folder name"], name,
-                                       f"malformed number {cell!r}", line=number, column=column)
+                                       f"malformed number {cell!r} (expected {expected})",
+                                       line=number, column=column)
+                value = float(cell.replace(",", "."))
                 record[key] = int(value) if key == "repetitions" else value
         records.append(record)
     frame = pd.DataFrame.from_records(records, columns=list(DESCRIPTION_COLUMNS.values()))

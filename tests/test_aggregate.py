@@ -1,0 +1,94 @@
+"""Aggregation on hand-made runs: exact scores, the transition choice, byte-stable reports."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from kinodyn.aggregate import (
+    RunResult,
+    SideResult,
+    choose_transition,
+    score_table,
+    utilisation_of,
+    write_report,
+)
+from kinodyn.experiment import RunSpec
+
+
+def side(labels, predicted, main_rows, trial="t/01"):
+    n = len(labels)
+    maps = np.zeros((n, 9, 10), dtype=np.float32)
+    maps[np.arange(n), main_rows, 3] = 1.0
+    return SideResult(label=np.array(labels), predicted=np.array(predicted), maps=maps,
+                      trial=np.array([trial] * n), block=np.arange(n),
+                      image_index=np.arange(n))
+
+
+def run(model, seed, test_predicted, architecture="eventnet_c"):
+    labels = [0, 0, 0, 1, 1, 1, 1, 0]
+    spec = RunSpec(model=model, seed=seed, architecture=architecture, split="random",
+                   learning_rate=1e-3, epochs=1, batch_size=32, selection="validation",
+                   validation_fraction=0.2)
+    return RunResult(spec, {"train": side(labels, labels, [2] * 8),
+                            "test": side(labels, test_predicted, [2, 2, 8, 8, 8, 8, 5, 2])})
+
+
+def test_score_table_exact_f1():
+    # seed 0: pred 0,0,1,1,1,0,1,0 vs true 0,0,0,1,1,1,1,0 -> class 0: TP 3, FP 1, FN 1 -> 0.75;
+    # class 1: TP 3, FP 1, FN 1 -> 0.75. seed 1 predicts perfectly: 1.0 / 1.0.
+    runs = [run("c1", 0, [0, 0, 1, 1, 1, 0, 1, 0]), run("c1", 1, [0, 0, 0, 1, 1, 1, 1, 0])]
+    table, metrics = score_table(runs, {"c1": {"test": [0.85, 0.85]}})
+    assert metrics["c1"]["test_f1_0"]["per_seed"] == [0.75, 1.0]
+    assert metrics["c1"]["test_f1_0"]["mean"] == 0.875
+    assert metrics["c1"]["test_f1_1"]["std"] == pytest.approx(np.std([0.75, 1.0], ddof=1))
+    assert table.loc[0, "test F1 C=0"] == "0.88 ± 0.18 (0.85)"
+    assert table.loc[0, "train F1 C=0"] == "1.00 ± 0.00"
+    # confusion, seed mean: TP (3+4)/2, TN (3+4)/2, FP (1+0)/2, FN (1+0)/2 -> printed rounded
+    assert metrics["c1"]["test_confusion_per_seed"] == [
+        {"TP": 3, "TN": 3, "FP": 1, "FN": 1}, {"TP": 4, "TN": 4, "FP": 0, "FN": 0}]
+
+
+def test_utilisation_is_the_seed_mean_share():
+    runs = [run("c1", 0, [0, 0, 1, 1, 1, 0, 1, 0]), run("c1", 1, [0, 0, 0, 1, 1, 1, 1, 0])]
+    utilisation, totals = utilisation_of(runs, "test")
+    share = utilisation.set_index(["outcome", "feature"])["share"]
+    # seed 0 TP = samples 0, 1, 7 (rows 2, 2, 2) -> dp_z 1.0; seed 1 TP = 0, 1, 2, 7 -> rows
+    # 2, 2, 8, 2 -> dp_z 0.75, u_z 0.25. Mean: dp_z 0.875, u_z 0.125.
+    assert share[("TP", "dp_z")] == 0.875 and share[("TP", "u_z")] == 0.125
+    assert totals == {"TP": 4, "TN": 4, "FP": 0, "FN": 0}  # (3+4)/2 = 3.5 rounds to 4
+
+
+def test_transition_is_the_first_covered_zero_to_one_switch():
+    first = run("c1", 0, [0] * 8)
+    # labels 0,0,0,1,1,1,1,0: the only 0 -> 1 switch is at block 3; offsets -1, 0, +1 covered
+    assert choose_transition({"c1": first}, [-1, 0, 1], "auto", "auto") == ("t/01", 3)
+    with pytest.raises(ValueError, match="no transition"):
+        choose_transition({"c1": first}, [-4, 0], "auto", "auto")  # b - 4 < 0 not covered
+
+
+def test_report_is_byte_stable(tmp_path):
+    runs = [run(m, s, [0, 0, 1, 1, 1, 0, 1, 0] if s == 0 else [0, 0, 0, 1, 1, 1, 1, 0])
+            for m in ("c1", "c2") for s in (0, 1)]
+    params = {"dataset": {"name": "toy"}, "encode": {"block_size": 10, "colormap": "seismic"},
+              "label": {"axis": "z", "threshold": 5e-5, "horizon": 3, "heldout_horizon": 2},
+              "train": {"seeds": [0, 1], "selection": "validation", "validation_fraction": 0.2},
+              "aggregate": {"threshold": 0.7, "compared": ["c1", "c2"], "heldout": [],
+                            "transition": {"trial": "auto", "block": "auto",
+                                           "offsets": [-1, 0, 1]}, "paper_f1": {}}}
+    visual = {"random": np.full((8, 3, 9, 10), 0.5, dtype=np.float32)}
+    curves = {f"{m}-s{s}": [{"epoch": 1, "train_loss": 0.5, "val_loss": 0.4, "val_macro_f1": 0.8,
+                             "selected": 1}] for m in ("c1", "c2") for s in (0, 1)}
+    outputs = []
+    for name in ("a", "b"):
+        metrics = write_report(runs, params, visual, curves, tmp_path / name)
+        files = sorted(p for p in (tmp_path / name).rglob("*") if p.is_file())
+        outputs.append({p.relative_to(tmp_path / name).as_posix(): p.read_bytes()
+                        for p in files} | {"metrics": json.dumps(metrics, sort_keys=True)})
+    assert outputs[0] == outputs[1]
+    assert set(outputs[0]) >= {"report.md", "figures/transition.png",
+                               "figures/utilisation_test.png", "figures/training_c1.png"}
+    report = outputs[0]["report.md"].decode()
+    assert "| EventNetC1 | random | 2 | 1.00 ± 0.00 | 1.00 ± 0.00 | 0.88 ± 0.18 |" in report

@@ -1,0 +1,49 @@
+"""A train stage killed with SIGKILL mid-epoch: the rerun gives what an uninterrupted run gives."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+import yaml
+from pipeline_copy import copy_project, dvc
+
+
+def reduce_to_one_model(project) -> None:
+    path = project / "params.yaml"
+    params = yaml.safe_load(path.read_text())
+    params["models"] = {"c1": {**params["models"]["c1"], "epochs": 3}}
+    params["train"].update(seeds=[0], workers=1)
+    path.write_text(yaml.safe_dump(params, sort_keys=False))
+
+
+@pytest.mark.slow
+def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(tmp_path, real_data):
+    project = copy_project(tmp_path / "repo", real_data)
+    reduce_to_one_model(project)
+    dvc(project, "repro", "label", "encode")
+    process = subprocess.Popen(["dvc", "repro", "train"], cwd=project, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    assert process.stdout is not None
+    seen = []
+    deadline = time.monotonic() + 120
+    for line in process.stdout:  # the first epoch has ended: the run is mid-training
+        seen.append(line)
+        if "epoch 1/3" in line or time.monotonic() > deadline:
+            break
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert any("epoch 1/3" in line for line in seen), "".join(seen)
+    checkpoint = project / "models" / "c1-s0.safetensors"
+    assert not checkpoint.exists()  # killed before the end: nothing that looks complete
+    assert "train" in dvc(project, "status", "train")
+
+    dvc(project, "repro", "train")
+    resumed = checkpoint.read_bytes()
+    assert sorted(p.name for p in (project / "models").iterdir()) == ["c1-s0.safetensors"]
+    dvc(project, "repro", "--force", "--single-item", "train")
+    assert checkpoint.read_bytes() == resumed
+    assert "up to date" in dvc(project, "status", "train")
