@@ -41,7 +41,7 @@ SPLIT_FOLDERS: tuple[str, ...] = ("train", "test", "generalization_train", "gene
 GET_DATA_HINT = (
     "get the authors' data with `dvc get https://github.com/imitsioni/interpretable_manipulation "
     "data/cutting_datasets -o data/raw/cutting_datasets` (and data/dataset_descriptions.csv "
-    "beside it), or point ingest.raw_dir at a copy"
+    "beside it), or point dataset.raw_dir at a copy"
 )
 _DECIMAL_COMMA_NUMBER = re.compile(r"[+-]?[0-9]+(?:[.,][0-9]+)?(?:[eE][+-]?[0-9]+)?")
 _INTEGER = re.compile(r"[+-]?[0-9]+")
