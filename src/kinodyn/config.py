@@ -16,12 +16,16 @@ FOLDER_SPLITS: tuple[str, ...] = ("random", "zucchini_out")
 MIN_BLOCK_SIZE = 7  # the CNN's kernels (1,5) and (1,3) need M >= 7
 
 
-def load_params(path: str | Path = "params.yaml") -> dict[str, Any]:
-    """Parse params.yaml with the safe loader."""
+def load_params(path: str | Path = "params.yaml", validate: bool = True) -> dict[str, Any]:
+    """Parse params.yaml with the safe loader and check it (:mod:`kinodyn.schema`)."""
     with open(path, encoding="utf-8") as handle:
         params = yaml.safe_load(handle)
     if not isinstance(params, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
+    if validate:
+        from kinodyn.schema import validate_params
+
+        validate_params(params)
     return params
 
 

@@ -1,0 +1,104 @@
+"""Typed checks of the composed parameters, run before any stage computes anything.
+
+Each violation is one :class:`~kinodyn.errors.ConfigError` line naming the key, the value and
+what is allowed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import matplotlib
+
+from kinodyn.config import FOLDER_SPLITS, MIN_BLOCK_SIZE
+from kinodyn.errors import ConfigError
+from kinodyn.labels import AXES
+
+DATASETS: tuple[str, ...] = ("cutting", "pushing")
+ARCHITECTURES: tuple[str, ...] = ("eventnet_c", "eventnet_clstm", "reduced_net1",
+                                  "reduced_net2", "reduced_net3")
+SELECTIONS: tuple[str, ...] = ("validation", "last")
+GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
+
+
+def _get(params: dict[str, Any], dotted: str) -> Any:
+    node: Any = params
+    for key in dotted.split("."):
+        if not isinstance(node, dict) or key not in node:
+            raise ConfigError(f"{dotted}: missing from params.yaml (compose it from conf/)")
+        node = node[key]
+    return node
+
+
+def _integer(params: dict[str, Any], key: str, minimum: int) -> int:
+    value = _get(params, key)
+    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+        raise ConfigError(f"{key} must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def _number(params: dict[str, Any], key: str, check: Callable[[float], bool], rule: str) -> float:
+    value = _get(params, key)
+    if not isinstance(value, int | float) or isinstance(value, bool) or not check(float(value)):
+        raise ConfigError(f"{key} must be {rule}, got {value!r}")
+    return float(value)
+
+
+def _choice(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[str]) -> str:
+    value = _get(params, key)
+    if value not in allowed:
+        raise ConfigError(f"{key} must be one of {', '.join(allowed)}, got {value!r}")
+    return value
+
+
+def validate_params(params: dict[str, Any]) -> None:
+    """Check every section that is present; raise ConfigError on the first violation."""
+    _choice(params, "dataset.name", DATASETS)
+    objects = _get(params, "dataset.objects")
+    if not isinstance(objects, list) or not objects or len(set(objects)) != len(objects):
+        raise ConfigError(f"dataset.objects must be a non-empty list of distinct names, "
+                          f"got {objects!r}")
+    colormap = _get(params, "encode.colormap")
+    if colormap not in matplotlib.colormaps:
+        raise ConfigError(f"encode.colormap: unknown colormap {colormap!r} (any name of "
+                          "matplotlib.colormaps, e.g. seismic, viridis, coolwarm)")
+    block_size = _get(params, "encode.block_size")
+    if not isinstance(block_size, int) or isinstance(block_size, bool) or (
+            block_size < MIN_BLOCK_SIZE):
+        raise ConfigError(f"encode.block_size must be an integer >= {MIN_BLOCK_SIZE} (the CNN's "
+                          f"kernels (1,5) and (1,3) need it), got {block_size!r}")
+    _choice(params, "label.axis", tuple(AXES))
+    _number(params, "label.threshold", lambda v: v >= 0, "a number >= 0")
+    _integer(params, "label.horizon", 1)
+    _integer(params, "label.heldout_horizon", 1)
+    if "models" in params:
+        splits = [*FOLDER_SPLITS, *(f"loo_{o}" for o in objects)]
+        models = params["models"]
+        if not isinstance(models, dict) or not models:
+            raise ConfigError("models must map at least one model key to its settings")
+        for key in models:
+            _choice(params, f"models.{key}.architecture", ARCHITECTURES)
+            _choice(params, f"models.{key}.split", splits)
+            _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
+            _integer(params, f"models.{key}.epochs", 1)
+    if "train" in params:
+        seeds = _get(params, "train.seeds")
+        if not isinstance(seeds, list) or not seeds or not all(
+                isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+            raise ConfigError(f"train.seeds must be a non-empty list of integers >= 0, "
+                              f"got {seeds!r}")
+        _integer(params, "train.batch_size", 1)
+        _integer(params, "train.workers", 1)
+        _choice(params, "train.selection", SELECTIONS)
+        _number(params, "train.validation_fraction", lambda v: 0 < v < 1, "in (0, 1)")
+    if "gradcam" in params:
+        _choice(params, "gradcam.variant", GRADCAM_VARIANTS)
+        _integer(params, "gradcam.batch_size", 1)
+    if "aggregate" in params:
+        _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")
+        for group in ("compared", "heldout"):
+            for key in _get(params, f"aggregate.{group}"):
+                if key not in params.get("models", {}):
+                    raise ConfigError(f"aggregate.{group}: {key!r} is not a key of models "
+                                      f"({', '.join(params.get('models', {}))})")

@@ -1,0 +1,85 @@
+"""Parameters are checked before any compute: each bad value gives one clear line."""
+
+from __future__ import annotations
+
+import copy
+import os
+import subprocess
+import sys
+
+import pytest
+import yaml
+from conftest import PROJECT_ROOT
+
+from kinodyn.config import load_params
+from kinodyn.errors import ConfigError
+from kinodyn.schema import validate_params
+
+PARAMS = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
+
+
+def with_value(dotted: str, value: object) -> dict:
+    params = copy.deepcopy(PARAMS)
+    node = params
+    *parents, leaf = dotted.split(".")
+    for key in parents:
+        node = node[key]
+    node[leaf] = value
+    return params
+
+
+def test_committed_params_are_valid():
+    validate_params(PARAMS)
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("encode.colormap", "nope", "encode.colormap: unknown colormap 'nope'"),
+    ("encode.block_size", 6, "encode.block_size must be an integer >= 7"),
+    ("encode.block_size", "10", "encode.block_size must be an integer >= 7"),
+    ("label.horizon", 0, "label.horizon must be an integer >= 1, got 0"),
+    ("label.heldout_horizon", 1.5, "label.heldout_horizon must be an integer >= 1, got 1.5"),
+    ("label.axis", "w", "label.axis must be one of x, y, z, got 'w'"),
+    ("label.threshold", -1e-5, "label.threshold must be a number >= 0"),
+    ("dataset.name", "milling", "dataset.name must be one of cutting, pushing, got 'milling'"),
+    ("models.c1.architecture", "resnet", "models.c1.architecture must be one of eventnet_c"),
+    ("models.c1.split", "loo_apple", "models.c1.split must be one of random, zucchini_out"),
+    ("models.c2.learning_rate", 0, "models.c2.learning_rate must be a number > 0, got 0"),
+    ("models.clstm.epochs", 0, "models.clstm.epochs must be an integer >= 1, got 0"),
+    ("train.seeds", [], "train.seeds must be a non-empty list of integers >= 0, got []"),
+    ("train.selection", "test", "train.selection must be one of validation, last, got 'test'"),
+    ("train.validation_fraction", 1.0, "train.validation_fraction must be in (0, 1), got 1.0"),
+    ("gradcam.variant", "guided", "gradcam.variant must be one of paper, released"),
+    ("aggregate.threshold", 1.5, "aggregate.threshold must be in [0, 1], got 1.5"),
+    ("aggregate.compared", ["c1", "c9"], "aggregate.compared: 'c9' is not a key of models"),
+])
+def test_bad_value_is_one_clear_line(key, value, message):
+    with pytest.raises(ConfigError) as caught:
+        validate_params(with_value(key, value))
+    assert str(caught.value).startswith(message)
+    assert "\n" not in str(caught.value)
+
+
+def test_missing_key_says_to_compose():
+    params = copy.deepcopy(PARAMS)
+    del params["label"]["horizon"]
+    with pytest.raises(ConfigError, match="label.horizon: missing from params.yaml"):
+        validate_params(params)
+
+
+def test_a_stage_refuses_bad_params_before_reading_data(tmp_path):
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(with_value("encode.colormap", "nope")))
+    result = subprocess.run(
+        [sys.executable, "-m", "stages.scale", "--rows", "missing.parquet", "--splits",
+         "missing.json", "--out", "out.json"], cwd=tmp_path, capture_output=True, text=True,
+        env={**os.environ, "PYTHONPATH": str(PROJECT_ROOT)})
+    assert result.returncode == 1
+    assert "encode.colormap: unknown colormap 'nope'" in result.stderr
+    assert "missing.parquet" not in result.stderr and "Traceback" not in result.stderr
+
+
+def test_load_params_validates(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(with_value("label.horizon", -2)))
+    with pytest.raises(ConfigError, match="label.horizon"):
+        load_params(path)
+    assert load_params(path, validate=False)["label"]["horizon"] == -2
