@@ -1,0 +1,219 @@
+"""Performance against the project's targets: ``python -m kinodyn.benchmark [--pipeline]``.
+
+Each measurement prints beside its reference: the tight PyTorch loop for training (same model,
+same preloaded tensors, batch 32, one thread), the fixed targets otherwise. The table and the
+machine facts go to ``reports/benchmark.json``. Timings are wall-clock medians of repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import platform
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch.nn import functional
+
+from kinodyn.artifacts import write_json
+from kinodyn.blocks import trial_blocks
+from kinodyn.config import load_params, setup_logging
+from kinodyn.dataset import encode_blocks, fit_split_scalers, label_blocks
+from kinodyn.encoding import color_table
+from kinodyn.gradcam import grad_cam
+from kinodyn.ingest import ingest
+from kinodyn.training import TrainConfig, seeded_model, train_classifier
+
+logger = logging.getLogger("kinodyn.benchmark")
+
+
+def pick_device(requested: str) -> torch.device:
+    """``auto``: CUDA when present, else CPU."""
+    if requested == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(requested)
+
+
+def median_seconds(function: Callable[[], Any], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - started)
+    return statistics.median(times)
+
+
+def tight_loop_epoch(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, lr: float,
+                     seed: int) -> None:
+    """The reference: one epoch of the barest loop over preloaded tensors, batch 32."""
+    optimiser = torch.optim.Adam(model.parameters(), lr=lr)
+    order = torch.randperm(len(x), generator=torch.Generator().manual_seed(seed))
+    model.train()
+    for start in range(0, len(x), 32):
+        batch = order[start : start + 32]
+        optimiser.zero_grad()
+        functional.cross_entropy(model(x[batch]), y[batch]).backward()
+        optimiser.step()
+
+
+def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repeats: int,
+                   epochs: int) -> list[dict[str, Any]]:
+    torch.set_num_threads(1)
+    params = load_params()
+    objects = params["dataset"]["objects"]
+    block_size = params["encode"]["block_size"]
+    results: list[dict[str, Any]] = []
+
+    def record(name: str, value: float, unit: str, reference: float, kind: str,
+               note: str = "") -> None:
+        ratio = value / reference
+        met = ratio <= 1 if kind == "at most" else ratio >= 1
+        results.append({"measurement": name, "value": value, "unit": unit,
+                        "reference": reference, "reference_kind": kind, "ratio": ratio,
+                        "met": met, "note": note})
+        logger.info("%s: %.3g %s (%s %.3g; ratio %.2f)", name, value, unit, kind, reference, ratio)
+
+    seconds = median_seconds(lambda: ingest(raw_dir, descriptions, objects, "zucchini",
+                                            block_size, 3), repeats)
+    record("ingest, 44 trials", seconds, "s", 3.0, "at most")
+    data = ingest(raw_dir, descriptions, objects, "zucchini", block_size, 3)
+    members = data.splits["random"]
+    training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size)
+    blocks = trial_blocks(data.rows, members["train"], block_size)
+    table = color_table(params["encode"]["colormap"])
+    seconds = median_seconds(lambda: encode_blocks(blocks, training_scaler, visual_scaler, table),
+                             repeats)
+    record("encode (network + visual images)", 2 * len(blocks) / seconds, "images/s", 200_000,
+           "at least", f"{len(blocks)} blocks, two images each")
+
+    labelled = label_blocks(blocks, 3, "z", 5e-5)
+    images = encode_blocks(blocks, training_scaler, visual_scaler, table)["images"]
+    x = torch.from_numpy(images[labelled["image_index"].to_numpy()]).to(device)
+    y = torch.from_numpy(labelled["label"].to_numpy()).to(device)
+    model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
+    seconds = median_seconds(lambda: grad_cam(model, x, model.target_layer), repeats)
+    record("Grad-CAM, EventNetC", len(x) / seconds, "samples/s", 5000, "at least",
+           f"{len(x)} samples, batched")
+
+    reference_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
+    ours_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
+    config = TrainConfig(learning_rate=1e-3, epochs=epochs, seed=0, selection="last")
+    loop = median_seconds(lambda: [tight_loop_epoch(reference_model, x, y, 1e-3, e)
+                                   for e in range(epochs)], 1) / epochs
+    ours = median_seconds(lambda: train_classifier(ours_model, x, y, None, None, config), 1)
+    ours /= epochs
+    results.append({"measurement": "tight PyTorch loop, EventNetC1 epoch", "value": loop,
+                    "unit": "s/epoch", "reference": None, "reference_kind": "", "ratio": None,
+                    "met": None, "note": f"{len(x)} samples, batch 32, 1 thread"})
+    record("train_classifier, EventNetC1 epoch", ours, "s/epoch", 1.25 * loop, "at most",
+           "reference = 1.25 x the tight loop above")
+    return results
+
+
+def measure_pipeline(project: Path, data: Path, seeds: list[int] | None) -> list[dict[str, Any]]:
+    """Full reproduction from an empty cache in a throwaway copy, per-stage times, no-op repro.
+
+    ``seeds`` overrides train.seeds (the target is one seed).
+    """
+    import yaml
+
+    results: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory() as folder:
+        copy = Path(folder) / "repo"
+        listed = subprocess.run(["git", "ls-files", "-z"], cwd=project, check=True,
+                                capture_output=True).stdout.decode().split("\0")
+        for name in filter(None, listed):
+            target = copy / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(project / name, target)
+        (copy / "data" / "raw").mkdir(parents=True, exist_ok=True)
+        for name in ("cutting_datasets", "dataset_descriptions.csv"):
+            (copy / "data" / "raw" / name).unlink(missing_ok=True)
+            (copy / "data" / "raw" / name).symlink_to(data / name)
+        (copy / "dvc.lock").unlink(missing_ok=True)
+        if seeds is not None:
+            params = yaml.safe_load((copy / "params.yaml").read_text())
+            params["train"]["seeds"] = seeds
+            (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+        for command in (["git", "init", "-q"], ["git", "add", "-A"],
+                        ["git", "-c", "user.name=b", "-c", "user.email=b@b", "commit", "-qm",
+                         "benchmark copy"]):
+            subprocess.run(command, cwd=copy, check=True, capture_output=True)
+        started = time.perf_counter()
+        log = subprocess.run(["dvc", "repro"], cwd=copy, capture_output=True, text=True)
+        total = time.perf_counter() - started
+        if log.returncode != 0:
+            raise RuntimeError(f"dvc repro failed in the benchmark copy:\n{log.stdout[-3000:]}"
+                               f"{log.stderr[-3000:]}")
+        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        results.append(_row("full reproduction, empty cache", total, "s", 300.0, "at most",
+                            f"seeds {seeds}"))
+        results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
+                            "max RSS of the stage processes"))
+        started = time.perf_counter()
+        subprocess.run(["dvc", "repro"], cwd=copy, check=True, capture_output=True)
+        results.append(_row("no-op dvc repro", time.perf_counter() - started, "s", 5.0,
+                            "at most", "7 stages up to date"))
+    return results
+
+
+def _row(name: str, value: float, unit: str, reference: float, kind: str,
+         note: str) -> dict[str, Any]:
+    ratio = value / reference
+    met = ratio <= 1 if kind == "at most" else ratio >= 1
+    logger.info("%s: %.3g %s (%s %.3g; ratio %.2f)", name, value, unit, kind, reference, ratio)
+    return {"measurement": name, "value": value, "unit": unit, "reference": reference,
+            "reference_kind": kind, "ratio": ratio, "met": met, "note": note}
+
+
+def markdown(results: list[dict[str, Any]]) -> str:
+    lines = ["| measurement | value | reference | ratio | met |", "|---|---:|---:|---:|---|"]
+    for r in results:
+        reference = "" if r["reference"] is None else f"{r['reference_kind']} {r['reference']:.3g}"
+        ratio = "" if r["ratio"] is None else f"{r['ratio']:.2f}"
+        met = "" if r["met"] is None else ("yes" if r["met"] else "**no**")
+        lines.append(f"| {r['measurement']} | {r['value']:.3g} {r['unit']} | {reference} | "
+                     f"{ratio} | {met} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--raw-dir", type=Path, default=Path("data/raw/cutting_datasets"))
+    parser.add_argument("--device", default="auto", help="auto (CUDA if present), cpu or cuda")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--epochs", type=int, default=2, help="epochs timed for training")
+    parser.add_argument("--pipeline", action="store_true",
+                        help="also time the full reproduction (one seed) in a throwaway copy")
+    parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
+    args = parser.parse_args()
+    setup_logging()
+    device = pick_device(args.device)
+    raw_dir = args.raw_dir.resolve()
+    results = run_benchmarks(raw_dir, raw_dir.parent / "dataset_descriptions.csv", device,
+                             args.repeats, args.epochs)
+    if args.pipeline:
+        results += measure_pipeline(Path.cwd(), raw_dir.parent, seeds=[0])
+    machine = {"device": str(device), "device_name": (torch.cuda.get_device_name(device)
+                                                      if device.type == "cuda" else
+                                                      platform.processor() or platform.machine()),
+               "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
+               "python": sys.version.split()[0], "torch": torch.__version__,
+               "numpy": np.__version__, "platform": platform.platform()}
+    write_json(args.out, {"machine": machine, "results": results})
+    sys.stdout.write(f"device: {device}\n{markdown(results)}\n")
+
+
+if __name__ == "__main__":
+    main()

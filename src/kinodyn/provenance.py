@@ -1,0 +1,83 @@
+"""Where a result came from: code, data, params, packages, seeds and device.
+
+:func:`stable_provenance` holds only content facts (hashes from ``dvc.lock``, params, package
+versions), so a rerun of the same inputs writes the same bytes; :func:`run_provenance` adds
+the git revision and dirty flag of the working tree that produced the result.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+PACKAGES: tuple[str, ...] = ("kinodyn", "torch", "numpy", "pandas", "pyarrow", "matplotlib",
+                             "scikit-learn", "captum", "hydra-core", "omegaconf", "dvc")
+
+
+def package_versions() -> dict[str, str]:
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def params_digest(params: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()
+
+
+def lock_hashes(lock_path: Path, stages: list[str] | None = None) -> dict[str, dict[str, str]]:
+    """``{stage: {path: md5}}`` of the deps and outs that ``dvc.lock`` records."""
+    if not lock_path.is_file():
+        return {}
+    lock = yaml.safe_load(lock_path.read_text()) or {}
+    hashes: dict[str, dict[str, str]] = {}
+    for stage, entry in (lock.get("stages") or {}).items():
+        if stages is not None and stage not in stages:
+            continue
+        files = {}
+        for kind in ("deps", "outs"):
+            for item in entry.get(kind, []) or []:
+                files[f"{kind}:{item['path']}"] = str(item.get("md5", ""))
+        hashes[stage] = dict(sorted(files.items()))
+    return hashes
+
+
+def stable_provenance(params: dict[str, Any], lock_path: Path, device: str,
+                      stages: list[str] | None = None) -> dict[str, Any]:
+    """Content-addressed provenance: equal inputs give equal bytes."""
+    return {
+        "params_sha256": params_digest(params),
+        "seeds": params.get("train", {}).get("seeds"),
+        "device": device,
+        "packages": package_versions(),
+        "python": platform.python_version(),
+        "inputs": lock_hashes(lock_path, stages),
+    }
+
+
+def git_state(root: Path) -> dict[str, Any]:
+    """Revision of HEAD and whether tracked files other than the pipeline's own results
+    (``dvc.lock``, ``reports/``) differ from it (None outside git)."""
+    def git(*args: str) -> str | None:
+        result = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
+        return result.stdout.strip() if result.returncode == 0 else None
+
+    revision = git("rev-parse", "HEAD")
+    status = git("status", "--porcelain", "--untracked-files=no", "--", ".",
+                 ":(exclude)dvc.lock", ":(exclude)reports")
+    return {"revision": revision, "dirty": None if status is None else bool(status)}
+
+
+def run_provenance(params: dict[str, Any], lock_path: Path, device: str, root: Path,
+                   stages: list[str] | None = None) -> dict[str, Any]:
+    return {**stable_provenance(params, lock_path, device, stages), "git": git_state(root)}
