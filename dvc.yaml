@@ -1,10 +1,23 @@
-# ingest -> scale -> encode -> label (-> train -> gradcam -> aggregate). Each stage declares
-# exactly the params it reads, so DVC reruns only what a change touches.
+# simulate -> ingest -> scale -> encode -> label -> train -> gradcam -> aggregate.
+# Each stage declares exactly the params it reads, so DVC reruns only what a change touches.
+# simulate writes the SIMULATED pushing trials; ingest reads ${dataset.raw_dir}, the
+# simulated or the real (cutting) trials.
 vars:
   - interim: data/interim
   - processed: data/processed
 
 stages:
+  simulate:
+    cmd: python -m stages.simulate --root data/raw
+    deps:
+      - stages/simulate.py
+      - src/kinodyn/simulator.py
+    params:
+      - simulation
+    outs:
+      - data/raw/pushing_datasets
+      - data/raw/pushing_descriptions.csv
+
   ingest:
     cmd: >-
       python -m stages.ingest --rows ${interim}/rows.parquet --trials ${interim}/trials.parquet
@@ -19,6 +32,7 @@ stages:
       - dataset.descriptions
       - dataset.objects
       - dataset.unknown_object_fold
+      - dataset.generalization_split
       - encode.block_size
       - label.horizon
       - label.heldout_horizon
@@ -128,6 +142,7 @@ stages:
       --explanations ${processed}/explanations --curves reports/${dataset.name}/training
       --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
+      --provenance reports/${dataset.name}/provenance.json
     deps:
       - stages/aggregate.py
       - src/kinodyn/aggregate.py
@@ -135,6 +150,7 @@ stages:
       - src/kinodyn/evaluation.py
       - src/kinodyn/figures.py
       - src/kinodyn/report.py
+      - src/kinodyn/provenance.py
       - ${processed}/images
       - ${processed}/explanations
       - reports/${dataset.name}/training
@@ -143,12 +159,14 @@ stages:
       - train
       - encode
       - label
-      - dataset.name
+      - dataset
       - aggregate
     outs:
       - reports/${dataset.name}/report.md:
           cache: false
       - reports/${dataset.name}/figures:
+          cache: false
+      - reports/${dataset.name}/provenance.json:
           cache: false
     metrics:
       - reports/${dataset.name}/metrics.json:

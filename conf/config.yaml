@@ -1,16 +1,18 @@
 # Root of the Hydra composition. params.yaml is this composition, written out (DVC composes it
-# on `dvc exp run`; tests/test_params.py checks that the committed params.yaml equals it).
+# on `dvc exp run`; tests/test_params.py checks that the committed params.yaml equals it, and
+# `python -m kinodyn.config [OVERRIDE ...]` rewrites it after an edit of conf/).
+# The dataset choice selects its label rule, its models and its report settings.
 defaults:
-  - dataset: cutting
+  - dataset: pushing
   - encode: seismic
-  - label: cutting
+  - label: ${dataset}
   - train: default
+  - models: ${dataset}
   - gradcam: paper
-  - aggregate: paper
-  - model@models.c1: c1
-  - model@models.c2: c2
-  - model@models.clstm: clstm
-  - model@models.gen_zucchini: gen_zucchini
-  - model@models.gen_potato: gen_potato
-  - model@models.gen_carrot: gen_carrot
+  - aggregate: ${dataset}
+  - simulation: ${dataset}
   - _self_
+
+# `python -m kinodyn.diff` (and CI) fail when a metric moves by more than this.
+diff:
+  tolerance: 0.0

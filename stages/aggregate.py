@@ -11,6 +11,7 @@ from kinodyn.aggregate import load_run, write_report
 from kinodyn.artifacts import read_npz, write_json
 from kinodyn.config import load_params, run_stage
 from kinodyn.experiment import run_specs
+from kinodyn.provenance import run_provenance, stable_provenance
 
 
 def main() -> None:
@@ -20,6 +21,8 @@ def main() -> None:
     parser.add_argument("--curves", required=True, type=Path, help="folder of <run>.tsv")
     parser.add_argument("--report", required=True, type=Path, help="report folder")
     parser.add_argument("--metrics", required=True, type=Path)
+    parser.add_argument("--provenance", required=True, type=Path,
+                        help="JSON with the git revision that produced the report")
     args = parser.parse_args()
     params = load_params()
     specs = run_specs(params)
@@ -30,8 +33,12 @@ def main() -> None:
               for split in sorted({spec.split for spec in specs})}
     curves = {spec.run_id: pd.read_csv(args.curves / f"{spec.run_id}.tsv", sep="\t")
               .to_dict(orient="records") for spec in specs}
-    metrics = write_report(runs, params, visual, curves, args.report)
+    upstream = ["simulate", "ingest", "scale", "encode", "label", "train", "gradcam"]
+    lock = Path("dvc.lock")
+    metrics = write_report(runs, params, visual, curves, args.report,
+                           provenance=stable_provenance(params, lock, "cpu", upstream))
     write_json(args.metrics, metrics)
+    write_json(args.provenance, run_provenance(params, lock, "cpu", Path.cwd(), upstream))
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ def main() -> None:
         unknown_object_fold=dataset["unknown_object_fold"],
         block_size=check_block_size(params["encode"]["block_size"]),
         max_horizon=max(label["horizon"], label["heldout_horizon"]),
+        generalization_split=dataset["generalization_split"],
     )
     write_parquet(args.rows, result.rows)
     write_parquet(args.trials, result.trials)

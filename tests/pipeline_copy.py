@@ -11,8 +11,12 @@ import yaml
 from conftest import PROJECT_ROOT
 
 
-def copy_project(destination: Path, data: Path) -> Path:
-    """Copy the project's files (tracked and untracked-not-ignored) and link the raw data."""
+def copy_project(destination: Path, data: Path | None) -> Path:
+    """Copy the project's files (tracked and untracked-not-ignored) and link the raw data.
+
+    ``data`` is the folder holding cutting_datasets/ and dataset_descriptions.csv; ``None``
+    copies the project as a fresh clone has it, with no raw data at all.
+    """
     listed = subprocess.run(
         ["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
         cwd=PROJECT_ROOT, check=True, capture_output=True).stdout.decode().split("\0")
@@ -23,11 +27,11 @@ def copy_project(destination: Path, data: Path) -> Path:
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(source, target)
     (destination / "data" / "raw").mkdir(parents=True, exist_ok=True)
-    for name in ("cutting_datasets", "dataset_descriptions.csv"):
+    for name in ("cutting_datasets", "dataset_descriptions.csv") if data else ():
         link = destination / "data" / "raw" / name
         if link.is_symlink() or link.exists():
             link.unlink()
-        link.symlink_to(data / name)
+        link.symlink_to(data / name)  # type: ignore[operator]
     for command in (["git", "init", "-q"], ["git", "add", "-A"],
                     ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "copy"]):
         subprocess.run(command, cwd=destination, check=True, capture_output=True)
@@ -56,3 +60,11 @@ def set_param(project: Path, dotted: str, value: object) -> None:
         node = node[key]
     node[leaf] = value
     path.write_text(yaml.safe_dump(params, sort_keys=False))
+
+
+def compose(project: Path, *overrides: str) -> None:
+    """Rewrite the copy's params.yaml as the composition of its conf/ with ``overrides``."""
+    import sys
+
+    subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=project,
+                   check=True, capture_output=True)

@@ -11,11 +11,11 @@ import pytest
 import yaml
 from conftest import PROJECT_ROOT
 
-from kinodyn.config import load_params
+from kinodyn.config import compose_params, load_params
 from kinodyn.errors import ConfigError
 from kinodyn.schema import validate_params
 
-PARAMS = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
+PARAMS = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
 
 
 def with_value(dotted: str, value: object) -> dict:
@@ -40,7 +40,8 @@ def test_committed_params_are_valid():
     ("label.heldout_horizon", 1.5, "label.heldout_horizon must be an integer >= 1, got 1.5"),
     ("label.axis", "w", "label.axis must be one of x, y, z, got 'w'"),
     ("label.threshold", -1e-5, "label.threshold must be a number >= 0"),
-    ("dataset.name", "milling", "dataset.name must be one of cutting, pushing, got 'milling'"),
+    ("dataset.name", "milling",
+     "dataset.name must be one of cutting, pushing, smoke, got 'milling'"),
     ("models.c1.architecture", "resnet", "models.c1.architecture must be one of eventnet_c"),
     ("models.c1.split", "loo_apple", "models.c1.split must be one of random, zucchini_out"),
     ("models.c2.learning_rate", 0, "models.c2.learning_rate must be a number > 0, got 0"),
@@ -50,7 +51,8 @@ def test_committed_params_are_valid():
     ("train.validation_fraction", 1.0, "train.validation_fraction must be in (0, 1), got 1.0"),
     ("gradcam.variant", "guided", "gradcam.variant must be one of paper, released"),
     ("aggregate.threshold", 1.5, "aggregate.threshold must be in [0, 1], got 1.5"),
-    ("aggregate.compared", ["c1", "c9"], "aggregate.compared: 'c9' is not a key of models"),
+    ("diff.tolerance", -0.1, "diff.tolerance must be a number >= 0, got -0.1"),
+    ("simulation.n_trials", 2, "simulation.n_trials must be an integer >= 3, got 2"),
 ])
 def test_bad_value_is_one_clear_line(key, value, message):
     with pytest.raises(ConfigError) as caught:

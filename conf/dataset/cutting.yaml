@@ -1,7 +1,10 @@
 # The authors' real cutting data (REFERENCE.md; ../shared/data/README.md for how to get it).
 name: cutting
+simulated: false
 raw_dir: data/raw/cutting_datasets
 descriptions: data/raw/dataset_descriptions.csv
 objects: [zucchini, potato, carrot]
 # Trials with no description (12_05/25) sit on the training side of this object's fold.
 unknown_object_fold: zucchini
+# the split the generalisation folders make (the authors held zucchini out)
+generalization_split: zucchini_out

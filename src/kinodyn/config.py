@@ -11,8 +11,6 @@ import yaml
 
 from kinodyn.errors import ConfigError, KinodynError
 
-#: The splits made from the authors' split folders; every other split holds out one object.
-FOLDER_SPLITS: tuple[str, ...] = ("random", "zucchini_out")
 MIN_BLOCK_SIZE = 7  # the CNN's kernels (1,5) and (1,3) need M >= 7
 
 
@@ -75,11 +73,18 @@ def compose_params(conf_dir: str | Path = "conf", overrides: list[str] | None = 
     return OmegaConf.to_container(config, resolve=True)  # type: ignore[return-value]
 
 
-def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf") -> None:
-    """Write the composition of ``conf_dir`` to ``path`` (run after editing conf/)."""
-    text = yaml.safe_dump(compose_params(conf_dir), sort_keys=False)
+def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf",
+                 overrides: list[str] | None = None) -> None:
+    """Write the composition of ``conf_dir`` (with Hydra ``overrides``) to ``path``.
+
+    ``python -m kinodyn.config [OVERRIDE ...]`` runs it: after editing conf/, or to switch a
+    plain ``dvc repro`` to another composition (e.g. ``dataset=cutting``).
+    """
+    text = yaml.safe_dump(compose_params(conf_dir, overrides), sort_keys=False)
     Path(path).write_text(text)
 
 
 if __name__ == "__main__":
-    write_params()
+    import sys
+
+    write_params(overrides=sys.argv[1:])

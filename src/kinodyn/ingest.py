@@ -333,6 +333,7 @@ def ingest(
     unknown_object_fold: str,
     block_size: int,
     max_horizon: int,
+    generalization_split: str = "zucchini_out",
 ) -> IngestResult:
     """Read every trial once, check it, and build the rows, trials and splits tables.
 
@@ -384,18 +385,20 @@ def ingest(
         trials[column] = trials[column].astype("Float64")
     trials["object"] = trials["object"].astype("string")
     rows = pd.concat(row_frames, ignore_index=True)
-    splits = build_splits(trials, objects, unknown_object_fold)
+    splits = build_splits(trials, objects, unknown_object_fold, generalization_split)
     logger.info("ingested %d trials, %d rows, %d splits", len(trials), len(rows), len(splits))
     return IngestResult(rows=rows, trials=trials, splits=splits)
 
 
 def build_splits(
-    trials: pd.DataFrame, objects: Sequence[str], unknown_object_fold: str
+    trials: pd.DataFrame, objects: Sequence[str], unknown_object_fold: str,
+    generalization_split: str = "zucchini_out",
 ) -> dict[str, dict[str, list[str]]]:
     """The paper's two folder splits and one leave-one-object-out fold per object.
 
-    ``random`` and ``zucchini_out`` come from folder membership (train/test and
-    generalization_train/generalization_test); ``loo_<object>`` from the descriptions.
+    ``random`` and ``generalization_split`` (the cutting data's ``zucchini_out``) come from
+    folder membership (train/test and generalization_train/generalization_test);
+    ``loo_<object>`` from the descriptions.
     """
     def in_folder(folder: str) -> list[str]:
         return [t for t, f in zip(trials["trial"], trials["folders"], strict=True)
@@ -403,7 +406,7 @@ def build_splits(
 
     splits: dict[str, dict[str, list[str]]] = {
         "random": {"train": in_folder("train"), "test": in_folder("test")},
-        "zucchini_out": {"train": in_folder("generalization_train"),
+        generalization_split: {"train": in_folder("generalization_train"),
                          "test": in_folder("generalization_test")},
     }
     known = trials["object"].notna()

@@ -11,11 +11,11 @@ from typing import Any
 
 import matplotlib
 
-from kinodyn.config import FOLDER_SPLITS, MIN_BLOCK_SIZE
+from kinodyn.config import MIN_BLOCK_SIZE
 from kinodyn.errors import ConfigError
 from kinodyn.labels import AXES
 
-DATASETS: tuple[str, ...] = ("cutting", "pushing")
+DATASETS: tuple[str, ...] = ("cutting", "pushing", "smoke")
 ARCHITECTURES: tuple[str, ...] = ("eventnet_c", "eventnet_clstm", "reduced_net1",
                                   "reduced_net2", "reduced_net3")
 SELECTIONS: tuple[str, ...] = ("validation", "last")
@@ -73,7 +73,8 @@ def validate_params(params: dict[str, Any]) -> None:
     _integer(params, "label.horizon", 1)
     _integer(params, "label.heldout_horizon", 1)
     if "models" in params:
-        splits = [*FOLDER_SPLITS, *(f"loo_{o}" for o in objects)]
+        splits = ["random", _get(params, "dataset.generalization_split"),
+                  *(f"loo_{o}" for o in objects)]
         models = params["models"]
         if not isinstance(models, dict) or not models:
             raise ConfigError("models must map at least one model key to its settings")
@@ -97,8 +98,8 @@ def validate_params(params: dict[str, Any]) -> None:
         _integer(params, "gradcam.batch_size", 1)
     if "aggregate" in params:
         _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")
-        for group in ("compared", "heldout"):
-            for key in _get(params, f"aggregate.{group}"):
-                if key not in params.get("models", {}):
-                    raise ConfigError(f"aggregate.{group}: {key!r} is not a key of models "
-                                      f"({', '.join(params.get('models', {}))})")
+    if "diff" in params:
+        _number(params, "diff.tolerance", lambda v: v >= 0, "a number >= 0")
+    if "simulation" in params:
+        _integer(params, "simulation.seed", 0)
+        _integer(params, "simulation.n_trials", 3)

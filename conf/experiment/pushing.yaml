@@ -1,0 +1,4 @@
+# @package _global_
+# The pushing experiment on simulated data (the default).
+defaults:
+  - override /dataset: pushing

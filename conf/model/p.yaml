@@ -1,0 +1,5 @@
+# EventNetP (Table I): the paper's CNN on the pushing task.
+architecture: eventnet_c
+split: random
+learning_rate: 3.0e-04
+epochs: 30

@@ -1,0 +1,85 @@
+"""What users run, on a throwaway copy with the real dvc and the tiny simulated dataset."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+from pipeline_copy import compose, copy_project, dvc, ran_stages
+
+SMOKE = "dataset=smoke"
+
+
+@pytest.fixture(scope="module")
+def smoke_project(tmp_path_factory):
+    """A copy at a committed smoke baseline: params composed, pipeline run, lock committed."""
+    project = copy_project(tmp_path_factory.mktemp("experiments") / "repo", None)
+    compose(project, SMOKE)
+    dvc(project, "repro")
+    subprocess.run(["git", "add", "-A"], cwd=project, check=True, capture_output=True)
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm",
+                    "smoke baseline"], cwd=project, check=True, capture_output=True)
+    return project
+
+
+@pytest.mark.slow
+def test_exp_run_reruns_only_what_the_override_touches(smoke_project):
+    project = smoke_project
+    # each run composes conf/ with its overrides; they accumulate so that each adds one change
+    colour = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis"))
+    assert "encode" in colour and colour.isdisjoint({"simulate", "ingest", "scale", "label"})
+    horizon = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis",
+                             "-S", "label.horizon=4"))
+    assert "label" in horizon and horizon.isdisjoint({"simulate", "scale", "encode"})
+    seed = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis",
+                          "-S", "label.horizon=4", "-S", "train.seeds=[5]"))
+    assert seed == {"train", "gradcam", "aggregate"}
+    shown = json.loads(dvc(project, "exp", "show", "--json"))
+    assert sum(len(entry.get("experiments") or []) for entry in shown) >= 3
+
+
+@pytest.mark.slow
+def test_queued_two_experiment_sweep_completes(smoke_project):
+    project = smoke_project
+    dvc(project, "exp", "run", "--queue", "-S", SMOKE, "-S", "train.seeds=[7],[8]")
+    dvc(project, "queue", "start", "-j", "2")
+    deadline = time.monotonic() + 600
+    while time.monotonic() < deadline:
+        status = dvc(project, "queue", "status")
+        if "Running" not in status and "Queued" not in status:
+            break
+        time.sleep(5)
+    assert status.count("Success") >= 2, status
+    table = dvc(project, "exp", "show", "--md", "--keep", "train.seeds")
+    assert "[7]" in table and "[8]" in table
+
+
+@pytest.mark.slow
+def test_hydra_multirun_with_joblib_lands_in_dvc_exp_show(smoke_project):
+    project = smoke_project
+    result = subprocess.run(
+        [sys.executable, "-m", "kinodyn.sweep", "--multirun", "hydra/launcher=joblib",
+         "hydra.launcher.n_jobs=2", SMOKE, "train.seeds=[11],[12]"],
+        cwd=project, capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    names = dvc(project, "exp", "list", "--name-only")
+    assert "sweep-dataset-smoke-train.seeds-11" in names
+    assert "sweep-dataset-smoke-train.seeds-12" in names
+
+
+@pytest.mark.slow
+def test_diff_report_shows_a_changed_metric_and_fails(smoke_project, tmp_path):
+    project = smoke_project
+    compose(project, SMOKE, "train.seeds=[3]")
+    dvc(project, "repro")
+    out = tmp_path / "diff.md"
+    result = subprocess.run([sys.executable, "-m", "kinodyn.diff", "HEAD", "--out", str(out)],
+                            cwd=project, capture_output=True, text=True)
+    report = out.read_text()
+    assert result.returncode == 1  # diff.tolerance is 0: any moved metric fails
+    assert "| params.yaml | `train.seeds` | [0, 1, 2] | [3] |" in report
+    assert "`scores.p.test_f1_0.mean`" in report and "**yes**" in report
+    assert "reports/smoke/figures/" in report  # the changed figures, side by side
