@@ -1,5 +1,6 @@
 dataset:
   name: cutting
+  simulated: false
   raw_dir: data/raw/cutting_datasets
   descriptions: data/raw/dataset_descriptions.csv
   objects:
@@ -7,6 +8,7 @@ dataset:
   - potato
   - carrot
   unknown_object_fold: zucchini
+  generalization_split: zucchini_out
 encode:
   colormap: seismic
   block_size: 10
@@ -24,6 +26,37 @@ train:
   selection: validation
   validation_fraction: 0.2
   workers: 2
+models:
+  c1:
+    architecture: eventnet_c
+    split: random
+    learning_rate: 0.001
+    epochs: 25
+  c2:
+    architecture: eventnet_c
+    split: random
+    learning_rate: 0.0005
+    epochs: 25
+  clstm:
+    architecture: eventnet_clstm
+    split: random
+    learning_rate: 0.001
+    epochs: 25
+  gen_zucchini:
+    architecture: eventnet_c
+    split: loo_zucchini
+    learning_rate: 0.001
+    epochs: 25
+  gen_potato:
+    architecture: eventnet_c
+    split: loo_potato
+    learning_rate: 0.001
+    epochs: 25
+  gen_carrot:
+    architecture: eventnet_c
+    split: loo_carrot
+    learning_rate: 0.001
+    epochs: 25
 gradcam:
   variant: paper
   batch_size: 2048
@@ -74,34 +107,9 @@ aggregate:
       test:
       - 0.91
       - 0.55
-models:
-  c1:
-    architecture: eventnet_c
-    split: random
-    learning_rate: 0.001
-    epochs: 25
-  c2:
-    architecture: eventnet_c
-    split: random
-    learning_rate: 0.0005
-    epochs: 25
-  clstm:
-    architecture: eventnet_clstm
-    split: random
-    learning_rate: 0.001
-    epochs: 25
-  gen_zucchini:
-    architecture: eventnet_c
-    split: loo_zucchini
-    learning_rate: 0.001
-    epochs: 25
-  gen_potato:
-    architecture: eventnet_c
-    split: loo_potato
-    learning_rate: 0.001
-    epochs: 25
-  gen_carrot:
-    architecture: eventnet_c
-    split: loo_carrot
-    learning_rate: 0.001
-    epochs: 25
+simulation:
+  seed: 0
+  n_trials: 48
+  held_out: felt
+diff:
+  tolerance: 0.0
