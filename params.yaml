@@ -1,22 +1,24 @@
 dataset:
-  name: cutting
-  simulated: false
-  raw_dir: data/raw/cutting_datasets
-  descriptions: data/raw/dataset_descriptions.csv
+  name: pushing
+  simulated: true
+  raw_dir: data/raw/pushing_datasets
+  descriptions: data/raw/pushing_descriptions.csv
   objects:
-  - zucchini
-  - potato
-  - carrot
-  unknown_object_fold: zucchini
-  generalization_split: zucchini_out
+  - cork
+  - sandpaper
+  - felt
+  - gouache_paper
+  - crafting_paper
+  unknown_object_fold: felt
+  generalization_split: felt_out
 encode:
   colormap: seismic
   block_size: 10
 label:
-  axis: z
-  threshold: 5.0e-05
-  horizon: 3
-  heldout_horizon: 2
+  axis: y
+  threshold: 8.0e-05
+  horizon: 5
+  heldout_horizon: 5
 train:
   seeds:
   - 0
@@ -27,86 +29,64 @@ train:
   validation_fraction: 0.2
   workers: 2
 models:
-  c1:
+  p:
     architecture: eventnet_c
     split: random
-    learning_rate: 0.001
-    epochs: 25
-  c2:
+    learning_rate: 0.0003
+    epochs: 30
+  gen_cork:
     architecture: eventnet_c
-    split: random
-    learning_rate: 0.0005
-    epochs: 25
-  clstm:
-    architecture: eventnet_clstm
-    split: random
-    learning_rate: 0.001
-    epochs: 25
-  gen_zucchini:
+    split: loo_cork
+    learning_rate: 0.0003
+    epochs: 30
+  gen_sandpaper:
     architecture: eventnet_c
-    split: loo_zucchini
-    learning_rate: 0.001
-    epochs: 25
-  gen_potato:
+    split: loo_sandpaper
+    learning_rate: 0.0003
+    epochs: 30
+  gen_felt:
     architecture: eventnet_c
-    split: loo_potato
-    learning_rate: 0.001
-    epochs: 25
-  gen_carrot:
+    split: loo_felt
+    learning_rate: 0.0003
+    epochs: 30
+  gen_gouache_paper:
     architecture: eventnet_c
-    split: loo_carrot
-    learning_rate: 0.001
-    epochs: 25
+    split: loo_gouache_paper
+    learning_rate: 0.0003
+    epochs: 30
+  gen_crafting_paper:
+    architecture: eventnet_c
+    split: loo_crafting_paper
+    learning_rate: 0.0003
+    epochs: 30
 gradcam:
   variant: paper
   batch_size: 2048
 aggregate:
   threshold: 0.7
   compared:
-  - c1
-  - c2
-  - clstm
+  - p
   heldout:
-  - gen_zucchini
-  - gen_potato
-  - gen_carrot
+  - gen_cork
+  - gen_sandpaper
+  - gen_felt
+  - gen_gouache_paper
+  - gen_crafting_paper
   transition:
     trial: auto
     block: auto
     offsets:
-    - -4
     - -1
     - 0
-    - 1
+    - 4
   paper_f1:
-    c1:
+    p:
       train:
-      - 0.85
-      - 0.82
+      - 0.99
+      - 0.95
       test:
-      - 0.85
-      - 0.85
-    c2:
-      train:
-      - 0.85
-      - 0.82
-      test:
-      - 0.84
-      - 0.85
-    clstm:
-      train:
-      - 0.87
-      - 0.82
-      test:
-      - 0.83
-      - 0.84
-    gen_zucchini:
-      train:
-      - 0.85
-      - 0.82
-      test:
-      - 0.91
-      - 0.55
+      - 0.97
+      - 0.95
 simulation:
   seed: 0
   n_trials: 48

@@ -39,12 +39,22 @@ def metric_rows(metrics: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+def _numeric(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
 def beyond_tolerance(rows: list[dict[str, Any]], tolerance: float) -> list[dict[str, Any]]:
-    """Rows whose numeric change exceeds ``tolerance`` (a metric appearing or vanishing counts)."""
+    """Numeric metrics that moved by more than ``tolerance``, or appeared or vanished.
+
+    Text entries (the provenance hashes) are shown in the report but never fail it.
+    """
     moved = []
     for row in rows:
-        delta = row["delta"]
-        if delta is None or (isinstance(delta, int | float) and abs(delta) > tolerance):
+        old, new, delta = row["old"], row["new"], row["delta"]
+        if _numeric(delta):
+            if abs(delta) > tolerance:
+                moved.append(row)
+        elif (old is None and _numeric(new)) or (new is None and _numeric(old)):
             moved.append(row)
     return moved
 
@@ -86,7 +96,9 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     revs = [a_rev] + ([b_rev] if b_rev else [])
     b_name = b_rev or "workspace"
     params = dvc_json("params", "diff", *revs, cwd=cwd)
-    rows = metric_rows(dvc_json("metrics", "diff", *revs, cwd=cwd))
+    # every dataset's metrics, whichever dataset params.yaml selects on either side
+    targets = sorted(p.relative_to(cwd).as_posix() for p in cwd.glob("reports/*/metrics.json"))
+    rows = metric_rows(dvc_json("metrics", "diff", *revs, "--targets", *targets, cwd=cwd))
     moved = beyond_tolerance(rows, tolerance)
     figures_dir = out.parent / f"{out.stem}_figures"
     if figures_dir.exists():
