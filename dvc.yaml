@@ -136,11 +136,32 @@ stages:
     outs:
       - ${processed}/explanations
 
+  trust:
+    cmd: >-
+      python -m stages.trust --images ${processed}/images --labels ${processed}/labels.parquet
+      --models models --out ${processed}/trust.json
+    deps:
+      - stages/trust.py
+      - src/kinodyn/trust.py
+      - src/kinodyn/trust_study.py
+      - src/kinodyn/reduced.py
+      - src/kinodyn/explain.py
+      - src/kinodyn/gradcam.py
+      - ${processed}/images
+      - ${processed}/labels.parquet
+      - models
+    params:
+      - models
+      - train
+      - trust
+    outs:
+      - ${processed}/trust.json
+
   aggregate:
     cmd: >-
       python -m stages.aggregate --images ${processed}/images
-      --explanations ${processed}/explanations --curves reports/${dataset.name}/training
-      --report reports/${dataset.name}
+      --explanations ${processed}/explanations --trust ${processed}/trust.json
+      --curves reports/${dataset.name}/training --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
       --provenance reports/${dataset.name}/provenance.json
     deps:
@@ -153,6 +174,7 @@ stages:
       - src/kinodyn/provenance.py
       - ${processed}/images
       - ${processed}/explanations
+      - ${processed}/trust.json
       - reports/${dataset.name}/training
     params:
       - models

@@ -62,6 +62,18 @@ models:
 gradcam:
   variant: paper
   batch_size: 2048
+trust:
+  models:
+  - p
+  reduction_reference: p
+  reduced:
+  - reduced_net1
+  - reduced_net2
+  - reduced_net3
+  max_samples: 512
+  max_rank_correlation: 0.5
+  label_randomisation_epochs: 5
+  label_randomisation_samples: 4000
 aggregate:
   threshold: 0.7
   compared:

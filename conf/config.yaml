@@ -9,6 +9,7 @@ defaults:
   - train: default
   - models: ${dataset}
   - gradcam: paper
+  - trust: ${dataset}
   - aggregate: ${dataset}
   - simulation: ${dataset}
   - _self_

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from kinodyn.aggregate import load_run, write_report
-from kinodyn.artifacts import read_npz, write_json
+from kinodyn.artifacts import read_json, read_npz, write_json
 from kinodyn.config import load_params, run_stage
 from kinodyn.experiment import run_specs
 from kinodyn.provenance import run_provenance, stable_provenance
@@ -18,6 +18,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--images", required=True, type=Path)
     parser.add_argument("--explanations", required=True, type=Path)
+    parser.add_argument("--trust", required=True, type=Path, help="the trust stage's JSON")
     parser.add_argument("--curves", required=True, type=Path, help="folder of <run>.tsv")
     parser.add_argument("--report", required=True, type=Path, help="report folder")
     parser.add_argument("--metrics", required=True, type=Path)
@@ -36,6 +37,7 @@ def main() -> None:
     upstream = ["simulate", "ingest", "scale", "encode", "label", "train", "gradcam"]
     lock = Path("dvc.lock")
     metrics = write_report(runs, params, visual, curves, args.report,
+                           trust=read_json(args.trust),
                            provenance=stable_provenance(params, lock, "cpu", upstream))
     write_json(args.metrics, metrics)
     write_json(args.provenance, run_provenance(params, lock, "cpu", Path.cwd(), upstream))

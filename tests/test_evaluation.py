@@ -196,3 +196,18 @@ def test_seed_summary_and_format() -> None:
         seed_summary([])
     assert format_mean_std(0.8512, 0.0071) == "0.85 ± 0.01"
     assert format_mean_std(0.5, 0.0, digits=3) == "0.500 ± 0.000"
+
+
+def test_an_all_zero_map_has_no_main_feature_and_is_not_counted():
+    from kinodyn.evaluation import NO_FEATURE, empty_map_counts
+
+    maps = np.zeros((3, 2, 2))
+    maps[0, 1, 0] = 0.5  # row 1
+    # maps[1] all zero: Grad-CAM found no positive evidence
+    maps[2, 0, 1] = 1.0  # row 0
+    np.testing.assert_array_equal(main_feature(maps), [1, NO_FEATURE, 0])
+    y_true, y_pred = np.array([0, 0, 0]), np.array([0, 0, 0])  # three TP
+    utilisation = feature_utilisation(maps, y_true, y_pred, ["a", "b"])
+    tp = utilisation[utilisation["outcome"] == "TP"]
+    assert tp["count"].tolist() == [1, 1] and tp["share"].tolist() == [1 / 3, 1 / 3]
+    assert empty_map_counts(maps, y_true, y_pred) == {"TP": 1, "TN": 0, "FP": 0, "FN": 0}

@@ -16,10 +16,10 @@ def test_fresh_clone_installs_and_reproduces_offline(tmp_path):
     assert not (project.parent / "shared").exists()
     # the README's install line, offline: a venv that sees the installed dependencies
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)],
-                   check=True)
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip",
+                    str(venv)], check=True)
     install = subprocess.run(
-        [str(venv / "bin" / "pip"), "install", "--no-index", "--no-deps",
+        [str(venv / "bin" / "python"), "-m", "pip", "install", "--no-index", "--no-deps",
          "--no-build-isolation", "-e", ".[dev]"], cwd=project, capture_output=True, text=True)
     assert install.returncode == 0, install.stderr
     env = {**os.environ, "PATH": f"{venv / 'bin'}{os.pathsep}{os.environ['PATH']}"}

@@ -11,11 +11,13 @@ import yaml
 from conftest import PROJECT_ROOT
 from rawfactory import data_line, minimal_trials, set_cell, write_dataset
 
+from kinodyn.config import compose_params
+
 
 def stage_project(tmp_path: Path) -> Path:
     """A folder with params.yaml pointing at a synthetic raw dataset of 60-row trials."""
     raw_dir = write_dataset(tmp_path / "raw", minimal_trials(n_rows=60))
-    params = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
+    params = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
     params["dataset"]["raw_dir"] = str(raw_dir)
     params["dataset"]["descriptions"] = str(tmp_path / "raw" / "dataset_descriptions.csv")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
@@ -58,7 +60,7 @@ def test_short_trial_stops_ingest(tmp_path):
     raw_dir = write_dataset(tmp_path / "raw", {**minimal_trials(n_rows=60),
                                               "12_05/09": {"folders": ("train",),
                                                            "object": "carrot", "n_rows": 49}})
-    params = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
+    params = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
     params["dataset"].update(raw_dir=str(raw_dir),
                              descriptions=str(tmp_path / "raw" / "dataset_descriptions.csv"))
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))

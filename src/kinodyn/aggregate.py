@@ -20,6 +20,7 @@ from kinodyn.evaluation import (
     OUTCOMES,
     above_threshold_counts,
     confusion_counts,
+    empty_map_counts,
     f1_per_class,
     feature_utilisation,
     format_mean_std,
@@ -41,12 +42,17 @@ from kinodyn.report import figure_link, markdown_table
 logger = logging.getLogger(__name__)
 
 MODEL_TITLES = {"c1": "EventNetC1", "c2": "EventNetC2", "clstm": "EventNetCLSTM",
-                "gen_zucchini": "EventNetGen (zucchini out)",
-                "gen_potato": "EventNetGen (potato out)", "gen_carrot": "EventNetGen (carrot out)"}
+                "p": "EventNetP", "reduced_net1": "ReducedNet1", "reduced_net2": "ReducedNet2",
+                "reduced_net3": "ReducedNet3"}
 SIDES = ("train", "test")
+FEATURE_SYMBOLS = {"dp_x": "Δp_x", "dp_y": "Δp_y", "dp_z": "Δp_z", "F_x": "F_x", "F_y": "F_y",
+                   "F_z": "F_z", "u_x": "u_x", "u_y": "u_y", "u_z": "u_z"}
 
 
 def model_title(key: str) -> str:
+    """The paper's name of a model key (``gen_<object>``: EventNetGen with that object out)."""
+    if key.startswith("gen_"):
+        return f"EventNetGen ({key[4:].replace('_', ' ')} out)"
     return MODEL_TITLES.get(key, key)
 
 
@@ -130,8 +136,40 @@ def utilisation_of(runs: list[RunResult], side: str) -> tuple[pd.DataFrame, dict
     merged["share_std"] = (np.std([f["share"].to_numpy() for f in frames], axis=0, ddof=1)
                            if len(frames) > 1 else 0.0)
     merged["count"] = np.mean([f["count"].to_numpy() for f in frames], axis=0)
-    totals = {o: int(round(merged.loc[merged["outcome"] == o, "count"].sum())) for o in OUTCOMES}
+    counts = [confusion_counts(r.sides[side].label, r.sides[side].predicted) for r in runs]
+    totals = {o: int(round(float(np.mean([c[o] for c in counts])))) for o in OUTCOMES}
     return merged, totals
+
+
+def empty_map_table(model_runs: dict[str, list[RunResult]], side: str) -> pd.DataFrame:
+    """Seed-mean percentage of each outcome's samples whose map has no positive cell."""
+    rows = []
+    for model, runs in model_runs.items():
+        row: dict[str, Any] = {"model": model_title(model)}
+        for outcome in OUTCOMES:
+            shares = []
+            for run in runs:
+                result = run.sides[side]
+                total = confusion_counts(result.label, result.predicted)[outcome]
+                empty = empty_map_counts(result.maps, result.label, result.predicted)[outcome]
+                shares.append(100.0 * empty / total if total else 0.0)
+            row[outcome] = float(np.mean(shares))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def main_features_table(utilisations: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """Per model and outcome, the feature row most often the main reason, with its share."""
+    rows = []
+    for model, utilisation in utilisations.items():
+        row: dict[str, Any] = {"model": model}
+        for outcome in OUTCOMES:
+            part = utilisation[utilisation["outcome"] == outcome]
+            best = part.loc[part["share"].idxmax()]
+            row[outcome] = (f"{FEATURE_SYMBOLS[best['feature']]} ({best['share']:.0%})"
+                            if best["share"] > 0 else "n/a")
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def utilisation_metrics(utilisation: pd.DataFrame) -> dict[str, dict[str, float]]:
@@ -253,11 +291,13 @@ def write_report(
     visual_by_split: dict[str, np.ndarray],
     curves: dict[str, list[dict[str, Any]]],
     out_dir: Path,
+    trust: dict[str, Any] | None = None,
     provenance: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics.
 
     ``curves`` maps run id to its per-epoch records (the train stage's TSV rows);
+    ``trust`` is the trust stage's study (:mod:`kinodyn.trust_study`), reported when given;
     ``provenance`` (:func:`kinodyn.provenance.stable_provenance`) closes the report.
     """
     settings = params["aggregate"]
@@ -331,6 +371,15 @@ def write_report(
     if grids:
         plot_utilisation_grid(grids, figures / "utilisation_test.png", totals=totals)
         add(figure_link("figures/utilisation_test.png", "feature utilisation per outcome") + "\n")
+        add("\nWhat each model leans on most, per outcome (share of that outcome's samples):\n")
+        add(markdown_table(main_features_table(grids)))
+        empty = empty_map_table(model_runs, "test")
+        metrics["empty_maps_percent"] = {r["model"]: {o: r[o] for o in OUTCOMES}
+                                         for r in empty.to_dict(orient="records")}
+        add("\nSamples whose Grad-CAM map has no positive cell (every weighted activation "
+            "negative: no evidence *for* the predicted class), in % of each outcome. They have "
+            "no main feature and are left out of the bars, which then sum to less than 100 %:\n")
+        add(markdown_table(empty, float_format="{:.1f}".format))
         threshold = float(settings["threshold"])
         add(f"\nSamples per outcome with a cell above {threshold} in each feature row "
             "(seed mean):\n")
@@ -348,7 +397,7 @@ def write_report(
             + figure_link("figures/utilisation_train.png", "feature utilisation on train")
             + "\n")
 
-    if len(compared) >= 2:
+    if compared:
         add("\n## Transition sequence (Fig. 4)\n")
         transition = settings["transition"]
         first = {m: model_runs[m][0] for m in compared}
@@ -365,6 +414,7 @@ def write_report(
             "image, Grad-CAM contours, and the box on the main feature.\n")
         add(figure_link("figures/transition.png", "transition sequence") + "\n")
 
+    if len(compared) >= 2:
         add("\n## Model comparison\n")
         result = comparison(model_runs, compared)
         add(f"On the {result['n_samples']} test samples that every compared model has (first "
@@ -394,6 +444,9 @@ def write_report(
         plot_utilisation_grid(grid, figures / "utilisation_heldout.png", totals=grid_totals)
         add("\n" + figure_link("figures/utilisation_heldout.png",
                                "utilisation per held-out object") + "\n")
+    if trust is not None and trust.get("models"):
+        lines.extend(trust_sections(trust, model_runs, figures))
+        metrics["trust"] = trust_metrics(trust)
     if provenance is not None:
         add("\n## Provenance\n")
         add(f"Params SHA-256 `{provenance['params_sha256'][:16]}…` (of the composed params), "
@@ -414,3 +467,104 @@ def write_report(
         metrics["provenance"] = provenance
     write_text(out_dir / "report.md", "\n".join(lines))
     return metrics
+
+
+def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]],
+                   figures: Path) -> list[str]:
+    """Report sections of the trust study: sanity checks, second opinion, deletion, reduction."""
+    lines = ["\n## Can the explanations be trusted?\n"]
+    settings = trust["settings"]
+    limit = settings["max_rank_correlation"]
+    for key, study in trust["models"].items():
+        lines.append(f"\n### {model_title(key)} (run `{study['run']}`, "
+                     f"{study['n_explained']} test samples)\n")
+        lines.append("**Sanity checks** (Adebayo et al. 2018). Cascading randomisation "
+                     "re-initialises the layers from the top down; an explanation that does not "
+                     f"move (rank correlation of the row scores with the original >= {limit}) "
+                     "fails. `judged_spearman` counts a map emptied by the randomisation as "
+                     "correlation 0.\n")
+        cascade = pd.DataFrame(study["cascading_randomisation"])[
+            ["randomised", "judged_spearman", "top_feature_agreement", "share_distance",
+             "prediction_agreement", "passes"]]
+        lines.append(markdown_table(cascade))
+        verdict = "passes" if study["cascade_passes"] else "**fails**"
+        label = study["label_randomisation"]
+        label_verdict = "passes" if label["passes"] else "**fails**"
+        lines.append(f"\nThe cascading check {verdict}. Label randomisation (a copy retrained "
+                     f"on permuted labels for {settings['label_randomisation_epochs']} epochs, "
+                     f"train accuracy {label['permuted_label_train_accuracy']:.2f} against "
+                     f"{label['true_label_train_accuracy']:.2f} on true labels): rank "
+                     f"correlation {label['judged_spearman']:.2f}, top-feature agreement "
+                     f"{label['top_feature_agreement']:.2f}; the check {label_verdict}.\n")
+        lines.append("**Second opinion.** Integrated Gradients (captum, baseline: the mean "
+                     "training image, positive attributions summed per row) and row occlusion "
+                     "(captum FeatureAblation, each row replaced by its mean training value; the "
+                     "drop of the target logit) against Grad-CAM's row maxima:\n")
+        agreement = pd.DataFrame(study["method_agreement"])[
+            ["methods", "top_feature_agreement", "mean_spearman", "n_undefined"]]
+        agreement["n_undefined"] = agreement["n_undefined"].astype(int).astype(str)
+        lines.append(markdown_table(agreement))
+        shares = pd.DataFrame(study["top_feature_shares"]).T[list(FEATURES)]
+        shares.columns = [FEATURE_SYMBOLS[c] for c in shares.columns]
+        shares = (shares * 100).round(0).reset_index(names="top row (%)")
+        lines.append("\nShare of samples whose top row is each feature, per method:\n")
+        lines.append(markdown_table(shares, float_format="{:.0f}".format))
+        lines.append("\n**Faithfulness** (deletion test): the mean drop of the predicted "
+                     "class's probability when each sample's top-ranked row is replaced by its "
+                     "neutral value, against a uniformly random row.\n")
+        deletion = pd.DataFrame(study["deletion"])[["method", "top_row_drop", "random_row_drop",
+                                                     "n"]]
+        deletion["n"] = deletion["n"].astype(str)
+        lines.append(markdown_table(deletion, float_format="{:.3f}".format))
+    reduction = trust.get("reduction") or {}
+    if reduction.get("networks"):
+        reference = reduction["reference"]
+        lines.append("\n### Model reduction (the authors' README)\n")
+        lines.append(f"Each reduced network is trained exactly as {model_title(reference)} "
+                     "(same split, validation trials, learning rate, epochs, seed 0): "
+                     "ReducedNet1 has half the channels, ReducedNet2 no third conv, ReducedNet3 "
+                     "one conv of 16 channels.\n")
+        rows = []
+        ref_runs = model_runs.get(reference, [])
+        utilisations: dict[str, pd.DataFrame] = {}
+        if ref_runs:
+            run = ref_runs[0].sides["test"]
+            f1 = f1_per_class(run.label, run.predicted)
+            rows.append({"model": f"{model_title(reference)} (seed {ref_runs[0].spec.seed})",
+                         "test F1 C=0": f1[0], "test F1 C=1": f1[1]})
+            utilisations[model_title(reference)] = feature_utilisation(
+                run.maps, run.label, run.predicted, FEATURES)
+        for net in reduction["networks"]:
+            rows.append({"model": model_title(net["model"]), "test F1 C=0": net["test_f1_0"],
+                         "test F1 C=1": net["test_f1_1"]})
+            frame = pd.DataFrame([{"outcome": o, "feature": f, "share": v}
+                                  for o, shares in net["utilisation"].items()
+                                  for f, v in shares.items()])
+            utilisations[model_title(net["model"])] = frame
+        lines.append(markdown_table(pd.DataFrame(rows)))
+        lines.append("\nWhat each leans on most, per outcome:\n")
+        lines.append(markdown_table(main_features_table(utilisations)))
+    return lines
+
+
+def trust_metrics(trust: dict[str, Any]) -> dict[str, Any]:
+    """The trust study's headline numbers, for ``dvc metrics diff``."""
+    out: dict[str, Any] = {}
+    for key, study in trust["models"].items():
+        entry: dict[str, Any] = {
+            "cascade_final_spearman": study["cascading_randomisation"][-1]["judged_spearman"],
+            "cascade_passes": study["cascade_passes"],
+            "label_randomisation_spearman": study["label_randomisation"]["judged_spearman"],
+            "label_randomisation_passes": study["label_randomisation"]["passes"]}
+        for row in study["method_agreement"]:
+            name = row["methods"].lower().replace(" vs ", "_vs_").replace(" ", "_")
+            entry[f"{name}_top_feature_agreement"] = row["top_feature_agreement"]
+            entry[f"{name}_spearman"] = row["mean_spearman"]
+        for row in study["deletion"]:
+            name = row["method"].lower().replace(" ", "_")
+            entry[f"deletion_{name}_top_drop"] = row["top_row_drop"]
+            entry[f"deletion_{name}_random_drop"] = row["random_row_drop"]
+        out[key] = entry
+    for net in (trust.get("reduction") or {}).get("networks", []):
+        out[net["model"]] = {"test_f1_0": net["test_f1_0"], "test_f1_1": net["test_f1_1"]}
+    return out

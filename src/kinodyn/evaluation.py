@@ -99,17 +99,33 @@ def f1_per_class(y_true: np.ndarray, y_pred: np.ndarray) -> tuple[float, float]:
     return float(scores[0]), float(scores[1])
 
 
+#: main_feature of a map with no positive cell: Grad-CAM found no evidence for the class.
+NO_FEATURE = -1
+
+
 def main_feature(maps: np.ndarray) -> np.ndarray:
     """Row (feature) index of each map's maximum, the sample's "main reason".
 
     ``maps`` is ``(N, L, M)``. Returns ``(N,)`` int64. Ties go to the first maximum in
-    row-major order (as :func:`numpy.argmax`), i.e. to the lowest row. NaN is refused.
+    row-major order (as :func:`numpy.argmax`), i.e. to the lowest row. A map whose maximum is
+    not above 0 (after the ReLU: every weighted activation negative) has no main feature and
+    gets :data:`NO_FEATURE`, instead of silently naming row 0. NaN is refused.
     """
     array = _check_maps(maps)
     n, _, m = array.shape
     if m == 0:
         raise ValueError("maps have no columns")
-    return (array.reshape(n, -1).argmax(axis=1) // m).astype(np.int64)
+    flat = array.reshape(n, -1)
+    main = (flat.argmax(axis=1) // m).astype(np.int64)
+    main[flat.max(axis=1) <= 0] = NO_FEATURE
+    return main
+
+
+def empty_map_counts(maps: np.ndarray, y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, int]:
+    """Per outcome, the samples whose map has no positive cell (no main feature)."""
+    labels = outcomes(y_true, y_pred)
+    empty = main_feature(maps) == NO_FEATURE
+    return {name: int(np.count_nonzero(empty & (labels == name))) for name in OUTCOMES}
 
 
 def _outcome_feature_frame(
@@ -147,7 +163,8 @@ def feature_utilisation(
     names. Returns a long frame of ``4 * L`` rows, in :data:`OUTCOMES` then feature order, with
     columns ``outcome``, ``feature``, ``count`` (int64: samples of that outcome whose main
     feature is that row) and ``share`` (float64: count / samples of that outcome, 0.0 where the
-    outcome has none). Per outcome the counts sum to the outcome's sample count.
+    outcome has none). Per outcome the counts sum to the outcome's sample count less its
+    samples with an empty map (:func:`empty_map_counts`), so shares then sum to less than 1.
     """
     array = _check_maps(maps)
     names = _check_names(array, feature_names)

@@ -43,7 +43,7 @@ from captum.attr import FeatureAblation, IntegratedGradients
 from scipy.stats import rankdata
 from torch import nn
 
-from kinodyn.evaluation import main_feature
+from kinodyn.evaluation import NO_FEATURE, main_feature
 from kinodyn.gradcam import (
     grad_cam,
     grad_cam_sequence,
@@ -153,16 +153,18 @@ def top_feature_agreement(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def top_feature_shares(top: np.ndarray, n_features: int) -> np.ndarray:
-    """Share of samples whose top row is each feature: ``(L,)`` float64 summing to 1.
+    """Share of samples whose top row is each feature: ``(L,)`` float64.
 
-    ``top`` ``(N,)`` row indices (e.g. :func:`kinodyn.evaluation.main_feature` of the maps).
+    ``top`` ``(N,)`` row indices (e.g. :func:`kinodyn.evaluation.main_feature` of the maps);
+    :data:`kinodyn.evaluation.NO_FEATURE` (an empty map) counts in N but for no row, so the
+    shares sum to 1 less the share of empty maps.
     """
     rows = np.asarray(top, dtype=np.int64)
     if rows.ndim != 1 or rows.size == 0:
         raise ValueError(f"top must be a non-empty (N,) array, got shape {rows.shape}")
-    if rows.min() < 0 or rows.max() >= n_features:
-        raise ValueError(f"top rows must lie in 0 .. {n_features - 1}")
-    return np.bincount(rows, minlength=n_features) / rows.size
+    if rows.min() < NO_FEATURE or rows.max() >= n_features:
+        raise ValueError(f"top rows must lie in 0 .. {n_features - 1} (or be NO_FEATURE)")
+    return np.bincount(rows[rows != NO_FEATURE], minlength=n_features) / rows.size
 
 
 def compare_methods(gradcam_rows: np.ndarray, other_rows: np.ndarray) -> dict[str, float]:

@@ -1,0 +1,168 @@
+"""The trust stage's study of one dataset: can the Grad-CAM explanations be trusted?
+
+For each analysed model (its first seed's checkpoint): sanity checks (cascading parameter
+randomisation, a label-randomised retrain), a second opinion (Integrated Gradients and row
+occlusion via captum, per feature row), the deletion test for every method, and the model
+reduction study (ReducedNet1-3 trained on the same split, scored and explained beside it).
+All numbers go to one JSON document that the aggregate stage turns into report sections.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+from kinodyn.blocks import FEATURES
+from kinodyn.evaluation import f1_per_class, feature_utilisation
+from kinodyn.experiment import RunSpec, side_inputs, side_labels
+from kinodyn.explain import display_maps, load_model
+from kinodyn.gradcam import grad_cam
+from kinodyn.reduced import build_reduced
+from kinodyn.training import TrainConfig, predict_logits, split_validation_trials, train_classifier
+from kinodyn.trust import (
+    cascading_randomisation,
+    compare_methods,
+    deletion_test,
+    gradcam_rows,
+    integrated_gradients_rows,
+    label_randomisation_check,
+    layers_top_down,
+    neutral_image,
+    occlusion_rows,
+    randomisation_frame,
+)
+
+logger = logging.getLogger(__name__)
+
+
+def json_ready(value: Any) -> Any:
+    """``value`` with every NaN or infinite float replaced by None (JSON has no NaN), and
+    numpy scalars made plain Python numbers."""
+    if isinstance(value, dict):
+        return {key: json_ready(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(item) for item in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def _subset(n: int, limit: int, seed: int) -> np.ndarray:
+    """A sorted, seeded choice of at most ``limit`` of ``n`` sample positions."""
+    if n <= limit:
+        return np.arange(n)
+    return np.sort(np.random.default_rng(seed).choice(n, size=limit, replace=False))
+
+
+def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray],
+                  labels: pd.DataFrame, settings: dict[str, Any]) -> dict[str, Any]:
+    """Sanity checks, second opinion and deletion test of one trained CNN run.
+
+    ``encoded`` holds the split's ``train_images`` / ``test_images`` ``(B, 3, L, M)``. The
+    explained samples are at most ``settings['max_samples']`` test samples (seeded choice).
+    """
+    torch.set_num_threads(1)
+    model, _ = load_model(checkpoint)
+    test = side_inputs(encoded["test_images"], side_labels(labels, spec.split, "test"),
+                       spec.architecture)
+    train = side_inputs(encoded["train_images"], side_labels(labels, spec.split, "train"),
+                        spec.architecture)
+    chosen = _subset(len(test.y), int(settings["max_samples"]), spec.seed)
+    images = torch.from_numpy(test.x[chosen])
+    neutral = neutral_image(torch.from_numpy(train.x))
+    target = predict_logits(model, images).argmax(1)
+    rows = {
+        "Grad-CAM": gradcam_rows(model, images, target),
+        "Integrated Gradients": integrated_gradients_rows(model, images, target,
+                                                          baseline=neutral),
+        "Occlusion": occlusion_rows(model, images, target, neutral),
+    }
+    agreement = []
+    names = list(rows)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            result = compare_methods(rows[a], rows[b])
+            agreement.append({"methods": f"{a} vs {b}", **result})
+    deletion = []
+    for name, ranked in rows.items():
+        result = deletion_test(model, images, ranked, neutral, seed=spec.seed)
+        deletion.append({"method": name, "top_row_drop": result.top_drop,
+                         "random_row_drop": result.random_drop, "n": result.n})
+    top_shares = {name: np.bincount(r.argmax(1), minlength=len(FEATURES)) / len(r)
+                  for name, r in rows.items()}
+    cascade = randomisation_frame(cascading_randomisation(
+        model, images, layers_top_down(model), seed=spec.seed,
+        max_rank_correlation=float(settings["max_rank_correlation"])))
+    fit = _subset(len(train.y), int(settings["label_randomisation_samples"]), spec.seed)
+    label_check = label_randomisation_check(
+        spec.architecture, torch.from_numpy(train.x[fit]), torch.from_numpy(train.y[fit]),
+        images, TrainConfig(learning_rate=spec.learning_rate,
+                            epochs=int(settings["label_randomisation_epochs"]),
+                            batch_size=spec.batch_size, seed=spec.init_seed, selection="last"),
+        seed=spec.init_seed, reference=model,
+        max_rank_correlation=float(settings["max_rank_correlation"]))
+    comparison = label_check.comparison
+    return {
+        "run": spec.run_id, "n_explained": int(len(chosen)),
+        "method_agreement": agreement,
+        "top_feature_shares": {name: dict(zip(FEATURES, map(float, s), strict=True))
+                               for name, s in top_shares.items()},
+        "deletion": deletion,
+        "cascading_randomisation": cascade.to_dict(orient="records"),
+        "cascade_passes": bool(cascade["passes"].iloc[-1]),
+        "label_randomisation": {
+            "judged_spearman": comparison.judged_spearman,
+            "top_feature_agreement": comparison.top_feature_agreement,
+            "share_distance": comparison.share_distance,
+            "true_label_train_accuracy": label_check.true_label_train_accuracy,
+            "permuted_label_train_accuracy": label_check.permuted_label_train_accuracy,
+            "passes": label_check.passes},
+    }
+
+
+def reduction_study(reference: RunSpec, encoded: dict[str, np.ndarray], labels: pd.DataFrame,
+                    names: list[str]) -> list[dict[str, Any]]:
+    """Train each reduced network as ``reference`` was trained (same split, validation trials,
+    learning rate, epochs, selection); its test F1 and Grad-CAM utilisation per outcome."""
+    torch.set_num_threads(1)
+    rows = side_labels(labels, reference.split, "train")
+    fit_trials, validation_trials = split_validation_trials(
+        rows["trial"].unique().tolist(), reference.validation_fraction, reference.seed)
+    frames = encoded["train_images"]
+    fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], reference.architecture)
+    validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
+                             reference.architecture)
+    test = side_inputs(encoded["test_images"], side_labels(labels, reference.split, "test"),
+                       reference.architecture)
+    n_features, block_size = frames.shape[2], frames.shape[3]
+    results = []
+    for name in names:
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(reference.init_seed)
+            model = build_reduced(name, n_features, block_size)
+        result = train_classifier(
+            model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
+            torch.from_numpy(validation.x), torch.from_numpy(validation.y),
+            TrainConfig(learning_rate=reference.learning_rate, epochs=reference.epochs,
+                        batch_size=reference.batch_size, seed=reference.init_seed,
+                        selection=reference.selection))
+        cam = grad_cam(model, torch.from_numpy(test.x), model.target_layer)
+        predicted = cam.predicted.numpy()
+        maps = display_maps(cam.signed.numpy(), (n_features, block_size))
+        utilisation = feature_utilisation(maps, test.y, predicted, FEATURES)
+        f1 = f1_per_class(test.y, predicted)
+        logger.info("%s: test F1 %.3f / %.3f (epoch %d)", name, f1[0], f1[1],
+                    result.selected_epoch)
+        results.append({
+            "model": name, "selected_epoch": result.selected_epoch,
+            "parameters": int(sum(p.numel() for p in model.parameters())),
+            "test_f1_0": f1[0], "test_f1_1": f1[1],
+            "utilisation": {o: dict(zip(g["feature"], map(float, g["share"]), strict=True))
+                            for o, g in utilisation.groupby("outcome", sort=False)}})
+    return results
