@@ -509,6 +509,10 @@ def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]]
         shares = (shares * 100).round(0).reset_index(names="top row (%)")
         lines.append("\nShare of samples whose top row is each feature, per method:\n")
         lines.append(markdown_table(shares, float_format="{:.0f}".format))
+        favourite = {name: FEATURE_SYMBOLS[max(s, key=s.get)]
+                     for name, s in study["top_feature_shares"].items()}
+        lines.append("\nMost frequent top row: " + "; ".join(
+            f"{name} {feature}" for name, feature in favourite.items()) + ".\n")
         lines.append("\n**Faithfulness** (deletion test): the mean drop of the predicted "
                      "class's probability when each sample's top-ranked row is replaced by its "
                      "neutral value, against a uniformly random row.\n")
@@ -532,7 +536,8 @@ def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]]
             f1 = f1_per_class(run.label, run.predicted)
             rows.append({"model": f"{model_title(reference)} (seed {ref_runs[0].spec.seed})",
                          "test F1 C=0": f1[0], "test F1 C=1": f1[1]})
-            utilisations[model_title(reference)] = feature_utilisation(
+            utilisations[f"{model_title(reference)} (seed {ref_runs[0].spec.seed})"] = \
+                feature_utilisation(
                 run.maps, run.label, run.predicted, FEATURES)
         for net in reduction["networks"]:
             rows.append({"model": model_title(net["model"]), "test F1 C=0": net["test_f1_0"],
