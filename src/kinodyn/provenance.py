@@ -67,14 +67,14 @@ def stable_provenance(params: dict[str, Any], lock_path: Path, device: str,
 
 def git_state(root: Path) -> dict[str, Any]:
     """Revision of HEAD and whether tracked files other than the pipeline's own results
-    (``dvc.lock``, ``reports/``) differ from it (None outside git)."""
+    (``dvc.lock``, ``params.yaml``, ``reports/``) differ from it (None outside git)."""
     def git(*args: str) -> str | None:
         result = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
         return result.stdout.strip() if result.returncode == 0 else None
 
     revision = git("rev-parse", "HEAD")
     status = git("status", "--porcelain", "--untracked-files=no", "--", ".",
-                 ":(exclude)dvc.lock", ":(exclude)reports")
+                 ":(exclude)dvc.lock", ":(exclude)params.yaml", ":(exclude)reports")
     return {"revision": revision, "dirty": None if status is None else bool(status)}
 
 
