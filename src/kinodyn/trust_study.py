@@ -17,7 +17,7 @@ import pandas as pd
 import torch
 
 from kinodyn.blocks import FEATURES
-from kinodyn.evaluation import f1_per_class, feature_utilisation
+from kinodyn.evaluation import NO_FEATURE, f1_per_class, feature_utilisation
 from kinodyn.experiment import RunSpec, side_inputs, side_labels
 from kinodyn.explain import display_maps, load_model
 from kinodyn.gradcam import grad_cam
@@ -34,6 +34,7 @@ from kinodyn.trust import (
     neutral_image,
     occlusion_rows,
     randomisation_frame,
+    top_feature_shares,
 )
 
 logger = logging.getLogger(__name__)
@@ -94,8 +95,9 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
         result = deletion_test(model, images, ranked, neutral, seed=spec.seed)
         deletion.append({"method": name, "top_row_drop": result.top_drop,
                          "random_row_drop": result.random_drop, "n": result.n})
-    top_shares = {name: np.bincount(r.argmax(1), minlength=len(FEATURES)) / len(r)
-                  for name, r in rows.items()}
+    # a sample whose scores are all zero (an empty Grad-CAM map) has no top row
+    top_shares = {name: top_feature_shares(np.where(r.max(1) > 0, r.argmax(1), NO_FEATURE),
+                                           len(FEATURES)) for name, r in rows.items()}
     cascade = randomisation_frame(cascading_randomisation(
         model, images, layers_top_down(model), seed=spec.seed,
         max_rank_correlation=float(settings["max_rank_correlation"])))
