@@ -9,7 +9,7 @@ import time
 
 import pytest
 import yaml
-from pipeline_copy import copy_project, dvc
+from pipeline_copy import compose, copy_project, dvc
 
 
 def reduce_to_one_model(project) -> None:
@@ -23,6 +23,7 @@ def reduce_to_one_model(project) -> None:
 @pytest.mark.slow
 def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(tmp_path, real_data):
     project = copy_project(tmp_path / "repo", real_data)
+    compose(project, "dataset=cutting")
     reduce_to_one_model(project)
     dvc(project, "repro", "label", "encode")
     process = subprocess.Popen(["dvc", "repro", "train"], cwd=project, stdout=subprocess.PIPE,

@@ -36,7 +36,7 @@ def test_exp_run_reruns_only_what_the_override_touches(smoke_project):
     assert "label" in horizon and horizon.isdisjoint({"simulate", "scale", "encode"})
     seed = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis",
                           "-S", "label.horizon=4", "-S", "train.seeds=[5]"))
-    assert seed == {"train", "gradcam", "aggregate"}
+    assert seed == {"train", "gradcam", "trust", "aggregate"}
     shown = json.loads(dvc(project, "exp", "show", "--json"))
     assert sum(len(entry.get("experiments") or []) for entry in shown) >= 3
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pipeline_copy import copy_project, dvc, ran_stages, set_param
+from pipeline_copy import compose, copy_project, dvc, ran_stages, set_param
 
 from kinodyn.artifacts import read_npz, read_parquet
 from kinodyn.dataset import load_split
@@ -15,6 +15,7 @@ DATA_STAGES = {"ingest", "scale", "encode", "label"}
 @pytest.mark.slow
 def test_selective_reruns_and_outputs_equal_the_loader(tmp_path, real_data):
     project = copy_project(tmp_path / "repo", real_data)
+    compose(project, "dataset=cutting")
     first = dvc(project, "repro", *DATA_STAGES)
     assert ran_stages(first) == DATA_STAGES
     assert "up to date" in dvc(project, "status", *DATA_STAGES)
