@@ -37,6 +37,7 @@ from kinodyn.figures import (
     plot_transition,
     plot_utilisation_grid,
 )
+from kinodyn.provenance import compact_provenance
 from kinodyn.report import figure_link, markdown_table
 
 logger = logging.getLogger(__name__)
@@ -454,7 +455,7 @@ def write_report(
             f"{provenance['python']}; packages: "
             + ", ".join(f"{k} {v}" for k, v in provenance["packages"].items()) + ".\n")
         add("Raw inputs and every stage's outputs, as `dvc.lock` recorded them (MD5; `.dir` = "
-            "a folder; the code files' hashes are in `metrics.json`):\n")
+            "a folder; the code files' hashes too are in `provenance.json`):\n")
         rows = [{"stage": stage, "path": path.split(":", 1)[1], "md5": md5}
                 for stage, files in provenance["inputs"].items()
                 for path, md5 in files.items()
@@ -464,7 +465,7 @@ def write_report(
         add(markdown_table(pd.DataFrame(rows)))
         add("\nThe git revision that produced this report is in `provenance.json` beside it; "
             "README, \"Auditing a past run\", says how to get back to it.\n")
-        metrics["provenance"] = provenance
+        metrics["provenance"] = compact_provenance(provenance)
     write_text(out_dir / "report.md", "\n".join(lines))
     return metrics
 

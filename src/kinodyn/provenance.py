@@ -81,3 +81,18 @@ def git_state(root: Path) -> dict[str, Any]:
 def run_provenance(params: dict[str, Any], lock_path: Path, device: str, root: Path,
                    stages: list[str] | None = None) -> dict[str, Any]:
     return {**stable_provenance(params, lock_path, device, stages), "git": git_state(root)}
+
+
+def compact_provenance(full: dict[str, Any]) -> dict[str, Any]:
+    """The few provenance facts that belong in a metrics file (``dvc exp show`` stays
+    readable): params hash, seeds, device, kinodyn and torch versions, and the hashes of the
+    raw data and of the trained models."""
+    inputs = full.get("inputs", {})
+    raw = {path: md5 for stage in ("simulate", "ingest") for path, md5 in
+           inputs.get(stage, {}).items() if path.startswith("deps:data/")}
+    models = inputs.get("train", {}).get("outs:models")
+    return {"params_sha256": full["params_sha256"],
+            "seeds": ",".join(map(str, full.get("seeds") or [])), "device": full["device"],
+            "kinodyn": full["packages"].get("kinodyn"), "torch": full["packages"].get("torch"),
+            "raw_data_md5": ";".join(f"{p[5:]}={m}" for p, m in sorted(raw.items())),
+            "models_md5": models}
