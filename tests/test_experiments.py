@@ -58,16 +58,24 @@ def test_queued_two_experiment_sweep_completes(smoke_project):
 
 
 @pytest.mark.slow
-def test_hydra_multirun_with_joblib_lands_in_dvc_exp_show(smoke_project):
+@pytest.mark.parametrize(("launcher", "seeds"), [
+    (["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"], (11, 12)),
+    (["hydra/launcher=submitit_local"], (21, 22)),
+])
+def test_hydra_multirun_two_jobs_land_in_dvc_exp_show(smoke_project, launcher, seeds):
     project = smoke_project
-    result = subprocess.run(
-        [sys.executable, "-m", "kinodyn.sweep", "--multirun", "hydra/launcher=joblib",
-         "hydra.launcher.n_jobs=2", SMOKE, "train.seeds=[11],[12]"],
-        cwd=project, capture_output=True, text=True)
+    sweep = f"train.seeds=[{seeds[0]}],[{seeds[1]}]"
+    result = subprocess.run([sys.executable, "-m", "kinodyn.sweep", "--multirun", *launcher,
+                             SMOKE, sweep], cwd=project, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    names = dvc(project, "exp", "list", "--name-only")
-    assert "sweep-dataset-smoke-train.seeds-11" in names
-    assert "sweep-dataset-smoke-train.seeds-12" in names
+    names = dvc(project, "exp", "list", "--name-only").split()
+    for seed in seeds:
+        assert f"sweep-dataset-smoke-train.seeds-{seed}" in names
+    shown = json.loads(dvc(project, "exp", "show", "--json"))
+    params = [rev["data"]["params"]["params.yaml"]["data"]["train"]["seeds"]
+              for entry in shown for experiment in entry.get("experiments") or []
+              if experiment["name"].startswith("sweep-") for rev in experiment["revs"]]
+    assert [seeds[0]] in params and [seeds[1]] in params
 
 
 @pytest.mark.slow
