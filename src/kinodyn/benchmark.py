@@ -28,7 +28,7 @@ from torch.nn import functional
 
 from kinodyn.artifacts import write_json
 from kinodyn.blocks import trial_blocks
-from kinodyn.config import load_params, setup_logging
+from kinodyn.config import compose_params, setup_logging
 from kinodyn.dataset import encode_blocks, fit_split_scalers, label_blocks
 from kinodyn.encoding import color_table
 from kinodyn.gradcam import grad_cam
@@ -70,7 +70,7 @@ def tight_loop_epoch(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, l
 def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repeats: int,
                    epochs: int) -> list[dict[str, Any]]:
     torch.set_num_threads(1)
-    params = load_params()
+    params = compose_params("conf", ["dataset=cutting"])  # the real data's settings
     objects = params["dataset"]["objects"]
     block_size = params["encode"]["block_size"]
     results: list[dict[str, Any]] = []
@@ -106,28 +106,32 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
     record("Grad-CAM, EventNetC", len(x) / seconds, "samples/s", 5000, "at least",
            f"{len(x)} samples, batched")
 
+    # interleaved, one epoch at a time, after one warm-up epoch each: median seconds per epoch
     reference_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
     ours_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
-    config = TrainConfig(learning_rate=1e-3, epochs=epochs, seed=0, selection="last")
-    loop = median_seconds(lambda: [tight_loop_epoch(reference_model, x, y, 1e-3, e)
-                                   for e in range(epochs)], 1) / epochs
-    ours = median_seconds(lambda: train_classifier(ours_model, x, y, None, None, config), 1)
-    ours /= epochs
+    config = TrainConfig(learning_rate=1e-3, epochs=1, seed=0, selection="last")
+    loop_times, ours_times = [], []
+    for repeat in range(epochs + 1):
+        loop = median_seconds(lambda r=repeat: tight_loop_epoch(reference_model, x, y, 1e-3, r), 1)
+        ours = median_seconds(lambda: train_classifier(ours_model, x, y, None, None, config), 1)
+        if repeat:  # the first round warms both up
+            loop_times.append(loop)
+            ours_times.append(ours)
+    loop, ours = statistics.median(loop_times), statistics.median(ours_times)
     results.append({"measurement": "tight PyTorch loop, EventNetC1 epoch", "value": loop,
                     "unit": "s/epoch", "reference": None, "reference_kind": "", "ratio": None,
                     "met": None, "note": f"{len(x)} samples, batch 32, 1 thread"})
     record("train_classifier, EventNetC1 epoch", ours, "s/epoch", 1.25 * loop, "at most",
-           "reference = 1.25 x the tight loop above")
+           "reference = 1.25 x the tight loop above; interleaved epochs, median")
     return results
 
 
 def measure_pipeline(project: Path, data: Path, seeds: list[int] | None) -> list[dict[str, Any]]:
-    """Full reproduction from an empty cache in a throwaway copy, per-stage times, no-op repro.
+    """Full real-data reproduction from an empty cache in a throwaway copy, and a no-op repro.
 
-    ``seeds`` overrides train.seeds (the target is one seed).
+    The copy's params are the cutting composition; ``seeds`` overrides train.seeds (the target
+    is one seed).
     """
-    import yaml
-
     results: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as folder:
         copy = Path(folder) / "repo"
@@ -142,10 +146,10 @@ def measure_pipeline(project: Path, data: Path, seeds: list[int] | None) -> list
             (copy / "data" / "raw" / name).unlink(missing_ok=True)
             (copy / "data" / "raw" / name).symlink_to(data / name)
         (copy / "dvc.lock").unlink(missing_ok=True)
-        if seeds is not None:
-            params = yaml.safe_load((copy / "params.yaml").read_text())
-            params["train"]["seeds"] = seeds
-            (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+        overrides = ["dataset=cutting"] + ([f"train.seeds=[{','.join(map(str, seeds))}]"]
+                                           if seeds is not None else [])
+        subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=copy,
+                       check=True, capture_output=True)
         for command in (["git", "init", "-q"], ["git", "add", "-A"],
                         ["git", "-c", "user.name=b", "-c", "user.email=b@b", "commit", "-qm",
                          "benchmark copy"]):
@@ -157,14 +161,14 @@ def measure_pipeline(project: Path, data: Path, seeds: list[int] | None) -> list
             raise RuntimeError(f"dvc repro failed in the benchmark copy:\n{log.stdout[-3000:]}"
                                f"{log.stderr[-3000:]}")
         peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-        results.append(_row("full reproduction, empty cache", total, "s", 300.0, "at most",
-                            f"seeds {seeds}"))
+        results.append(_row("full real-data reproduction, empty cache", total, "s", 300.0,
+                            "at most", f"dataset=cutting, seeds {seeds}, all stages"))
         results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
                             "max RSS of the stage processes"))
         started = time.perf_counter()
         subprocess.run(["dvc", "repro"], cwd=copy, check=True, capture_output=True)
         results.append(_row("no-op dvc repro", time.perf_counter() - started, "s", 5.0,
-                            "at most", "7 stages up to date"))
+                            "at most", "every stage up to date"))
     return results
 
 
