@@ -176,6 +176,8 @@ stages:
       - ${processed}/explanations
       - ${processed}/trust.json
       - reports/${dataset.name}/training
+    # every section the report records the hash of (its provenance), so the report reruns
+    # when any of them changes
     params:
       - models
       - train
@@ -183,6 +185,9 @@ stages:
       - label
       - dataset
       - aggregate
+      - gradcam
+      - trust
+      - simulation
     outs:
       - reports/${dataset.name}/report.md:
           cache: false

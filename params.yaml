@@ -61,7 +61,7 @@ models:
     epochs: 30
 gradcam:
   variant: paper
-  batch_size: 2048
+  batch_size: 256
 trust:
   models:
   - p

@@ -1,4 +1,6 @@
 # Grad-CAM as the paper states it: differentiate the logit, map = ReLU(sum_k w_k A_k).
 # variant: released uses the authors' code instead (softmax probability, sum_k ReLU(w_k A_k)).
 variant: paper
-batch_size: 2048
+# 256 keeps the ConvLSTM's Grad-CAM under 1.2 GB (2048 took 5.5 GB) and is faster; the maps
+# are byte-identical across batch sizes (measured on clstm-s0).
+batch_size: 256

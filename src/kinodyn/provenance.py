@@ -32,7 +32,10 @@ def package_versions() -> dict[str, str]:
 
 
 def params_digest(params: dict[str, Any]) -> str:
-    return hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()
+    """SHA-256 of the params that produce results (every section but ``diff``, which only sets
+    the CI tolerance and is not an input of any stage)."""
+    relevant = {key: value for key, value in params.items() if key != "diff"}
+    return hashlib.sha256(json.dumps(relevant, sort_keys=True).encode()).hexdigest()
 
 
 def lock_hashes(lock_path: Path, stages: list[str] | None = None) -> dict[str, dict[str, str]]:
