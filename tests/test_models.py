@@ -154,3 +154,31 @@ def test_build_model_names() -> None:
         build_model("resnet", 9, 10)
     with pytest.raises(ValueError, match="unknown model 'resnet'"):
         model_input_kind("resnet")
+
+
+def test_conv_lstm_first_step_from_zero_state() -> None:
+    # Same gate biases as above, and weights on the hidden half that would matter if h != 0:
+    # from h = c = 0, c = i * g = 0.75 * 0.6 = 0.45 and h = o * tanh(c) = 0.8 * tanh(0.45).
+    cell = ConvLSTMCell(in_channels=1, hidden_channels=1, kernel=(1, 1), padding=(0, 0))
+    with torch.no_grad():
+        cell.gates.weight.fill_(5.0)
+        cell.gates.weight[:, 0].zero_()  # the input channel's weights: x = 1 adds nothing
+        cell.gates.bias.copy_(torch.tensor([math.log(3), -math.log(3), math.log(4),
+                                            math.atanh(0.6)]))
+    x = torch.ones(1, 1, 1, 1)
+    hidden, cell_state = cell(x)
+    assert cell_state.item() == pytest.approx(0.45, abs=1e-6)
+    assert hidden.item() == pytest.approx(0.8 * math.tanh(0.45), abs=1e-6)
+    zero = torch.zeros(1, 1, 1, 1)
+    full_hidden, full_cell = cell(x, (zero, zero))
+    assert (full_hidden.item(), full_cell.item()) == (hidden.item(), cell_state.item())
+
+
+def test_conv_lstm_first_step_equals_full_step_at_random() -> None:
+    torch.manual_seed(3)
+    cell = ConvLSTMCell(in_channels=3, hidden_channels=4)
+    x = torch.rand(2, 3, 2, 6)
+    hidden, cell_state = cell(x)
+    full_hidden, full_cell = cell(x, cell.zero_state(x))
+    torch.testing.assert_close(hidden, full_hidden, rtol=0, atol=1e-6)
+    torch.testing.assert_close(cell_state, full_cell, rtol=0, atol=1e-6)

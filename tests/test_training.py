@@ -222,3 +222,36 @@ def test_checkpoint_metadata_types_checked(tmp_path: Path) -> None:
     with pytest.raises(TypeError, match="metadata 'bad'"):
         save_checkpoint(tmp_path / "m.safetensors", {"w": torch.zeros(1)}, {"bad": [1]})
     assert not (tmp_path / "m.safetensors").exists()
+
+
+def _train_precision(precision: str) -> dict[str, bytes]:
+    x, y = _problem(128, 2)
+    model = seeded_model("eventnet_c", 3, 7, seed=5)
+    config = TrainConfig(learning_rate=1e-3, epochs=1, seed=5, selection="last",
+                         precision=precision)
+    return _as_bytes(train_classifier(model, x, y, None, None, config).state_dict)
+
+
+def test_bfloat16_training_is_reproducible_and_really_bfloat16() -> None:
+    bf16 = _train_precision("bfloat16")
+    assert bf16 == _train_precision("bfloat16")
+    fp32 = _train_precision("float32")
+    assert bf16["conv1.weight"] != fp32["conv1.weight"]
+    # the weights themselves stay float32 (autocast is mixed precision)
+    assert len(bf16["conv1.weight"]) == len(fp32["conv1.weight"]) == 32 * 3 * 5 * 4
+    with pytest.raises(ValueError, match="precision must be one of float32, bfloat16"):
+        TrainConfig(learning_rate=1e-3, epochs=1, precision="float16")
+
+
+def test_autocast_steps_see_bfloat16_activations() -> None:
+    seen: list[torch.dtype] = []
+    model = seeded_model("eventnet_c", 3, 7, seed=0)
+    handle = model.conv3.register_forward_hook(lambda m, i, o: seen.append(o.dtype))
+    x, y = _problem(32, 0)
+    try:
+        train_classifier(model, x, y, x, y, TrainConfig(1e-3, 1, batch_size=32,
+                                                        selection="last", precision="bfloat16"))
+    finally:
+        handle.remove()
+    # one training batch under autocast, then the validation pass in float32
+    assert seen == [torch.bfloat16, torch.float32]

@@ -3,3 +3,4 @@ architecture: eventnet_c
 split: random
 learning_rate: 5.0e-04
 epochs: 25
+precision: float32

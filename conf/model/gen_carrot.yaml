@@ -3,3 +3,4 @@ architecture: eventnet_c
 split: loo_carrot
 learning_rate: 1.0e-03
 epochs: 25
+precision: float32

@@ -3,3 +3,4 @@ architecture: eventnet_c
 split: loo_cork
 learning_rate: 3.0e-04
 epochs: 30
+precision: float32

@@ -4,8 +4,10 @@ p:
   split: random
   learning_rate: 3.0e-04
   epochs: 2
+  precision: float32
 gen_felt:
   architecture: eventnet_c
   split: loo_felt
   learning_rate: 3.0e-04
   epochs: 2
+  precision: float32

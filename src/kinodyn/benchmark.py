@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import platform
 import resource
@@ -33,6 +34,7 @@ from kinodyn.dataset import encode_blocks, fit_split_scalers, label_blocks
 from kinodyn.encoding import color_table
 from kinodyn.gradcam import grad_cam
 from kinodyn.ingest import ingest
+from kinodyn.models import EventNetCLSTM
 from kinodyn.training import TrainConfig, seeded_model, train_classifier
 
 logger = logging.getLogger("kinodyn.benchmark")
@@ -97,7 +99,7 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
     record("encode (network + visual images)", 2 * len(blocks) / seconds, "images/s", 200_000,
            "at least", f"{len(blocks)} blocks, two images each")
 
-    labelled = label_blocks(blocks, 3, "z", 5e-5)
+    labelled = label_blocks(blocks, 3, params["label"]["feature"], params["label"]["threshold"])
     images = encode_blocks(blocks, training_scaler, visual_scaler, table)["images"]
     x = torch.from_numpy(images[labelled["image_index"].to_numpy()]).to(device)
     y = torch.from_numpy(labelled["label"].to_numpy()).to(device)
@@ -123,14 +125,86 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
                     "met": None, "note": f"{len(x)} samples, batch 32, 1 thread"})
     record("train_classifier, EventNetC1 epoch", ours, "s/epoch", 1.25 * loop, "at most",
            "reference = 1.25 x the tight loop above; interleaved epochs, median")
+    results += convlstm_benchmarks(len(x), block_size, device, repeats)
     return results
 
 
-def measure_pipeline(project: Path, data: Path, seeds: list[int] | None) -> list[dict[str, Any]]:
+def convlstm_forward_macs(model: EventNetCLSTM, length: int) -> int:
+    """Multiply-accumulates of one EventNetCLSTM forward pass of one sequence of ``length``.
+
+    Gate convolutions only (the rest is < 1 %): a step from a state computes 4 gates from
+    input and hidden channels, the first step (zero state, :meth:`ConvLSTMCell.first_step`)
+    3 gates from the input channels alone.
+    """
+    positions = model.n_features * model.block_size
+    total = 0
+    for cell in model.cells:
+        kernel = math.prod(cell.gates.kernel_size)
+        hidden = cell.hidden_channels
+        total += cell.in_channels * 3 * hidden * kernel * positions
+        total += (length - 1) * (cell.in_channels + hidden) * 4 * hidden * kernel * positions
+    return total
+
+
+def peak_matmul_flops(dtype: torch.dtype, device: torch.device, repeats: int) -> float:
+    """FLOP/s of a 1024 x 1024 matrix product on one thread: what the core sustains."""
+    a = torch.rand(1024, 1024, device=device).to(dtype)
+    b = torch.rand(1024, 1024, device=device).to(dtype)
+    torch.mm(a, b)
+    seconds = median_seconds(lambda: torch.mm(a, b), max(repeats, 5))
+    return 2 * 1024**3 / seconds
+
+
+def convlstm_benchmarks(n_samples: int, block_size: int, device: torch.device,
+                        repeats: int) -> list[dict[str, Any]]:
+    """EventNetCLSTM's training throughput in float32 and bfloat16 against the core's peak.
+
+    Random sequences ``(n, 3, 3, 9, M)`` (the time does not depend on the values), one epoch
+    of ``n_samples / 4`` samples per precision after one warm-up batch; the tight loop is the
+    float32 reference, ``train_classifier`` runs the configured bfloat16.
+    """
+    n = max(n_samples // 4, 32)
+    generator = torch.Generator().manual_seed(0)
+    x = torch.rand(n, 3, 3, 9, block_size, generator=generator).to(device)
+    y = torch.randint(0, 2, (n,), generator=generator).to(device)
+    model = seeded_model("eventnet_clstm", 9, block_size, seed=0).to(device)
+    assert isinstance(model, EventNetCLSTM)
+    tight_loop_epoch(model, x[:32], y[:32], 1e-3, 0)
+    loop = median_seconds(lambda: tight_loop_epoch(model, x, y, 1e-3, 1), 1)
+    bf16 = TrainConfig(learning_rate=1e-3, epochs=1, seed=0, selection="last",
+                       precision="bfloat16")
+    ours = median_seconds(lambda: train_classifier(model, x, y, None, None, bf16), 1)
+    train_flops = 3 * 2 * convlstm_forward_macs(model, 3) * n  # forward + two backward products
+    peak32 = peak_matmul_flops(torch.float32, device, repeats)
+    peak16 = peak_matmul_flops(torch.bfloat16, device, repeats)
+    rows = [
+        _info("EventNetCLSTM training, float32 tight loop", n / loop, "samples/s",
+              f"{train_flops / loop / 1e9:.0f} GFLOP/s in the gate convolutions = "
+              f"{train_flops / loop / peak32:.0%} of the float32 matmul peak"),
+        _info("EventNetCLSTM train_classifier, bfloat16 autocast", n / ours, "samples/s",
+              f"{loop / ours:.2f}x the float32 loop; {train_flops / ours / peak16:.0%} of the "
+              f"bfloat16 matmul peak"),
+        _info("matmul peak, float32, one thread", peak32 / 1e9, "GFLOP/s", "1024 x 1024"),
+        _info("matmul peak, bfloat16, one thread", peak16 / 1e9, "GFLOP/s", "1024 x 1024"),
+    ]
+    for row in rows:
+        logger.info("%s: %.4g %s (%s)", row["measurement"], row["value"], row["unit"],
+                    row["note"])
+    return rows
+
+
+def _info(name: str, value: float, unit: str, note: str) -> dict[str, Any]:
+    """A measurement without a target (context for the ones that have one)."""
+    return {"measurement": name, "value": value, "unit": unit, "reference": None,
+            "reference_kind": "", "ratio": None, "met": None, "note": note}
+
+
+def measure_pipeline(project: Path, data: Path, seeds: list[int] | None,
+                     breakdown: bool = False) -> list[dict[str, Any]]:
     """Full real-data reproduction from an empty cache in a throwaway copy, and a no-op repro.
 
     The copy's params are the cutting composition; ``seeds`` overrides train.seeds (the target
-    is one seed).
+    is one seed). ``breakdown`` then reruns every stage alone (:func:`stage_breakdown`).
     """
     results: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as folder:
@@ -165,11 +239,60 @@ def measure_pipeline(project: Path, data: Path, seeds: list[int] | None) -> list
                             "at most", f"dataset=cutting, seeds {seeds}, all stages"))
         results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
                             "max RSS of the stage processes"))
+        if breakdown:
+            results += stage_breakdown(copy)
         started = time.perf_counter()
         subprocess.run(["dvc", "repro"], cwd=copy, check=True, capture_output=True)
         results.append(_row("no-op dvc repro", time.perf_counter() - started, "s", 5.0,
                             "at most", "every stage up to date"))
     return results
+
+
+def stage_names(project: Path) -> list[str]:
+    """The stages of ``project``'s dvc.yaml in the order written (a topological order)."""
+    listed = subprocess.run(["dvc", "stage", "list", "--name-only"], cwd=project, check=True,
+                            capture_output=True, text=True).stdout
+    return [name for name in listed.split() if name]
+
+
+def run_measured(command: list[str], cwd: Path) -> tuple[float, float]:
+    """Run ``command``; ``(wall seconds, peak RSS in MB)`` of it and every process it waited for.
+
+    The peak is ``wait4``'s ``ru_maxrss``: the largest resident set of the child or of any of
+    its descendants that were waited for (the stage processes under ``dvc``).
+    """
+    started = time.perf_counter()
+    process = subprocess.Popen(command, cwd=cwd, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE)
+    assert process.stderr is not None
+    errors = process.stderr.read()
+    _, status, usage = os.wait4(process.pid, 0)
+    seconds = time.perf_counter() - started
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed in {cwd}:\n{errors.decode()[-3000:]}")
+    return seconds, usage.ru_maxrss / 1024
+
+
+def stage_breakdown(copy: Path) -> list[dict[str, Any]]:
+    """Each stage rerun alone (``dvc repro --force --single-item``): wall seconds, peak RSS.
+
+    Run after the full reproduction, so every stage's inputs exist; each timing includes DVC's
+    own cost for one stage (hashing, locking, the lock file), measured apart as the no-op
+    ``dvc repro --single-item`` of a stage that is up to date.
+    """
+    rows: list[dict[str, Any]] = []
+    for name in stage_names(copy):
+        seconds, peak_mb = run_measured(["dvc", "repro", "--force", "--single-item", name], copy)
+        rows.append({"measurement": f"stage {name}", "value": seconds, "unit": "s",
+                     "reference": None, "reference_kind": "", "ratio": None, "met": None,
+                     "note": f"peak RSS {peak_mb:.0f} MB"})
+        logger.info("stage %s: %.1f s, peak RSS %.0f MB", name, seconds, peak_mb)
+    seconds, _ = run_measured(["dvc", "repro", "--single-item", "scale"], copy)
+    rows.append({"measurement": "DVC cost of one up-to-date stage", "value": seconds,
+                 "unit": "s", "reference": None, "reference_kind": "", "ratio": None,
+                 "met": None, "note": "dvc repro --single-item scale, nothing to run"})
+    return rows
 
 
 def _row(name: str, value: float, unit: str, reference: float, kind: str,
@@ -200,6 +323,8 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=2, help="epochs timed for training")
     parser.add_argument("--pipeline", action="store_true",
                         help="also time the full reproduction (one seed) in a throwaway copy")
+    parser.add_argument("--stages", action="store_true",
+                        help="with --pipeline: then rerun each stage alone, its time and memory")
     parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
     args = parser.parse_args()
     setup_logging()
@@ -208,7 +333,8 @@ def main() -> None:
     results = run_benchmarks(raw_dir, raw_dir.parent / "dataset_descriptions.csv", device,
                              args.repeats, args.epochs)
     if args.pipeline:
-        results += measure_pipeline(Path.cwd(), raw_dir.parent, seeds=[0])
+        results += measure_pipeline(Path.cwd(), raw_dir.parent, seeds=[0],
+                                    breakdown=args.stages)
     machine = {"device": str(device), "device_name": (torch.cuda.get_device_name(device)
                                                       if device.type == "cuda" else
                                                       platform.processor() or platform.machine()),

@@ -47,6 +47,7 @@ class RunSpec:
     batch_size: int
     selection: str
     validation_fraction: float
+    precision: str = "float32"
 
     @property
     def run_id(self) -> str:
@@ -68,7 +69,8 @@ def run_specs(params: dict[str, Any]) -> list[RunSpec]:
                 split=config["split"], learning_rate=float(config["learning_rate"]),
                 epochs=int(config["epochs"]), batch_size=int(train["batch_size"]),
                 selection=train["selection"],
-                validation_fraction=float(train["validation_fraction"]))
+                validation_fraction=float(train["validation_fraction"]),
+                precision=config["precision"])
         for key, config in params["models"].items() for seed in train["seeds"]
     ]
 
@@ -137,7 +139,8 @@ def train_run(
         model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
         torch.from_numpy(validation.x), torch.from_numpy(validation.y),
         TrainConfig(learning_rate=spec.learning_rate, epochs=spec.epochs,
-                    batch_size=spec.batch_size, seed=spec.init_seed, selection=spec.selection))
+                    batch_size=spec.batch_size, seed=spec.init_seed, selection=spec.selection,
+                    precision=spec.precision))
     save_checkpoint(checkpoint, result.state_dict, {
         "run": spec.run_id, "architecture": spec.architecture, "n_features": int(n_features),
         "block_size": int(block_size), "selected_epoch": result.selected_epoch,

@@ -12,15 +12,16 @@ ReLU of the sum. It is offered for comparison, never as the default.
 
 from __future__ import annotations
 
-import contextlib
 import logging
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import torch
 from torch import nn
 from torch.nn import functional
+
+from kinodyn.models import eval_mode
 
 logger = logging.getLogger(__name__)
 
@@ -49,16 +50,6 @@ class ReleasedGradCamResult:
     logits: torch.Tensor
     predicted: torch.Tensor
     target: torch.Tensor
-
-
-@contextlib.contextmanager
-def _eval_mode(model: nn.Module) -> Iterator[None]:
-    was_training = model.training
-    model.eval()
-    try:
-        yield
-    finally:
-        model.train(was_training)
 
 
 def _target_classes(
@@ -125,7 +116,7 @@ def _channel_terms(
     maps, logits_parts, predicted_parts, target_parts = [], [], [], []
     handle = layer.register_forward_hook(capture)
     try:
-        with _eval_mode(model), torch.enable_grad():
+        with eval_mode(model), torch.enable_grad():
             for start in range(0, len(inputs), batch_size):
                 captured.clear()
                 logits = model(inputs[start : start + batch_size])
@@ -218,7 +209,7 @@ def grad_cam_sequence(
         raise TypeError(f"{type(model).__name__} has no forward_with_hidden(x) method")
     targets = _target_classes(target, len(sequences))
     maps, logits_parts, predicted_parts, target_parts = [], [], [], []
-    with _eval_mode(model), torch.enable_grad():
+    with eval_mode(model), torch.enable_grad():
         for start in range(0, len(sequences), batch_size):
             logits, hidden = forward_with_hidden(sequences[start : start + batch_size])
             batch_target = None if targets is None else targets[start : start + batch_size]

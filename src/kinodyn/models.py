@@ -6,10 +6,13 @@ Images are ``(B, 3, L, M)``: 3 colour channels, ``L`` features (rows), ``M`` tim
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from typing import Literal
 
 import torch
 from torch import nn
+from torch.nn import functional
 
 ModelInputKind = Literal["image", "sequence"]
 
@@ -17,6 +20,17 @@ MODEL_INPUT_KINDS: dict[str, ModelInputKind] = {
     "eventnet_c": "image",
     "eventnet_clstm": "sequence",
 }
+
+@contextlib.contextmanager
+def eval_mode(model: nn.Module) -> Iterator[None]:
+    """``model`` in eval mode inside the block; its previous train/eval mode restored after."""
+    was_training = model.training
+    model.eval()
+    try:
+        yield
+    finally:
+        model.train(was_training)
+
 
 #: Width lost by EventNetC's unpadded convolutions: (5 - 1) + (3 - 1) + (1 - 1).
 EVENTNET_C_WIDTH_LOSS = 6
@@ -96,10 +110,35 @@ class ConvLSTMCell(nn.Module):
         hidden = reference.new_zeros(batch, self.hidden_channels, height, width)
         return hidden, torch.zeros_like(hidden)
 
+    def first_step(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """:meth:`forward` from the zero state: ``x`` ``(B, C_in, L, M)`` -> (h, c).
+
+        With ``h = c = 0`` the hidden-state half of the gate convolution and the forget gate
+        contribute nothing, so only the input channels' weights of gates i, o, g are applied:
+        the same function, about a third of the first step's arithmetic.
+        """
+        hidden_channels = self.hidden_channels
+        weight = self.gates.weight[:, : self.in_channels]
+        bias = self.gates.bias
+        assert bias is not None
+        rows = torch.cat([torch.arange(0, hidden_channels),
+                          torch.arange(2 * hidden_channels, 4 * hidden_channels)])
+        input_gate, output_gate, candidate = torch.chunk(
+            functional.conv2d(x, weight[rows], bias[rows], padding=self.gates.padding), 3, dim=1
+        )
+        cell = torch.sigmoid(input_gate) * torch.tanh(candidate)
+        hidden = torch.sigmoid(output_gate) * torch.tanh(cell)
+        return hidden, cell
+
     def forward(
-        self, x: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor]
+        self, x: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor] | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """``x`` ``(B, C_in, L, M)`` and state (h, c) -> new (h, c), ``(B, C_hidden, L, M)``."""
+        """``x`` ``(B, C_in, L, M)`` and state (h, c) -> new (h, c), ``(B, C_hidden, L, M)``.
+
+        ``state=None`` is the zero state (see :meth:`first_step`).
+        """
+        if state is None:
+            return self.first_step(x)
         hidden, cell = state
         input_gate, forget_gate, output_gate, candidate = torch.chunk(
             self.gates(torch.cat([x, hidden], dim=1)), 4, dim=1
@@ -159,7 +198,7 @@ class EventNetCLSTM(nn.Module):
                 f"EventNetCLSTM expects (B, T, 3, L, M) sequences, got shape "
                 f"{tuple(sequences.shape)}"
             )
-        states = [cell.zero_state(sequences[:, 0]) for cell in self.cells]
+        states: list[tuple[torch.Tensor, torch.Tensor] | None] = [None] * len(self.cells)
         last_hidden: list[torch.Tensor] = []
         for step in range(sequences.shape[1]):
             layer_input = sequences[:, step]

@@ -26,11 +26,13 @@ from torch import nn
 from torch.nn import functional
 
 from kinodyn.artifacts import atomic_path
-from kinodyn.models import build_model
+from kinodyn.models import build_model, eval_mode
 
 logger = logging.getLogger(__name__)
 
 SELECTIONS: tuple[str, ...] = ("validation", "last")
+#: Arithmetic of the training steps: plain float32, or bfloat16 autocast (mixed precision).
+PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 MetadataValue = str | int | float
 METADATA_KEY = "kinodyn"
 EpochRecord = dict[str, float | int | None]
@@ -92,18 +94,25 @@ def split_validation_trials(
 @dataclass(frozen=True)
 class TrainConfig:
     """``selection``: ``"validation"`` keeps the epoch of best validation macro-F1 (the first
-    one on ties), ``"last"`` keeps the last epoch."""
+    one on ties), ``"last"`` keeps the last epoch. ``precision``: ``"bfloat16"`` runs each
+    training step's forward pass under ``torch.autocast`` in bfloat16 (weights, gradients and
+    Adam's state stay float32); validation, like all inference, is float32."""
 
     learning_rate: float
     epochs: int
     batch_size: int = 32
     seed: int = 0
     selection: str = "validation"
+    precision: str = "float32"
 
     def __post_init__(self) -> None:
         if self.selection not in SELECTIONS:
             raise ValueError(
                 f"selection must be one of {', '.join(SELECTIONS)}, got {self.selection!r}"
+            )
+        if self.precision not in PRECISIONS:
+            raise ValueError(
+                f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
             )
         if self.epochs < 1 or self.batch_size < 1 or not self.learning_rate > 0:
             raise ValueError(
@@ -148,22 +157,22 @@ def seeded_model(
         return build_model(name, n_features, block_size, n_classes)
 
 
-@contextlib.contextmanager
-def _eval_mode(model: nn.Module) -> Iterator[None]:
-    was_training = model.training
-    model.eval()
-    try:
-        yield
-    finally:
-        model.train(was_training)
+def training_autocast(precision: str, device: torch.device) -> contextlib.AbstractContextManager:
+    """The autocast context of a training step: none for float32, bfloat16 autocast otherwise."""
+    if precision == "float32":
+        return contextlib.nullcontext()
+    return torch.autocast(device.type, dtype=torch.bfloat16)
 
 
-def predict_logits(model: nn.Module, x: torch.Tensor, batch_size: int = 4096) -> torch.Tensor:
+def predict_logits(model: nn.Module, x: torch.Tensor, batch_size: int = 256) -> torch.Tensor:
     """Logits ``(N, C)`` of inputs ``x`` ``(N, ...)``, in eval mode without gradients.
+
+    Batches of 256 keep a batch's activations in cache: EventNetCLSTM's validation pass took
+    1.8 s in batches of 4096 and 1.1 s in batches of 256 (1800 samples, one thread).
 
     The model's train/eval mode is restored afterwards.
     """
-    with _eval_mode(model), torch.no_grad():
+    with eval_mode(model), torch.no_grad():
         if len(x) == 0:
             raise ValueError("predict_logits needs at least one input")
         return torch.cat([model(x[start : start + batch_size]) for start in
@@ -226,6 +235,7 @@ def train_classifier(
         val_labels = val_y.cpu().numpy()
 
     was_training = model.training
+    device = train_x.device
     generator = torch.Generator().manual_seed(config.seed)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
     n_samples = len(train_x)
@@ -244,7 +254,9 @@ def train_classifier(
                 for start in range(0, n_samples, batch_size):
                     batch = order[start : start + batch_size]
                     optimiser.zero_grad(set_to_none=True)
-                    loss = functional.cross_entropy(model(train_x[batch]), train_y[batch])
+                    with training_autocast(config.precision, device):
+                        logits = model(train_x[batch])
+                    loss = functional.cross_entropy(logits.float(), train_y[batch])
                     loss.backward()
                     optimiser.step()
                     loss_sum += loss.detach() * len(batch)

@@ -28,11 +28,10 @@ call and results are deterministic given the seed.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import dataclasses
 import logging
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -51,6 +50,7 @@ from kinodyn.gradcam import (
     relu,
     upsample_width,
 )
+from kinodyn.models import eval_mode
 from kinodyn.training import TrainConfig, predict_logits, seeded_model, train_classifier
 
 logger = logging.getLogger(__name__)
@@ -65,16 +65,6 @@ Target = int | torch.Tensor | None
 EVENTNET_C_LAYERS_TOP_DOWN: tuple[str, ...] = ("classifier", "conv3", "conv2", "conv1")
 #: Layers of the 3-layer EventNetCLSTM from the top down.
 EVENTNET_CLSTM_LAYERS_TOP_DOWN: tuple[str, ...] = ("classifier", "cells.2", "cells.1", "cells.0")
-
-
-@contextlib.contextmanager
-def _eval_mode(model: nn.Module) -> Iterator[None]:
-    was_training = model.training
-    model.eval()
-    try:
-        yield
-    finally:
-        model.train(was_training)
 
 
 # --------------------------------------------------------------------------- row-level helpers
@@ -308,7 +298,7 @@ def integrated_gradients_rows(
     targets = _targets(model, images, target)
     method = IntegratedGradients(model)
     parts = []
-    with _eval_mode(model):
+    with eval_mode(model):
         for start in range(0, len(images), batch_size):
             batch = images[start : start + batch_size]
             attributions = method.attribute(
@@ -351,7 +341,7 @@ def occlusion_rows(
     n_rows = int(images.shape[-2])
     method = FeatureAblation(model)
     parts = []
-    with _eval_mode(model), torch.no_grad():
+    with eval_mode(model), torch.no_grad():
         for start in range(0, len(images), batch_size):
             batch = images[start : start + batch_size]
             attributions = method.attribute(
