@@ -1,5 +1,6 @@
 # simulate -> ingest -> scale -> encode -> label -> train -> gradcam -> aggregate.
-# Each stage declares exactly the params it reads, so DVC reruns only what a change touches.
+# Each stage declares exactly the params it reads, so DVC reruns only what a change touches,
+# and as deps its module and every kinodyn module it imports (tests/test_stage_deps.py).
 # simulate writes the SIMULATED pushing trials; ingest reads ${dataset.raw_dir}, the
 # simulated or the real (cutting) trials.
 vars:
@@ -12,6 +13,10 @@ stages:
     deps:
       - stages/simulate.py
       - src/kinodyn/simulator.py
+      - src/kinodyn/config.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/features.py
+      - src/kinodyn/schema.py
     params:
       - simulation
     outs:
@@ -25,9 +30,15 @@ stages:
     deps:
       - stages/ingest.py
       - src/kinodyn/ingest.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/config.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/features.py
+      - src/kinodyn/schema.py
       - ${dataset.raw_dir}
       - ${dataset.descriptions}
     params:
+      - dataset.features
       - dataset.raw_dir
       - dataset.descriptions
       - dataset.objects
@@ -50,9 +61,18 @@ stages:
       - src/kinodyn/blocks.py
       - src/kinodyn/scaling.py
       - src/kinodyn/dataset.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/config.py
+      - src/kinodyn/encoding.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/features.py
+      - src/kinodyn/ingest.py
+      - src/kinodyn/labels.py
+      - src/kinodyn/schema.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
+      - dataset.features
       - encode.block_size
     outs:
       - ${processed}/scalers.json
@@ -66,10 +86,19 @@ stages:
       - src/kinodyn/blocks.py
       - src/kinodyn/encoding.py
       - src/kinodyn/dataset.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/config.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/features.py
+      - src/kinodyn/ingest.py
+      - src/kinodyn/labels.py
+      - src/kinodyn/scaling.py
+      - src/kinodyn/schema.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
       - ${processed}/scalers.json
     params:
+      - dataset.features
       - encode.colormap
       - encode.block_size
     outs:
@@ -84,11 +113,20 @@ stages:
       - src/kinodyn/blocks.py
       - src/kinodyn/labels.py
       - src/kinodyn/dataset.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/config.py
+      - src/kinodyn/encoding.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/features.py
+      - src/kinodyn/ingest.py
+      - src/kinodyn/scaling.py
+      - src/kinodyn/schema.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
+      - dataset.features
       - encode.block_size
-      - label.axis
+      - label.feature
       - label.threshold
       - label.horizon
       - label.heldout_horizon
@@ -105,6 +143,11 @@ stages:
       - src/kinodyn/parallel.py
       - src/kinodyn/models.py
       - src/kinodyn/training.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/config.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/features.py
+      - src/kinodyn/schema.py
       - ${processed}/images
       - ${processed}/labels.parquet
     params:
@@ -126,6 +169,15 @@ stages:
       - stages/gradcam.py
       - src/kinodyn/explain.py
       - src/kinodyn/gradcam.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/config.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/experiment.py
+      - src/kinodyn/features.py
+      - src/kinodyn/models.py
+      - src/kinodyn/parallel.py
+      - src/kinodyn/schema.py
+      - src/kinodyn/training.py
       - ${processed}/images
       - ${processed}/labels.parquet
       - models
@@ -147,10 +199,22 @@ stages:
       - src/kinodyn/reduced.py
       - src/kinodyn/explain.py
       - src/kinodyn/gradcam.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/blocks.py
+      - src/kinodyn/config.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/evaluation.py
+      - src/kinodyn/experiment.py
+      - src/kinodyn/features.py
+      - src/kinodyn/models.py
+      - src/kinodyn/parallel.py
+      - src/kinodyn/schema.py
+      - src/kinodyn/training.py
       - ${processed}/images
       - ${processed}/labels.parquet
       - models
     params:
+      - dataset.features
       - models
       - train
       - trust
@@ -172,6 +236,16 @@ stages:
       - src/kinodyn/figures.py
       - src/kinodyn/report.py
       - src/kinodyn/provenance.py
+      - src/kinodyn/artifacts.py
+      - src/kinodyn/blocks.py
+      - src/kinodyn/config.py
+      - src/kinodyn/errors.py
+      - src/kinodyn/experiment.py
+      - src/kinodyn/features.py
+      - src/kinodyn/gradcam.py
+      - src/kinodyn/models.py
+      - src/kinodyn/schema.py
+      - src/kinodyn/training.py
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json

@@ -1,4 +1,59 @@
 dataset:
+  features:
+  - name: p_x
+    file: positions.txt
+    column: field.vector.x
+    group: displacement
+    relative: true
+    symbol: "\u0394p_x"
+  - name: p_y
+    file: positions.txt
+    column: field.vector.y
+    group: displacement
+    relative: true
+    symbol: "\u0394p_y"
+  - name: p_z
+    file: positions.txt
+    column: field.vector.z
+    group: displacement
+    relative: true
+    symbol: "\u0394p_z"
+  - name: F_x
+    file: forces.txt
+    column: field.wrench.force.x
+    group: force
+    relative: false
+    symbol: F_x
+  - name: F_y
+    file: forces.txt
+    column: field.wrench.force.y
+    group: force
+    relative: false
+    symbol: F_y
+  - name: F_z
+    file: forces.txt
+    column: field.wrench.force.z
+    group: force
+    relative: false
+    symbol: F_z
+  - name: u_x
+    file: f_ref.txt
+    column: field.vector.x
+    group: input
+    relative: false
+    symbol: u_x
+  - name: u_y
+    file: f_ref.txt
+    column: field.vector.y
+    group: input
+    relative: false
+    symbol: u_y
+  - name: u_z
+    file: f_ref.txt
+    column: field.vector.z
+    group: input
+    relative: false
+    symbol: u_z
   name: pushing
   simulated: true
   raw_dir: data/raw/pushing_datasets
@@ -15,7 +70,7 @@ encode:
   colormap: seismic
   block_size: 10
 label:
-  axis: y
+  feature: p_y
   threshold: 8.0e-05
   horizon: 5
   heldout_horizon: 5
@@ -34,31 +89,37 @@ models:
     split: random
     learning_rate: 0.0003
     epochs: 30
+    precision: float32
   gen_cork:
     architecture: eventnet_c
     split: loo_cork
     learning_rate: 0.0003
     epochs: 30
+    precision: float32
   gen_sandpaper:
     architecture: eventnet_c
     split: loo_sandpaper
     learning_rate: 0.0003
     epochs: 30
+    precision: float32
   gen_felt:
     architecture: eventnet_c
     split: loo_felt
     learning_rate: 0.0003
     epochs: 30
+    precision: float32
   gen_gouache_paper:
     architecture: eventnet_c
     split: loo_gouache_paper
     learning_rate: 0.0003
     epochs: 30
+    precision: float32
   gen_crafting_paper:
     architecture: eventnet_c
     split: loo_crafting_paper
     learning_rate: 0.0003
     epochs: 30
+    precision: float32
 gradcam:
   variant: paper
   batch_size: 256

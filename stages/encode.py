@@ -10,6 +10,7 @@ from kinodyn.blocks import trial_blocks
 from kinodyn.config import check_block_size, load_params, run_stage
 from kinodyn.dataset import SIDES, encode_blocks
 from kinodyn.encoding import color_table
+from kinodyn.features import layout_from_params
 from kinodyn.scaling import scalers_from_json
 
 
@@ -20,16 +21,17 @@ def main() -> None:
     parser.add_argument("--scalers", required=True, type=Path)
     parser.add_argument("--out", required=True, type=Path, help="folder of <split>.npz")
     args = parser.parse_args()
-    params = load_params()["encode"]
-    block_size = check_block_size(params["block_size"])
-    table = color_table(params["colormap"])
+    params = load_params()
+    block_size = check_block_size(params["encode"]["block_size"])
+    table = color_table(params["encode"]["colormap"])
+    layout = layout_from_params(params["dataset"]["features"])
     rows = read_parquet(args.rows)
     scalers = read_json(args.scalers)
     for name, members in read_json(args.splits).items():
         training, visual = scalers_from_json(scalers[name])
         arrays = {}
         for side in SIDES:
-            encoded = encode_blocks(trial_blocks(rows, members[side], block_size),
+            encoded = encode_blocks(trial_blocks(rows, members[side], block_size, layout),
                                     training, visual, table)
             arrays.update({f"{side}_{key}": value for key, value in encoded.items()})
         write_npz(args.out / f"{name}.npz", arrays)

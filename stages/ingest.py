@@ -7,6 +7,7 @@ from pathlib import Path
 
 from kinodyn.artifacts import write_json, write_parquet
 from kinodyn.config import check_block_size, check_label_params, load_params, run_stage
+from kinodyn.features import layout_from_params
 from kinodyn.ingest import ingest
 
 
@@ -27,6 +28,7 @@ def main() -> None:
         block_size=check_block_size(params["encode"]["block_size"]),
         max_horizon=max(label["horizon"], label["heldout_horizon"]),
         generalization_split=dataset["generalization_split"],
+        layout=layout_from_params(dataset["features"]),
     )
     write_parquet(args.rows, result.rows)
     write_parquet(args.trials, result.trials)

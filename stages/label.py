@@ -17,6 +17,7 @@ from kinodyn.config import (
     split_horizon,
 )
 from kinodyn.dataset import SIDES, label_blocks
+from kinodyn.features import layout_from_params
 
 
 def main() -> None:
@@ -29,13 +30,15 @@ def main() -> None:
     label = params["label"]
     check_label_params(label)
     block_size = check_block_size(params["encode"]["block_size"])
+    layout = layout_from_params(params["dataset"]["features"])
     rows = read_parquet(args.rows)
     frames = []
     for name, members in read_json(args.splits).items():
         horizon = split_horizon(name, label)
         for side in SIDES:
-            blocks = trial_blocks(rows, members[side], block_size)
-            labelled = label_blocks(blocks, horizon, label["axis"], float(label["threshold"]))
+            blocks = trial_blocks(rows, members[side], block_size, layout)
+            labelled = label_blocks(blocks, horizon, label["feature"], float(label["threshold"]),
+                                    layout)
             labelled.insert(0, "horizon", horizon)
             labelled.insert(0, "side", side)
             labelled.insert(0, "split", name)

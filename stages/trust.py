@@ -4,11 +4,27 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from kinodyn.artifacts import read_npz, read_parquet, write_json
 from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import run_specs
-from kinodyn.trust_study import analyse_model, json_ready, reduction_study
+from kinodyn.experiment import RunSpec, run_specs
+from kinodyn.features import layout_from_params
+from kinodyn.parallel import parallel_map
+from kinodyn.trust_study import analyse_model, json_ready, reduced_network_result
+
+
+def analyse_one(spec: RunSpec, images: Path, labels: Path, models: Path,
+                settings: dict[str, Any], feature_names: tuple[str, ...]) -> dict[str, Any]:
+    return analyse_model(spec, models / f"{spec.run_id}.safetensors",
+                         read_npz(images / f"{spec.split}.npz"), read_parquet(labels), settings,
+                         feature_names)
+
+
+def reduce_one(spec: RunSpec, images: Path, labels: Path, name: str,
+               feature_names: tuple[str, ...]) -> dict[str, Any]:
+    return reduced_network_result(spec, read_npz(images / f"{spec.split}.npz"),
+                                  read_parquet(labels), name, feature_names)
 
 
 def main() -> None:
@@ -20,20 +36,27 @@ def main() -> None:
     args = parser.parse_args()
     params = load_params()
     settings = params["trust"]
-    labels = read_parquet(args.labels)
-    first_seed = {}
+    feature_names = layout_from_params(params["dataset"]["features"]).block_names
+    first_seed: dict[str, RunSpec] = {}
     for spec in run_specs(params):
         first_seed.setdefault(spec.model, spec)
-    study = {"settings": settings, "models": {}, "reduction": {}}
-    for key in settings["models"]:
-        spec = first_seed[key]
-        encoded = read_npz(args.images / f"{spec.split}.npz")
-        study["models"][key] = analyse_model(spec, args.models / f"{spec.run_id}.safetensors",
-                                             encoded, labels, settings)
-        if key == settings["reduction_reference"]:
-            study["reduction"] = {"reference": key, "networks": reduction_study(
-                spec, encoded, labels, list(settings["reduced"]))}
+    analysed = list(settings["models"])
+    reference = settings["reduction_reference"]
+    reduced = list(settings["reduced"]) if reference in analysed else []
+    # the reduced networks train for as long as their reference: they go first
+    jobs = [(reduce_one, (first_seed[reference], args.images, args.labels, name,
+                          feature_names)) for name in reduced]
+    jobs += [(analyse_one, (first_seed[key], args.images, args.labels, args.models, settings,
+                            feature_names)) for key in analysed]
+    results = parallel_map(_call, jobs, int(params["train"]["workers"]))
+    networks, studies = results[: len(reduced)], results[len(reduced):]
+    study = {"settings": settings, "models": dict(zip(analysed, studies, strict=True)),
+             "reduction": {"reference": reference, "networks": networks} if reduced else {}}
     write_json(args.out, json_ready(study))
+
+
+def _call(function: Any, arguments: tuple[Any, ...]) -> dict[str, Any]:
+    return function(*arguments)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from kinodyn.aggregate import (
     write_report,
 )
 from kinodyn.experiment import RunSpec
+from kinodyn.features import PAPER_FEATURES
 
 
 def side(labels, predicted, main_rows, trial="t/01"):
@@ -72,8 +73,9 @@ def test_transition_is_the_first_covered_zero_to_one_switch():
 def test_report_is_byte_stable(tmp_path):
     runs = [run(m, s, [0, 0, 1, 1, 1, 0, 1, 0] if s == 0 else [0, 0, 0, 1, 1, 1, 1, 0])
             for m in ("c1", "c2") for s in (0, 1)]
-    params = {"dataset": {"name": "toy"}, "encode": {"block_size": 10, "colormap": "seismic"},
-              "label": {"axis": "z", "threshold": 5e-5, "horizon": 3, "heldout_horizon": 2},
+    params = {"dataset": {"name": "toy", "features": PAPER_FEATURES.to_params()},
+              "encode": {"block_size": 10, "colormap": "seismic"},
+              "label": {"feature": "p_z", "threshold": 5e-5, "horizon": 3, "heldout_horizon": 2},
               "train": {"seeds": [0, 1], "selection": "validation", "validation_fraction": 0.2},
               "aggregate": {"threshold": 0.7, "compared": ["c1", "c2"], "heldout": [],
                             "transition": {"trial": "auto", "block": "auto",

@@ -40,7 +40,7 @@ def test_relative_blocks_subtract_the_previous_blocks_last_position():
 
 def test_binary_labels_take_the_block_h_ahead():
     relative = relative_blocks(tiny_trial(), block_size=2)
-    inhibited = inhibited_blocks(relative, axis=2, threshold=0.5)
+    inhibited = inhibited_blocks(relative, row=2, threshold=0.5)
     np.testing.assert_array_equal(inhibited, [False, True, False, True])
     # n_rel = 4, H = 1 -> samples k = 0..2 with the state of blocks 1..3
     np.testing.assert_array_equal(binary_labels(inhibited, 1), [1, 0, 1])
@@ -72,7 +72,7 @@ def test_label_blocks_counts_and_image_index_across_two_trials():
     blocks = trial_blocks(rows, ["a/01", "b/02"], block_size=2)
     # floor(11/2) - 1 = 4 and floor(8/2) - 1 = 3 relative blocks
     np.testing.assert_array_equal(blocks.block, [0, 1, 2, 3, 0, 1, 2])
-    labelled = label_blocks(blocks, horizon=1, axis="z", threshold=0.5)
+    labelled = label_blocks(blocks, horizon=1, feature="p_z", threshold=0.5)
     # floor(R/M) - 1 - H samples per trial: 3 + 2
     assert labelled["trial"].tolist() == ["a/01"] * 3 + ["b/02"] * 2
     assert labelled["block"].tolist() == [0, 1, 2, 0, 1]

@@ -38,10 +38,17 @@ def test_committed_params_are_valid():
     ("encode.block_size", "10", "encode.block_size must be an integer >= 7"),
     ("label.horizon", 0, "label.horizon must be an integer >= 1, got 0"),
     ("label.heldout_horizon", 1.5, "label.heldout_horizon must be an integer >= 1, got 1.5"),
-    ("label.axis", "w", "label.axis must be one of x, y, z, got 'w'"),
+    ("label.feature", "w", "label.feature must be one of dataset.features' names (p_x, p_y, "
+     "p_z, F_x, F_y, F_z, u_x, u_y, u_z), got 'w'"),
     ("label.threshold", -1e-5, "label.threshold must be a number >= 0"),
-    ("dataset.name", "milling",
-     "dataset.name must be one of cutting, pushing, smoke, got 'milling'"),
+    ("dataset.name", "my data",
+     "dataset.name must be a letter or digit followed by letters, digits, _ or - (it names "
+     "reports/<name>/), got 'my data'"),
+    ("dataset.features", [], "dataset.features lists no feature"),
+    ("dataset.features", [{"name": "p_x"}], "dataset.features[0]: missing keys ['file', "
+     "'column', 'group', 'relative', 'symbol'], unknown keys []"),
+    ("models.clstm.precision", "float16", "models.clstm.precision must be one of float32, "
+     "bfloat16, got 'float16'"),
     ("models.c1.architecture", "resnet", "models.c1.architecture must be one of eventnet_c"),
     ("models.c1.split", "loo_apple", "models.c1.split must be one of random, zucchini_out"),
     ("models.c2.learning_rate", 0, "models.c2.learning_rate must be a number > 0, got 0"),

@@ -179,7 +179,7 @@ def test_same_seed_gives_identical_bytes_and_another_seed_differs(
     sim.write_pushing_dataset(again, seed=0)
     ours = sorted(p.relative_to(dataset) for p in dataset.rglob("*") if p.is_file())
     theirs = sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
-    assert ours == theirs and len(ours) == 48 * 2 * 3 + 1
+    assert ours == theirs and len(ours) == 48 * 2 * 4 + 1  # 4 topic files, 2 folders each
     for path in ours:
         assert (dataset / path).read_bytes() == (again / path).read_bytes(), path
     with pytest.raises(FileExistsError):

@@ -1,4 +1,8 @@
 # The authors' real cutting data (REFERENCE.md; ../shared/data/README.md for how to get it).
+# the features, one image row each (conf/features/); a dataset of your own lists its own
+defaults:
+  - /features@features: paper
+  - _self_
 name: cutting
 simulated: false
 raw_dir: data/raw/cutting_datasets

@@ -14,7 +14,6 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.artifacts import write_text
-from kinodyn.blocks import FEATURES
 from kinodyn.evaluation import (
     OUTCOME_CONVENTION,
     OUTCOMES,
@@ -31,6 +30,7 @@ from kinodyn.evaluation import (
 )
 from kinodyn.experiment import RunSpec
 from kinodyn.explain import display_maps
+from kinodyn.features import PAPER_FEATURES, FeatureLayout, layout_from_params
 from kinodyn.figures import (
     TransitionRow,
     plot_training_curves,
@@ -46,8 +46,6 @@ MODEL_TITLES = {"c1": "EventNetC1", "c2": "EventNetC2", "clstm": "EventNetCLSTM"
                 "p": "EventNetP", "reduced_net1": "ReducedNet1", "reduced_net2": "ReducedNet2",
                 "reduced_net3": "ReducedNet3"}
 SIDES = ("train", "test")
-FEATURE_SYMBOLS = {"dp_x": "Δp_x", "dp_y": "Δp_y", "dp_z": "Δp_z", "F_x": "F_x", "F_y": "F_y",
-                   "F_z": "F_z", "u_x": "u_x", "u_y": "u_y", "u_z": "u_z"}
 
 
 def model_title(key: str) -> str:
@@ -128,10 +126,12 @@ def score_table(runs: list[RunResult], paper_f1: dict[str, Any]) -> tuple[pd.Dat
     return pd.DataFrame(rows), metrics
 
 
-def utilisation_of(runs: list[RunResult], side: str) -> tuple[pd.DataFrame, dict[str, int]]:
+def utilisation_of(
+    runs: list[RunResult], side: str, layout: FeatureLayout = PAPER_FEATURES
+) -> tuple[pd.DataFrame, dict[str, int]]:
     """Seed-mean share of samples per outcome whose main feature is each row; mean totals."""
     frames = [feature_utilisation(r.sides[side].maps, r.sides[side].label,
-                                  r.sides[side].predicted, FEATURES) for r in runs]
+                                  r.sides[side].predicted, layout.block_names) for r in runs]
     merged = frames[0][["outcome", "feature"]].copy()
     merged["share"] = np.mean([f["share"].to_numpy() for f in frames], axis=0)
     merged["share_std"] = (np.std([f["share"].to_numpy() for f in frames], axis=0, ddof=1)
@@ -159,15 +159,18 @@ def empty_map_table(model_runs: dict[str, list[RunResult]], side: str) -> pd.Dat
     return pd.DataFrame(rows)
 
 
-def main_features_table(utilisations: dict[str, pd.DataFrame]) -> pd.DataFrame:
+def main_features_table(
+    utilisations: dict[str, pd.DataFrame], layout: FeatureLayout = PAPER_FEATURES
+) -> pd.DataFrame:
     """Per model and outcome, the feature row most often the main reason, with its share."""
+    symbols = layout.symbol_of
     rows = []
     for model, utilisation in utilisations.items():
         row: dict[str, Any] = {"model": model}
         for outcome in OUTCOMES:
             part = utilisation[utilisation["outcome"] == outcome]
             best = part.loc[part["share"].idxmax()]
-            row[outcome] = (f"{FEATURE_SYMBOLS[best['feature']]} ({best['share']:.0%})"
+            row[outcome] = (f"{symbols[best['feature']]} ({best['share']:.0%})"
                             if best["share"] > 0 else "n/a")
         rows.append(row)
     return pd.DataFrame(rows)
@@ -178,15 +181,17 @@ def utilisation_metrics(utilisation: pd.DataFrame) -> dict[str, dict[str, float]
             for o, g in utilisation.groupby("outcome", sort=False)}
 
 
-def above_threshold_table(runs: list[RunResult], threshold: float) -> pd.DataFrame:
+def above_threshold_table(
+    runs: list[RunResult], threshold: float, layout: FeatureLayout = PAPER_FEATURES
+) -> pd.DataFrame:
     """Seed-mean count per outcome of samples with a cell above ``threshold`` in each row."""
     frames = [above_threshold_counts(r.sides["test"].maps, r.sides["test"].label,
-                                     r.sides["test"].predicted, threshold, FEATURES)
+                                     r.sides["test"].predicted, threshold, layout.block_names)
               for r in runs]
     merged = frames[0][["outcome", "feature"]].copy()
     merged["count"] = np.mean([f["count"].to_numpy() for f in frames], axis=0)
     table = merged.pivot(index="outcome", columns="feature", values="count")
-    return table.loc[list(OUTCOMES), list(FEATURES)].reset_index()
+    return table.loc[list(OUTCOMES), list(layout.block_names)].reset_index()
 
 
 def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndarray]:
@@ -201,7 +206,8 @@ def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndar
     return {name: index.get_indexer(common) for name, index in keys.items()}
 
 
-def comparison(model_runs: dict[str, list[RunResult]], compared: list[str]) -> dict[str, Any]:
+def comparison(model_runs: dict[str, list[RunResult]], compared: list[str],
+               layout: FeatureLayout = PAPER_FEATURES) -> dict[str, Any]:
     """Agreement of predictions and main features, and utilisation distances, between models.
 
     Uses each model's first seed on the test samples all compared models have; the agreement
@@ -229,7 +235,7 @@ def comparison(model_runs: dict[str, list[RunResult]], compared: list[str]) -> d
                     == main_feature(pair["b"].sides["test"].maps[seed_rows["b"]]))),
             })
     distances = []
-    utilisations = {m: utilisation_of(model_runs[m], "test")[0] for m in compared}
+    utilisations = {m: utilisation_of(model_runs[m], "test", layout)[0] for m in compared}
     for a, b in itertools.combinations(compared, 2):
         frame = utilisation_distance(utilisations[a], utilisations[b])
         frame.insert(0, "models", f"{model_title(a)} vs {model_title(b)}")
@@ -305,6 +311,8 @@ def write_report(
     figures = out_dir / "figures"
     model_runs = by_model(runs)
     dataset = params["dataset"]["name"]
+    layout = layout_from_params(params["dataset"]["features"])
+    label_symbol = layout.features[layout.row(params["label"]["feature"])].symbol
     lines: list[str] = []
     add = lines.append
     table, score_metrics = score_table(runs, settings.get("paper_f1", {}))
@@ -322,8 +330,10 @@ def write_report(
     add(f"Generated by `dvc repro` (stage aggregate) from {len(runs)} trained runs: "
         f"{len(model_runs)} models x {len(seeds)} seeds ({', '.join(map(str, seeds))}). "
         f"Block length M = {params['encode']['block_size']}, colormap "
-        f"`{params['encode']['colormap']}`, label axis {params['label']['axis']}, threshold "
-        f"{params['label']['threshold']} m, H = {params['label']['horizon']} (random split) and "
+        f"`{params['encode']['colormap']}`, {len(layout)} features "
+        f"({', '.join(layout.symbols)}), label C = 1 when |{label_symbol}| <= "
+        f"{params['label']['threshold']} at the last row of the block H ahead, "
+        f"H = {params['label']['horizon']} (random split) and "
         f"{params['label']['heldout_horizon']} (held-out objects).\n")
     if selection == "validation":
         add(f"**Model selection.** Each run keeps the epoch of best macro-F1 on validation trials "
@@ -361,8 +371,8 @@ def write_report(
     utilisation_metrics_all: dict[str, Any] = {}
     grids, totals = {}, {}
     for m in model_runs:
-        util, total = utilisation_of(model_runs[m], "test")
-        train_util, _ = utilisation_of(model_runs[m], "train")
+        util, total = utilisation_of(model_runs[m], "test", layout)
+        train_util, _ = utilisation_of(model_runs[m], "train", layout)
         utilisation_metrics_all[m] = {"test": utilisation_metrics(util),
                                       "train": utilisation_metrics(train_util),
                                       "test_totals": total}
@@ -373,7 +383,7 @@ def write_report(
         plot_utilisation_grid(grids, figures / "utilisation_test.png", totals=totals)
         add(figure_link("figures/utilisation_test.png", "feature utilisation per outcome") + "\n")
         add("\nWhat each model leans on most, per outcome (share of that outcome's samples):\n")
-        add(markdown_table(main_features_table(grids)))
+        add(markdown_table(main_features_table(grids, layout)))
         empty = empty_map_table(model_runs, "test")
         metrics["empty_maps_percent"] = {r["model"]: {o: r[o] for o in OUTCOMES}
                                          for r in empty.to_dict(orient="records")}
@@ -386,11 +396,11 @@ def write_report(
             "(seed mean):\n")
         for m in compared:
             add(f"\n**{model_title(m)}**\n")
-            add(markdown_table(above_threshold_table(model_runs[m], threshold),
+            add(markdown_table(above_threshold_table(model_runs[m], threshold, layout),
                                float_format="{:.0f}".format))
-        train_grids = {model_title(m): utilisation_of(model_runs[m], "train")[0]
+        train_grids = {model_title(m): utilisation_of(model_runs[m], "train", layout)[0]
                        for m in compared}
-        train_totals = {model_title(m): utilisation_of(model_runs[m], "train")[1]
+        train_totals = {model_title(m): utilisation_of(model_runs[m], "train", layout)[1]
                         for m in compared}
         plot_utilisation_grid(train_grids, figures / "utilisation_train.png",
                               totals=train_totals)
@@ -408,7 +418,7 @@ def write_report(
         plot_transition(transition_rows(first, visual_by_split[split], trial, block,
                                         list(transition["offsets"])),
                         [f"b{o:+d}" if o else "b" for o in transition["offsets"]],
-                        figures / "transition.png")
+                        figures / "transition.png", feature_names=layout.block_names)
         metrics["transition"] = {"trial": trial, "block": int(block)}
         add(f"Test trial `{trial}`, label switch at relative block b = {block} (seed "
             f"{first[compared[0]].spec.seed} of each model). Each cell: the visual kinodynamic "
@@ -417,7 +427,7 @@ def write_report(
 
     if len(compared) >= 2:
         add("\n## Model comparison\n")
-        result = comparison(model_runs, compared)
+        result = comparison(model_runs, compared, layout)
         add(f"On the {result['n_samples']} test samples that every compared model has (first "
             "seed): how often two models predict the same class and name the same main "
             "feature.\n")
@@ -439,14 +449,15 @@ def write_report(
         add("Each row trains on the other objects and tests on every trial of the held-out "
             "one. The paper reports the zucchini fold only.\n")
         add(markdown_table(table[table["model"].isin([model_title(m) for m in heldout])]))
-        grid = {model_title(m): utilisation_of(model_runs[m], "test")[0] for m in heldout}
-        grid_totals = {model_title(m): utilisation_of(model_runs[m], "test")[1]
+        grid = {model_title(m): utilisation_of(model_runs[m], "test", layout)[0]
+                for m in heldout}
+        grid_totals = {model_title(m): utilisation_of(model_runs[m], "test", layout)[1]
                        for m in heldout}
         plot_utilisation_grid(grid, figures / "utilisation_heldout.png", totals=grid_totals)
         add("\n" + figure_link("figures/utilisation_heldout.png",
                                "utilisation per held-out object") + "\n")
     if trust is not None and trust.get("models"):
-        lines.extend(trust_sections(trust, model_runs, figures))
+        lines.extend(trust_sections(trust, model_runs, figures, layout))
         metrics["trust"] = trust_metrics(trust)
     if provenance is not None:
         add("\n## Provenance\n")
@@ -471,8 +482,9 @@ def write_report(
 
 
 def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]],
-                   figures: Path) -> list[str]:
+                   figures: Path, layout: FeatureLayout = PAPER_FEATURES) -> list[str]:
     """Report sections of the trust study: sanity checks, second opinion, deletion, reduction."""
+    symbols = layout.symbol_of
     lines = ["\n## Can the explanations be trusted?\n"]
     settings = trust["settings"]
     limit = settings["max_rank_correlation"]
@@ -505,12 +517,12 @@ def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]]
             ["methods", "top_feature_agreement", "mean_spearman", "n_undefined"]]
         agreement["n_undefined"] = agreement["n_undefined"].astype(int).astype(str)
         lines.append(markdown_table(agreement))
-        shares = pd.DataFrame(study["top_feature_shares"]).T[list(FEATURES)]
-        shares.columns = [FEATURE_SYMBOLS[c] for c in shares.columns]
+        shares = pd.DataFrame(study["top_feature_shares"]).T[list(layout.block_names)]
+        shares.columns = [symbols[c] for c in shares.columns]
         shares = (shares * 100).round(0).reset_index(names="top row (%)")
         lines.append("\nShare of samples whose top row is each feature, per method:\n")
         lines.append(markdown_table(shares, float_format="{:.0f}".format))
-        favourite = {name: FEATURE_SYMBOLS[max(s, key=s.get)]
+        favourite = {name: symbols[max(s, key=s.get)]
                      for name, s in study["top_feature_shares"].items()}
         lines.append("\nMost frequent top row: " + "; ".join(
             f"{name} {feature}" for name, feature in favourite.items()) + ".\n")
@@ -539,7 +551,7 @@ def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]]
                          "test F1 C=0": f1[0], "test F1 C=1": f1[1]})
             utilisations[f"{model_title(reference)} (seed {ref_runs[0].spec.seed})"] = \
                 feature_utilisation(
-                run.maps, run.label, run.predicted, FEATURES)
+                run.maps, run.label, run.predicted, layout.block_names)
         for net in reduction["networks"]:
             rows.append({"model": model_title(net["model"]), "test F1 C=0": net["test_f1_0"],
                          "test F1 C=1": net["test_f1_1"]})
@@ -549,7 +561,7 @@ def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]]
             utilisations[model_title(net["model"])] = frame
         lines.append(markdown_table(pd.DataFrame(rows)))
         lines.append("\nWhat each leans on most, per outcome:\n")
-        lines.append(markdown_table(main_features_table(utilisations)))
+        lines.append(markdown_table(main_features_table(utilisations, layout)))
     return lines
 
 

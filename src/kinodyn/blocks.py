@@ -7,29 +7,34 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from kinodyn.ingest import RAW_FEATURES
+from kinodyn.features import PAPER_FEATURES, FeatureLayout
 
-#: Feature names of a relative block, in image-row order (top row first).
-FEATURES: tuple[str, ...] = ("dp_x", "dp_y", "dp_z", "F_x", "F_y", "F_z", "u_x", "u_y", "u_z")
-#: Feature groups of the visual scaler: displacement, force, input.
-GROUPS: tuple[tuple[int, ...], ...] = ((0, 1, 2), (3, 4, 5), (6, 7, 8))
-DISPLACEMENT = slice(0, 3)
+#: The paper's feature names of a relative block, in image-row order (top row first).
+FEATURES: tuple[str, ...] = PAPER_FEATURES.block_names
+#: The paper's feature groups of the visual scaler: displacement, force, input.
+GROUPS: tuple[tuple[int, ...], ...] = PAPER_FEATURES.groups
+#: The paper's relative rows: the three positions.
+DISPLACEMENT: tuple[int, ...] = PAPER_FEATURES.relative_rows
 
 
-def relative_blocks(features: np.ndarray, block_size: int) -> np.ndarray:
+def relative_blocks(
+    features: np.ndarray, block_size: int, relative_rows: tuple[int, ...] = DISPLACEMENT
+) -> np.ndarray:
     """Relative blocks of one trial.
 
-    ``features`` is ``(R, 9)`` (timesteps x RAW_FEATURES). The trial is cut into
+    ``features`` is ``(R, L)`` (timesteps x features). The trial is cut into
     ``n = R // block_size`` non-overlapping blocks from row 0, the partial tail dropped. Block 0 is
-    dropped; each block b >= 1 has its positions replaced by ``p - p(last row of block b-1)``.
-    Returns ``(n - 1, block_size, 9)`` float64, relative block k being raw block k + 1.
+    dropped; in each block b >= 1 the features of ``relative_rows`` (the positions) are replaced
+    by ``p - p(last row of block b-1)``, the others kept. Returns ``(n - 1, block_size, L)``
+    float64, relative block k being raw block k + 1.
     """
     if features.ndim != 2:
         raise ValueError(f"features must be (R, L), got shape {features.shape}")
     n_blocks = features.shape[0] // block_size
     blocks = features[: n_blocks * block_size].reshape(n_blocks, block_size, features.shape[1])
     relative = blocks[1:].astype(np.float64, copy=True)
-    relative[:, :, DISPLACEMENT] -= blocks[:-1, -1, DISPLACEMENT][:, None, :]
+    rows = list(relative_rows)
+    relative[:, :, rows] -= blocks[:-1, -1, rows][:, None, :]
     return relative
 
 
@@ -37,7 +42,7 @@ def relative_blocks(features: np.ndarray, block_size: int) -> np.ndarray:
 class BlockSet:
     """Relative blocks of several trials, in trial order then block order.
 
-    ``values``: ``(N, M, 9)`` float64; ``trial``: ``(N,)`` trial ids; ``block``: ``(N,)`` int64
+    ``values``: ``(N, M, L)`` float64; ``trial``: ``(N,)`` trial ids; ``block``: ``(N,)`` int64
     relative block number within its trial (0 = raw block 1).
     """
 
@@ -49,18 +54,22 @@ class BlockSet:
         return int(self.values.shape[0])
 
 
-def trial_blocks(rows: pd.DataFrame, trials: list[str], block_size: int) -> BlockSet:
+def trial_blocks(
+    rows: pd.DataFrame, trials: list[str], block_size: int,
+    layout: FeatureLayout = PAPER_FEATURES,
+) -> BlockSet:
     """Relative blocks of ``trials`` (in the given order) from the ingest rows table."""
     grouped = dict(tuple(rows.groupby("trial", sort=False)))
     parts, trial_ids, block_ids = [], [], []
     for trial in trials:
         frame = grouped[trial]
-        relative = relative_blocks(frame[list(RAW_FEATURES)].to_numpy(np.float64), block_size)
+        relative = relative_blocks(frame[list(layout.names)].to_numpy(np.float64), block_size,
+                                   layout.relative_rows)
         parts.append(relative)
         trial_ids.append(np.full(len(relative), trial, dtype=object))
         block_ids.append(np.arange(len(relative), dtype=np.int64))
     return BlockSet(
-        values=np.concatenate(parts) if parts else np.zeros((0, block_size, len(FEATURES))),
+        values=np.concatenate(parts) if parts else np.zeros((0, block_size, len(layout))),
         trial=np.concatenate(trial_ids).astype(str) if trial_ids else np.zeros(0, dtype=str),
         block=np.concatenate(block_ids) if block_ids else np.zeros(0, dtype=np.int64),
     )

@@ -15,8 +15,9 @@ import pandas as pd
 from kinodyn.blocks import BlockSet, trial_blocks
 from kinodyn.encoding import ColorTable, color_table, encode_images
 from kinodyn.errors import ConfigError
+from kinodyn.features import PAPER_FEATURES, FeatureLayout
 from kinodyn.ingest import ingest
-from kinodyn.labels import AXES, binary_labels, inhibited_blocks, multiclass_labels
+from kinodyn.labels import binary_labels, inhibited_blocks, multiclass_labels
 from kinodyn.scaling import MinMaxScaler, VisualScaler, fit_minmax, fit_visual
 
 SIDES: tuple[str, str] = ("train", "test")
@@ -24,12 +25,14 @@ DEFAULT_OBJECTS: tuple[str, ...] = ("zucchini", "potato", "carrot")
 
 
 def fit_split_scalers(
-    rows: pd.DataFrame, train_trials: list[str], block_size: int
+    rows: pd.DataFrame, train_trials: list[str], block_size: int,
+    layout: FeatureLayout = PAPER_FEATURES,
 ) -> tuple[MinMaxScaler, VisualScaler]:
     """Training and visual scaler fitted on all relative rows of the training trials."""
-    blocks = trial_blocks(rows, train_trials, block_size)
+    blocks = trial_blocks(rows, train_trials, block_size, layout)
     flat = blocks.values.reshape(-1, blocks.values.shape[-1])
-    return fit_minmax(flat), fit_visual(flat)
+    return (fit_minmax(flat, layout.block_names),
+            fit_visual(flat, layout.groups, layout.block_names))
 
 
 def encode_blocks(
@@ -49,19 +52,23 @@ def encode_blocks(
     }
 
 
-def label_blocks(blocks: BlockSet, horizon: int, axis: str, threshold: float) -> pd.DataFrame:
+def label_blocks(
+    blocks: BlockSet, horizon: int, feature: str, threshold: float,
+    layout: FeatureLayout = PAPER_FEATURES,
+) -> pd.DataFrame:
     """One row per labelled sample, in block order: trial, block, image_index, label, multiclass.
 
+    A block is inhibited when ``|feature|`` at its last row is at most ``threshold``
+    (``feature`` names a row of ``layout``, e.g. ``p_z``: the relative displacement on z).
     ``image_index`` is the sample's row in the encoded arrays of the same trials; a trial with
     n relative blocks gives n - H samples (k = 0 .. n - H - 1).
     """
-    if axis not in AXES:
-        raise ConfigError(f"label axis must be one of {', '.join(AXES)}, got {axis!r}")
+    row = layout.row(feature)
     frames = []
     starts = np.flatnonzero(np.r_[True, blocks.trial[1:] != blocks.trial[:-1]])
     ends = np.r_[starts[1:], len(blocks)]
     for start, end in zip(starts, ends, strict=True):
-        inhibited = inhibited_blocks(blocks.values[start:end], AXES[axis], threshold)
+        inhibited = inhibited_blocks(blocks.values[start:end], row, threshold)
         n_samples = end - start - horizon
         frames.append(pd.DataFrame({
             "trial": blocks.trial[start : start + n_samples],
@@ -77,9 +84,9 @@ def label_blocks(blocks: BlockSet, horizon: int, axis: str, threshold: float) ->
 class Samples:
     """Labelled samples of one side of a split.
 
-    ``images`` ``(N, 3, 9, M)`` float32 network input, ``visual`` the same drawn with the visual
+    ``images`` ``(N, 3, L, M)`` float32 network input, ``visual`` the same drawn with the visual
     scaler; ``labels``/``multiclass`` ``(N,)`` int64; ``trial`` ``(N,)`` str; ``block`` ``(N,)``.
-    ``frames`` ``(B, 3, 9, M)`` holds every relative block of the side's trials and
+    ``frames`` ``(B, 3, L, M)`` holds every relative block of the side's trials and
     ``image_index`` maps each sample to its row there (to build image sequences).
     """
 
@@ -121,30 +128,35 @@ def load_split(
     horizon: int = 3,
     block_size: int = 10,
     colormap: str = "seismic",
-    axis: str = "z",
+    feature: str = "p_z",
     threshold: float = 5e-5,
     descriptions: str | Path | None = None,
     objects: tuple[str, ...] = DEFAULT_OBJECTS,
     unknown_object_fold: str = "zucchini",
+    layout: FeatureLayout = PAPER_FEATURES,
 ) -> SplitData:
     """Read the raw trials and return one split's images and labels, as the pipeline makes them.
 
     ``raw_dir`` is the ``cutting_datasets`` folder; ``descriptions`` defaults to
     ``dataset_descriptions.csv`` beside it. ``split`` is ``random``, ``zucchini_out`` or
-    ``loo_<object>``.
+    ``loo_<object>``. ``feature`` is the label's feature (``label.feature``); ``layout`` the
+    dataset's features (``layout_from_params(params["dataset"]["features"])``).
     """
     raw_dir = Path(raw_dir)
     if descriptions is None:
         descriptions = raw_dir.parent / "dataset_descriptions.csv"
-    data = ingest(raw_dir, Path(descriptions), objects, unknown_object_fold, block_size, horizon)
+    data = ingest(raw_dir, Path(descriptions), objects, unknown_object_fold, block_size, horizon,
+                  layout=layout)
     if split not in data.splits:
         raise ConfigError(f"unknown split {split!r}: one of {', '.join(data.splits)}")
     members = data.splits[split]
-    training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size)
+    training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size,
+                                                       layout)
     table = color_table(colormap)
     sides = {}
     for side in SIDES:
-        blocks = trial_blocks(data.rows, members[side], block_size)
+        blocks = trial_blocks(data.rows, members[side], block_size, layout)
         encoded = encode_blocks(blocks, training_scaler, visual_scaler, table)
-        sides[side] = make_samples(encoded, label_blocks(blocks, horizon, axis, threshold))
+        sides[side] = make_samples(encoded, label_blocks(blocks, horizon, feature, threshold,
+                                                         layout))
     return SplitData(split, sides["train"], sides["test"], training_scaler, visual_scaler)

@@ -1,8 +1,9 @@
 """Reading the authors' raw trial files (``rostopic echo -p`` CSV exports) into tables.
 
-A trial is a folder ``<day>/<trial>`` holding ``positions.txt``, ``forces.txt`` and ``f_ref.txt``
-whose rows are the same timesteps (same ``field.header.seq`` on every row). The nine features,
-in image-row order, are p_x, p_y, p_z, F_x, F_y, F_z, u_x, u_y, u_z (REFERENCE.md item 1).
+A trial is a folder ``<day>/<trial>`` holding one topic file per source of its features
+(:mod:`kinodyn.features`; the paper's are ``positions.txt``, ``forces.txt`` and ``f_ref.txt``),
+whose rows are the same timesteps (same ``field.header.seq`` on every row). The paper's nine
+features, in image-row order, are p_x, p_y, p_z, F_x, F_y, F_z, u_x, u_y, u_z (REFERENCE.md 1).
 Every defect stops reading with a :class:`~kinodyn.errors.RawDataError` naming the trial, the
 file, the 1-based line and, where it applies, the column.
 """
@@ -23,17 +24,14 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.errors import RawDataError
+from kinodyn.features import PAPER_FEATURES, FeatureLayout
 
 logger = logging.getLogger(__name__)
 
-#: Raw feature names, in the image's row order.
-RAW_FEATURES: tuple[str, ...] = ("p_x", "p_y", "p_z", "F_x", "F_y", "F_z", "u_x", "u_y", "u_z")
-#: File and column of each group of three features.
-SOURCES: tuple[tuple[str, tuple[str, str, str]], ...] = (
-    ("positions.txt", ("field.vector.x", "field.vector.y", "field.vector.z")),
-    ("forces.txt", ("field.wrench.force.x", "field.wrench.force.y", "field.wrench.force.z")),
-    ("f_ref.txt", ("field.vector.x", "field.vector.y", "field.vector.z")),
-)
+#: The paper's raw feature names, in the image's row order.
+RAW_FEATURES: tuple[str, ...] = PAPER_FEATURES.names
+#: File and value columns of the paper's features.
+SOURCES: tuple[tuple[str, tuple[str, ...]], ...] = PAPER_FEATURES.sources
 TIME_COLUMN = "%time"
 SEQ_COLUMN = "field.header.seq"
 STAMP_COLUMN = "field.header.stamp"
@@ -58,7 +56,7 @@ DESCRIPTION_COLUMNS: dict[str, str] = {
 
 @dataclass(frozen=True)
 class Topic:
-    """One parsed topic file: ``values`` is ``(R, 3)`` float64, the others ``(R,)`` int64."""
+    """One parsed topic file: ``values`` is ``(R, n_columns)`` float64, the rest ``(R,)`` int64."""
 
     seq: np.ndarray
     time_ns: np.ndarray
@@ -69,7 +67,7 @@ class Topic:
 
 @dataclass(frozen=True)
 class Trial:
-    """One trial's aligned rows: ``features`` is ``(R, 9)`` float64 in RAW_FEATURES order."""
+    """One trial's aligned rows: ``features`` is ``(R, L)`` float64 in the layout's row order."""
 
     trial_id: str
     seq: np.ndarray
@@ -195,9 +193,10 @@ def _is_special_float(cell: str) -> bool:
         return False
 
 
-def read_trial(folder: Path, trial_id: str) -> Trial:
-    """Read and align the three topic files of one trial folder."""
-    topics = [(file, read_topic(folder / file, trial_id, columns)) for file, columns in SOURCES]
+def read_trial(folder: Path, trial_id: str, layout: FeatureLayout = PAPER_FEATURES) -> Trial:
+    """Read and align the topic files of one trial folder that ``layout``'s features name."""
+    topics = [(file, read_topic(folder / file, trial_id, columns))
+              for file, columns in layout.sources]
     reference_file, reference = topics[0]
     for file, topic in topics[1:]:
         if len(topic.seq) != len(reference.seq):
@@ -218,13 +217,15 @@ def read_trial(folder: Path, trial_id: str) -> Trial:
                 f"{reference.seq[row]} on the same row",
                 line=int(topic.line_numbers[row]), column=SEQ_COLUMN)
     features = np.concatenate([topic.values for _, topic in topics], axis=1)
-    return Trial(trial_id, reference.seq, reference.stamp_ns, features, trial_digest(folder))
+    features = features[:, list(layout.source_rows)]
+    return Trial(trial_id, reference.seq, reference.stamp_ns, features,
+                 trial_digest(folder, layout))
 
 
-def trial_digest(folder: Path) -> str:
+def trial_digest(folder: Path, layout: FeatureLayout = PAPER_FEATURES) -> str:
     """SHA-256 over the bytes of the files the features come from (a missing file hashes empty)."""
     digest = hashlib.sha256()
-    for file, _ in SOURCES:
+    for file, _ in layout.sources:
         path = folder / file
         digest.update(path.read_bytes() if path.is_file() else b"")
     return digest.hexdigest()
@@ -295,7 +296,7 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
 class IngestResult:
     """The raw data as tables.
 
-    ``rows``: one row per timestep, columns trial, row, seq, stamp_ns and RAW_FEATURES.
+    ``rows``: one row per timestep, columns trial, row, seq, stamp_ns and the features' names.
     ``trials``: one row per distinct trial with its metadata, row count and folders.
     ``splits``: split name -> {"train": [trial ids], "test": [trial ids]}.
     """
@@ -334,8 +335,11 @@ def ingest(
     block_size: int,
     max_horizon: int,
     generalization_split: str = "zucchini_out",
+    layout: FeatureLayout = PAPER_FEATURES,
 ) -> IngestResult:
     """Read every trial once, check it, and build the rows, trials and splits tables.
+
+    ``layout`` says which files and columns hold the features (the paper's nine by default).
 
     A trial found in several split folders must have byte-identical files there. Each trial
     needs at least ``max_horizon + 2`` blocks of ``block_size`` rows (one labelled sample).
@@ -350,20 +354,20 @@ def ingest(
     trial_records: list[dict[str, object]] = []
     for trial_id, folders in membership.items():
         first = raw_dir / folders[0] / trial_id
-        trial = read_trial(first, trial_id)
+        trial = read_trial(first, trial_id, layout)
         for other in folders[1:]:
-            if trial_digest(raw_dir / other / trial_id) != trial.digest:
+            if trial_digest(raw_dir / other / trial_id, layout) != trial.digest:
                 raise RawDataError(
                     trial_id, f"{other}/{trial_id}",
                     f"duplicate trial id with different content from {folders[0]}/{trial_id}")
         n_rows = len(trial.seq)
         if n_rows < min_rows:
             raise RawDataError(
-                trial_id, SOURCES[0][0],
+                trial_id, layout.sources[0][0],
                 f"trial has {n_rows} rows, fewer than the {min_rows} needed for one sample "
                 f"(H + 2 = {max_horizon + 2} blocks of M = {block_size})",
                 line=n_rows + 1)
-        frame = pd.DataFrame(trial.features, columns=list(RAW_FEATURES))
+        frame = pd.DataFrame(trial.features, columns=list(layout.names))
         frame.insert(0, "stamp_ns", trial.stamp_ns)
         frame.insert(0, "seq", trial.seq)
         frame.insert(0, "row", np.arange(n_rows, dtype=np.int32))

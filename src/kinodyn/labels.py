@@ -1,22 +1,22 @@
 """Outcome labels of the relative blocks (REFERENCE.md items 4-6).
 
-C = 1 ("motion inhibited", the negative class) when the relative displacement on the task's
-axis at the last row of the block H ahead is at most the threshold; C = 0 otherwise.
+C = 1 ("motion inhibited", the negative class) when the label feature (the relative
+displacement on the task's axis, ``label.feature``) at the last row of the block H ahead is at
+most the threshold in magnitude; C = 0 otherwise.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-AXES = {"x": 0, "y": 1, "z": 2}
 
+def inhibited_blocks(relative: np.ndarray, row: int, threshold: float) -> np.ndarray:
+    """``(n,)`` bool: block k is inhibited when ``|feature row|`` at its last row <= threshold.
 
-def inhibited_blocks(relative: np.ndarray, axis: int, threshold: float) -> np.ndarray:
-    """``(n,)`` bool: block k is inhibited when ``|Δp_axis|`` at its last row <= threshold.
-
-    ``relative`` is ``(n, M, L)`` relative blocks of one trial.
+    ``relative`` is ``(n, M, L)`` relative blocks of one trial; ``row`` the label feature's
+    image row (2 for the paper's Δp_z).
     """
-    return np.abs(relative[:, -1, axis]) <= threshold
+    return np.abs(relative[:, -1, row]) <= threshold
 
 
 def binary_labels(inhibited: np.ndarray, horizon: int) -> np.ndarray:

@@ -24,6 +24,7 @@ class MinMaxScaler:
 
     data_min: np.ndarray
     data_max: np.ndarray
+    features: tuple[str, ...] = FEATURES
 
     @property
     def scale(self) -> np.ndarray:
@@ -43,7 +44,7 @@ class MinMaxScaler:
         return scaled
 
     def to_json(self) -> dict[str, Any]:
-        return {"kind": "minmax", "features": list(FEATURES),
+        return {"kind": "minmax", "features": list(self.features),
                 "data_min": self.data_min.tolist(), "data_max": self.data_max.tolist()}
 
 
@@ -58,6 +59,7 @@ class VisualScaler:
     group_min: np.ndarray
     group_max: np.ndarray
     groups: tuple[tuple[int, ...], ...] = GROUPS
+    features: tuple[str, ...] = FEATURES
 
     def transform(self, values: np.ndarray) -> np.ndarray:
         """Scale ``(..., L)`` values group-wise; returns float64 of the same shape."""
@@ -66,29 +68,46 @@ class VisualScaler:
         return (np.asarray(values, dtype=np.float64) - self.group_min) / safe
 
     def to_json(self) -> dict[str, Any]:
-        return {"kind": "group_minmax", "features": list(FEATURES),
+        return {"kind": "group_minmax", "features": list(self.features),
                 "groups": [list(g) for g in self.groups],
                 "group_min": self.group_min.tolist(), "group_max": self.group_max.tolist()}
 
 
-def fit_minmax(rows: np.ndarray) -> MinMaxScaler:
-    """Fit on ``(n, L)`` rows (all relative rows of the training trials)."""
-    if rows.shape[0] == 0:
-        raise ValueError("cannot fit a scaler on zero rows")
-    return MinMaxScaler(data_min=np.min(rows, axis=0), data_max=np.max(rows, axis=0))
+def _check_names(rows: np.ndarray, features: Sequence[str]) -> tuple[str, ...]:
+    if rows.ndim != 2 or rows.shape[1] != len(features):
+        raise ValueError(f"rows must be (n, {len(features)}) for the features "
+                         f"{', '.join(features)}, got shape {rows.shape}")
+    return tuple(features)
 
 
-def fit_visual(rows: np.ndarray, groups: Sequence[Sequence[int]] = GROUPS) -> VisualScaler:
-    """Fit the group scaler on ``(n, L)`` rows."""
+def fit_minmax(rows: np.ndarray, features: Sequence[str] = FEATURES) -> MinMaxScaler:
+    """Fit on ``(n, L)`` rows (all relative rows of the training trials), L named features."""
+    names = _check_names(rows, features)
     if rows.shape[0] == 0:
         raise ValueError("cannot fit a scaler on zero rows")
+    return MinMaxScaler(data_min=np.min(rows, axis=0), data_max=np.max(rows, axis=0),
+                        features=names)
+
+
+def fit_visual(
+    rows: np.ndarray, groups: Sequence[Sequence[int]] = GROUPS,
+    features: Sequence[str] = FEATURES,
+) -> VisualScaler:
+    """Fit the group scaler on ``(n, L)`` rows; ``groups`` partition the L row indices."""
+    names = _check_names(rows, features)
+    if rows.shape[0] == 0:
+        raise ValueError("cannot fit a scaler on zero rows")
+    covered = sorted(i for group in groups for i in group)
+    if covered != list(range(len(names))):
+        raise ValueError(f"groups {[list(g) for g in groups]} must cover each of the "
+                         f"{len(names)} features exactly once")
     group_min = np.empty(rows.shape[1])
     group_max = np.empty(rows.shape[1])
     for group in groups:
         columns = list(group)
         group_min[columns] = rows[:, columns].min()
         group_max[columns] = rows[:, columns].max()
-    return VisualScaler(group_min, group_max, tuple(tuple(g) for g in groups))
+    return VisualScaler(group_min, group_max, tuple(tuple(g) for g in groups), names)
 
 
 def scalers_from_json(payload: dict[str, Any]) -> tuple[MinMaxScaler, VisualScaler]:
@@ -98,8 +117,10 @@ def scalers_from_json(payload: dict[str, Any]) -> tuple[MinMaxScaler, VisualScal
         raise ValueError("not a kinodyn scaler file (unexpected 'kind')")
     return (
         MinMaxScaler(np.asarray(training["data_min"], dtype=np.float64),
-                     np.asarray(training["data_max"], dtype=np.float64)),
+                     np.asarray(training["data_max"], dtype=np.float64),
+                     tuple(str(n) for n in training["features"])),
         VisualScaler(np.asarray(visual["group_min"], dtype=np.float64),
                      np.asarray(visual["group_max"], dtype=np.float64),
-                     tuple(tuple(int(i) for i in g) for g in visual["groups"])),
+                     tuple(tuple(int(i) for i in g) for g in visual["groups"]),
+                     tuple(str(n) for n in visual["features"])),
     )

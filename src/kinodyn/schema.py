@@ -6,6 +6,7 @@ what is allowed.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -13,13 +14,14 @@ import matplotlib
 
 from kinodyn.config import MIN_BLOCK_SIZE
 from kinodyn.errors import ConfigError
-from kinodyn.labels import AXES
+from kinodyn.features import layout_from_params
 
-DATASETS: tuple[str, ...] = ("cutting", "pushing", "smoke")
+_DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 ARCHITECTURES: tuple[str, ...] = ("eventnet_c", "eventnet_clstm", "reduced_net1",
                                   "reduced_net2", "reduced_net3")
 SELECTIONS: tuple[str, ...] = ("validation", "last")
 GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
+PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 
 
 def _get(params: dict[str, Any], dotted: str) -> Any:
@@ -54,7 +56,11 @@ def _choice(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[st
 
 def validate_params(params: dict[str, Any]) -> None:
     """Check every section that is present; raise ConfigError on the first violation."""
-    _choice(params, "dataset.name", DATASETS)
+    name = _get(params, "dataset.name")
+    if not isinstance(name, str) or not _DATASET_NAME.fullmatch(name):
+        raise ConfigError(f"dataset.name must be a letter or digit followed by letters, digits, "
+                          f"_ or - (it names reports/<name>/), got {name!r}")
+    layout = layout_from_params(_get(params, "dataset.features"))
     objects = _get(params, "dataset.objects")
     if not isinstance(objects, list) or not objects or len(set(objects)) != len(objects):
         raise ConfigError(f"dataset.objects must be a non-empty list of distinct names, "
@@ -68,7 +74,10 @@ def validate_params(params: dict[str, Any]) -> None:
             block_size < MIN_BLOCK_SIZE):
         raise ConfigError(f"encode.block_size must be an integer >= {MIN_BLOCK_SIZE} (the CNN's "
                           f"kernels (1,5) and (1,3) need it), got {block_size!r}")
-    _choice(params, "label.axis", tuple(AXES))
+    label_feature = _get(params, "label.feature")
+    if label_feature not in layout.names:
+        raise ConfigError(f"label.feature must be one of dataset.features' names "
+                          f"({', '.join(layout.names)}), got {label_feature!r}")
     _number(params, "label.threshold", lambda v: v >= 0, "a number >= 0")
     _integer(params, "label.horizon", 1)
     _integer(params, "label.heldout_horizon", 1)
@@ -83,6 +92,7 @@ def validate_params(params: dict[str, Any]) -> None:
             _choice(params, f"models.{key}.split", splits)
             _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
             _integer(params, f"models.{key}.epochs", 1)
+            _choice(params, f"models.{key}.precision", PRECISIONS)
     if "train" in params:
         seeds = _get(params, "train.seeds")
         if not isinstance(seeds, list) or not seeds or not all(

@@ -166,13 +166,22 @@ SEQ_RANGE: tuple[int, int] = (100, 2000)
 ROW_NS = 1_000_000_000 // CONTROL_RATE_HZ  # 5 ms
 #: ``field.header.stamp`` offset of each file within a controller tick (ns).
 STAMP_OFFSET_NS: dict[str, int] = {"positions.txt": 0, "forces.txt": 120_000,
-                                   "f_ref.txt": 240_000}
+                                   "f_ref.txt": 240_000, "joint_states.txt": 360_000}
+#: The arm that carries the pusher, seen from above: a planar two-link arm in the x-y plane,
+#: shoulder at the origin, links (m). Its joint states go to ``joint_states.txt``.
+ARM_LINKS_M: tuple[float, float] = (0.45, 0.40)
+#: sigma of the joint-velocity noise (rad/s), like an encoder's differentiated reading.
+JOINT_VELOCITY_NOISE = 2e-4
 #: ``%time`` = stamp + a latency drawn uniformly from this range (ns).
 LATENCY_NS: tuple[int, int] = (40_000, 400_000)
 
 VECTOR_HEADER = (
     "%time,field.header.seq,field.header.stamp,field.header.frame_id,"
     "field.vector.x,field.vector.y,field.vector.z"
+)
+JOINT_HEADER = (
+    "%time,field.header.seq,field.header.stamp,field.header.frame_id,"
+    "field.position0,field.position1,field.velocity0,field.velocity1"
 )
 WRENCH_HEADER = (
     "%time,field.header.seq,field.header.stamp,field.header.frame_id,"
@@ -479,22 +488,55 @@ def trial_layout(n_trials: int, seed: int, held_out: str) -> list[DatasetTrial]:
 
 def _vector_text(header: str, seq: np.ndarray, stamps: np.ndarray, times: np.ndarray,
                  values: np.ndarray, suffix: str = "") -> bytes:
-    """One topic file: ``seq``, ``stamps``, ``times`` ``(R,)`` int64, ``values`` ``(R, 3)``."""
+    """One topic file: ``seq``, ``stamps``, ``times`` ``(R,)`` int64, ``values`` ``(R, K)``."""
     lines = [header]
     lines.extend(
-        f"{t},{s},{st},,{x:.12g},{y:.12g},{z:.12g}{suffix}"
-        for t, s, st, (x, y, z) in zip(times.tolist(), seq.tolist(), stamps.tolist(),
-                                      values.tolist(), strict=True))
+        f"{t},{s},{st}," + "".join(f",{v:.12g}" for v in row) + suffix
+        for t, s, st, row in zip(times.tolist(), seq.tolist(), stamps.tolist(),
+                                 values.tolist(), strict=True))
     return ("\n".join(lines) + "\n").encode("utf-8")
+
+
+def planar_arm_joints(xy: np.ndarray, links: tuple[float, float] = ARM_LINKS_M) -> np.ndarray:
+    """Inverse kinematics of the planar two-link arm: ``(R, 2)`` x, y (m) -> ``(R, 2)`` q (rad).
+
+    ``q = (shoulder, elbow)`` with the elbow angle in ``[0, pi]`` (one branch, no flips); the
+    forward kinematics is ``x = l1 cos q1 + l2 cos(q1 + q2)``, ``y = l1 sin q1 +
+    l2 sin(q1 + q2)``. A point out of reach is a ValueError.
+    """
+    l1, l2 = links
+    x, y = xy[:, 0], xy[:, 1]
+    cos_elbow = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    if np.any(np.abs(cos_elbow) > 1.0):
+        raise ValueError(f"a position is out of the arm's reach (links {l1} m and {l2} m)")
+    elbow = np.arccos(cos_elbow)
+    shoulder = np.arctan2(y, x) - np.arctan2(l2 * np.sin(elbow), l1 + l2 * np.cos(elbow))
+    return np.column_stack([shoulder, elbow])
+
+
+def joint_states(p_true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``(R, 4)`` q1, q2 (rad) and their velocities (rad/s) of a trial's true positions.
+
+    ``p_true`` is ``(R, 3)``; velocities are central differences of the unwrapped q at the
+    control rate (one-sided at the ends) plus N(0, JOINT_VELOCITY_NOISE^2) noise drawn from ``rng``.
+    """
+    q = planar_arm_joints(p_true[:, :2])
+    # differences of the unwrapped angles: a shoulder passing +-pi turns on, it does not jump
+    velocity = np.gradient(np.unwrap(q, axis=0), 1.0 / CONTROL_RATE_HZ, axis=0)
+    velocity = velocity + rng.normal(0.0, JOINT_VELOCITY_NOISE, velocity.shape)
+    return np.column_stack([q, velocity])
 
 
 def trial_files(result: dict[str, np.ndarray], row: int, trial: DatasetTrial,
                 seed: int) -> dict[str, bytes]:
-    """The bytes of ``positions.txt``, ``forces.txt`` and ``f_ref.txt`` of batch row ``row``.
+    """The bytes of ``positions.txt``, ``forces.txt``, ``f_ref.txt`` and ``joint_states.txt``.
 
     Timestamps: stamp of row k = trial start (10:00 UTC of its day + 90 s per trial) + k * 5 ms
     + a per-file offset; ``%time`` = stamp + a latency from ``default_rng([seed, index, 2])``;
-    ``field.header.seq`` counts up from a drawn start, the same on the three files.
+    ``field.header.seq`` counts up from a drawn start, the same on every file. The joint states
+    (:func:`joint_states`, the paper's nine features do not use them) draw their noise and
+    latencies from ``default_rng([seed, index, 3])``, so the other three files are what they
+    were before the arm was added.
     """
     rng = np.random.default_rng([seed, trial.index, 2])
     day = FIRST_DAY + datetime.timedelta(days=trial.index // N_COMBINATIONS)
@@ -511,6 +553,12 @@ def trial_files(result: dict[str, np.ndarray], row: int, trial: DatasetTrial,
         stamps = start_ns + STAMP_OFFSET_NS[name] + ROW_NS * np.arange(N_ROWS, dtype=np.int64)
         times = stamps + rng.integers(*LATENCY_NS, size=N_ROWS)
         files[name] = _vector_text(header, seq, stamps, times, values, suffix)
+    joint_rng = np.random.default_rng([seed, trial.index, 3])
+    name = "joint_states.txt"
+    values = joint_states(result["p_true"][row], joint_rng)
+    stamps = start_ns + STAMP_OFFSET_NS[name] + ROW_NS * np.arange(N_ROWS, dtype=np.int64)
+    times = stamps + joint_rng.integers(*LATENCY_NS, size=N_ROWS)
+    files[name] = _vector_text(JOINT_HEADER, seq, stamps, times, values)
     return files
 
 
@@ -548,10 +596,10 @@ def write_pushing_dataset(
     """Simulate ``n_trials`` pushing trials and write them in the authors' layout.
 
     Writes ``root/pushing_datasets/{train,test,generalization_train,generalization_test}/
-    <day>/<trial>/{positions,forces,f_ref}.txt`` (each trial in one random-split folder and one
-    generalisation folder, byte-identical) and ``root/pushing_descriptions.csv``. An existing
-    ``root/pushing_datasets`` is an error unless ``overwrite`` (then it is replaced). Returns
-    the raw directory ``root/pushing_datasets``.
+    <day>/<trial>/{positions,forces,f_ref,joint_states}.txt`` (each trial in one random-split
+    folder and one generalisation folder, byte-identical) and ``root/pushing_descriptions.csv``.
+    An existing ``root/pushing_datasets`` is an error unless ``overwrite`` (then it is
+    replaced). Returns the raw directory ``root/pushing_datasets``.
     """
     if n_trials < 1:
         raise ValueError(f"n_trials must be >= 1, got {n_trials}")

@@ -10,6 +10,7 @@ All numbers go to one JSON document that the aggregate stage turns into report s
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -62,7 +63,8 @@ def _subset(n: int, limit: int, seed: int) -> np.ndarray:
 
 
 def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray],
-                  labels: pd.DataFrame, settings: dict[str, Any]) -> dict[str, Any]:
+                  labels: pd.DataFrame, settings: dict[str, Any],
+                  feature_names: Sequence[str] = FEATURES) -> dict[str, Any]:
     """Sanity checks, second opinion and deletion test of one trained CNN run.
 
     ``encoded`` holds the split's ``train_images`` / ``test_images`` ``(B, 3, L, M)``. The
@@ -97,7 +99,7 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
                          "random_row_drop": result.random_drop, "n": result.n})
     # a sample whose scores are all zero (an empty Grad-CAM map) has no top row
     top_shares = {name: top_feature_shares(np.where(r.max(1) > 0, r.argmax(1), NO_FEATURE),
-                                           len(FEATURES)) for name, r in rows.items()}
+                                           len(feature_names)) for name, r in rows.items()}
     cascade = randomisation_frame(cascading_randomisation(
         model, images, layers_top_down(model), seed=spec.seed,
         max_rank_correlation=float(settings["max_rank_correlation"])))
@@ -113,7 +115,7 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
     return {
         "run": spec.run_id, "n_explained": int(len(chosen)),
         "method_agreement": agreement,
-        "top_feature_shares": {name: dict(zip(FEATURES, map(float, s), strict=True))
+        "top_feature_shares": {name: dict(zip(feature_names, map(float, s), strict=True))
                                for name, s in top_shares.items()},
         "deletion": deletion,
         "cascading_randomisation": cascade.to_dict(orient="records"),
@@ -129,9 +131,21 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
 
 
 def reduction_study(reference: RunSpec, encoded: dict[str, np.ndarray], labels: pd.DataFrame,
-                    names: list[str]) -> list[dict[str, Any]]:
+                    names: list[str], feature_names: Sequence[str] = FEATURES,
+                    ) -> list[dict[str, Any]]:
     """Train each reduced network as ``reference`` was trained (same split, validation trials,
-    learning rate, epochs, selection); its test F1 and Grad-CAM utilisation per outcome."""
+    learning rate, epochs, selection); its test F1 and Grad-CAM utilisation per outcome.
+
+    One :func:`reduced_network_result` per name, in order (the trust stage runs them in
+    parallel processes)."""
+    return [reduced_network_result(reference, encoded, labels, name, feature_names)
+            for name in names]
+
+
+def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
+                           labels: pd.DataFrame, name: str,
+                           feature_names: Sequence[str] = FEATURES) -> dict[str, Any]:
+    """One reduced network of :func:`reduction_study`, trained and explained."""
     torch.set_num_threads(1)
     rows = side_labels(labels, reference.split, "train")
     fit_trials, validation_trials = split_validation_trials(
@@ -143,28 +157,25 @@ def reduction_study(reference: RunSpec, encoded: dict[str, np.ndarray], labels: 
     test = side_inputs(encoded["test_images"], side_labels(labels, reference.split, "test"),
                        reference.architecture)
     n_features, block_size = frames.shape[2], frames.shape[3]
-    results = []
-    for name in names:
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(reference.init_seed)
-            model = build_reduced(name, n_features, block_size)
-        result = train_classifier(
-            model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
-            torch.from_numpy(validation.x), torch.from_numpy(validation.y),
-            TrainConfig(learning_rate=reference.learning_rate, epochs=reference.epochs,
-                        batch_size=reference.batch_size, seed=reference.init_seed,
-                        selection=reference.selection))
-        cam = grad_cam(model, torch.from_numpy(test.x), model.target_layer)
-        predicted = cam.predicted.numpy()
-        maps = display_maps(cam.signed.numpy(), (n_features, block_size))
-        utilisation = feature_utilisation(maps, test.y, predicted, FEATURES)
-        f1 = f1_per_class(test.y, predicted)
-        logger.info("%s: test F1 %.3f / %.3f (epoch %d)", name, f1[0], f1[1],
-                    result.selected_epoch)
-        results.append({
-            "model": name, "selected_epoch": result.selected_epoch,
-            "parameters": int(sum(p.numel() for p in model.parameters())),
-            "test_f1_0": f1[0], "test_f1_1": f1[1],
-            "utilisation": {o: dict(zip(g["feature"], map(float, g["share"]), strict=True))
-                            for o, g in utilisation.groupby("outcome", sort=False)}})
-    return results
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(reference.init_seed)
+        model = build_reduced(name, n_features, block_size)
+    result = train_classifier(
+        model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
+        torch.from_numpy(validation.x), torch.from_numpy(validation.y),
+        TrainConfig(learning_rate=reference.learning_rate, epochs=reference.epochs,
+                    batch_size=reference.batch_size, seed=reference.init_seed,
+                    selection=reference.selection))
+    cam = grad_cam(model, torch.from_numpy(test.x), model.target_layer)
+    predicted = cam.predicted.numpy()
+    maps = display_maps(cam.signed.numpy(), (n_features, block_size))
+    utilisation = feature_utilisation(maps, test.y, predicted, feature_names)
+    f1 = f1_per_class(test.y, predicted)
+    logger.info("%s: test F1 %.3f / %.3f (epoch %d)", name, f1[0], f1[1],
+                result.selected_epoch)
+    return {
+        "model": name, "selected_epoch": result.selected_epoch,
+        "parameters": int(sum(p.numel() for p in model.parameters())),
+        "test_f1_0": f1[0], "test_f1_1": f1[1],
+        "utilisation": {o: dict(zip(g["feature"], map(float, g["share"]), strict=True))
+                        for o, g in utilisation.groupby("outcome", sort=False)}}

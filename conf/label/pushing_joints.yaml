@@ -1,0 +1,3 @@
+# The pushing task's label rule (label/pushing.yaml), on the same trials.
+defaults:
+  - pushing

@@ -1,0 +1,3 @@
+# The same simulated trials as dataset=pushing.
+defaults:
+  - pushing
