@@ -111,8 +111,8 @@ def test_training_curves_without_validation_scores(tmp_path: Path) -> None:
 
 
 def test_feature_labels() -> None:
-    assert [feature_label(f) for f in ("dp_x", "F_y", "u_z", "time")] == [
-        r"$\Delta p_{x}$", "$F_{y}$", "$u_{z}$", "time"
+    assert [feature_label(f) for f in ("dp_x", "F_y", "u_z", "time", "qd_1", "Fd_x")] == [
+        r"$\Delta p_{x}$", "$F_{y}$", "$u_{z}$", "time", r"$\dot{q}_{1}$", r"$\dot{F}_{x}$"
     ]
 
 

@@ -50,7 +50,8 @@ _PNG_METADATA: dict[str, str | None] = {"Software": None}
 
 
 def feature_label(name: str) -> str:
-    r"""Math-text label of a feature name: ``dp_x`` -> ``$\Delta p_x$``, ``F_y`` -> ``$F_y$``.
+    r"""Math-text label of a feature name: ``dp_x`` -> ``$\Delta p_x$``, ``F_y`` -> ``$F_y$``,
+    ``qd_1`` -> ``$\dot{q}_1$`` (a one-letter base followed by ``d`` is a time derivative).
 
     Names without an underscore are returned unchanged.
     """
@@ -59,6 +60,8 @@ def feature_label(name: str) -> str:
         return name
     if base == "dp":
         base = r"\Delta p"
+    elif len(base) == 2 and base[0].isalpha() and base[1] == "d":
+        base = rf"\dot{{{base[0]}}}"
     return f"${base}_{{{sub}}}$"
 
 
