@@ -48,10 +48,13 @@ def pick_device(requested: str) -> torch.device:
 
 
 def median_seconds(function: Callable[[], Any], repeats: int) -> float:
+    """Median wall seconds of ``function()``; CUDA work is waited for inside each timing."""
     times = []
     for _ in range(repeats):
         started = time.perf_counter()
         function()
+        if torch.cuda.is_available():
+            torch.cuda.synchronize()
         times.append(time.perf_counter() - started)
     return statistics.median(times)
 
