@@ -12,7 +12,6 @@ import logging
 import math
 import os
 import platform
-import resource
 import shutil
 import statistics
 import subprocess
@@ -202,52 +201,70 @@ def _info(name: str, value: float, unit: str, note: str) -> dict[str, Any]:
             "reference_kind": "", "ratio": None, "met": None, "note": note}
 
 
+def benchmark_copy(project: Path, data: Path, overrides: list[str], copy: Path) -> Path:
+    """A throwaway git copy of ``project``'s tracked files at ``copy``, the authors' data linked
+    in, no dvc.lock (nothing is cached: DVC's cache and run-cache are the copy's own, empty),
+    params composed with ``overrides``."""
+    listed = subprocess.run(["git", "ls-files", "-z"], cwd=project, check=True,
+                            capture_output=True).stdout.decode().split("\0")
+    for name in filter(None, listed):
+        target = copy / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(project / name, target)
+    (copy / "data" / "raw").mkdir(parents=True, exist_ok=True)
+    for name in ("cutting_datasets", "dataset_descriptions.csv"):
+        (copy / "data" / "raw" / name).unlink(missing_ok=True)
+        (copy / "data" / "raw" / name).symlink_to(data / name)
+    (copy / "dvc.lock").unlink(missing_ok=True)
+    subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=copy, check=True,
+                   capture_output=True)
+    for command in (["git", "init", "-q"], ["git", "add", "-A"],
+                    ["git", "-c", "user.name=b", "-c", "user.email=b@b", "commit", "-qm",
+                     "benchmark copy"]):
+        subprocess.run(command, cwd=copy, check=True, capture_output=True)
+    return copy
+
+
 def measure_pipeline(project: Path, data: Path, seeds: list[int] | None,
                      breakdown: bool = False) -> list[dict[str, Any]]:
-    """Full real-data reproduction from an empty cache in a throwaway copy, and a no-op repro.
+    """The real-data reproduction from an empty cache in throwaway copies, and a no-op repro.
 
-    The copy's params are the cutting composition; ``seeds`` overrides train.seeds (the target
-    is one seed). ``breakdown`` then reruns every stage alone (:func:`stage_breakdown`).
+    The target's scope is the paper's: C1, C2, CLSTM and the three Gen models with one seed,
+    Grad-CAM and the report, with the trust study (beyond the paper) switched off
+    (``trust.models=[]``). ``breakdown`` adds a second copy that runs every stage, trust
+    included, one ``dvc repro --single-item`` at a time from an empty cache: each stage's wall
+    time and peak memory, and their sum. ``seeds`` overrides train.seeds (the target: one seed).
     """
+    seed_override = ([f"train.seeds=[{','.join(map(str, seeds))}]"] if seeds is not None
+                     else [])
     results: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as folder:
-        copy = Path(folder) / "repo"
-        listed = subprocess.run(["git", "ls-files", "-z"], cwd=project, check=True,
-                                capture_output=True).stdout.decode().split("\0")
-        for name in filter(None, listed):
-            target = copy / name
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(project / name, target)
-        (copy / "data" / "raw").mkdir(parents=True, exist_ok=True)
-        for name in ("cutting_datasets", "dataset_descriptions.csv"):
-            (copy / "data" / "raw" / name).unlink(missing_ok=True)
-            (copy / "data" / "raw" / name).symlink_to(data / name)
-        (copy / "dvc.lock").unlink(missing_ok=True)
-        overrides = ["dataset=cutting"] + ([f"train.seeds=[{','.join(map(str, seeds))}]"]
-                                           if seeds is not None else [])
-        subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=copy,
-                       check=True, capture_output=True)
-        for command in (["git", "init", "-q"], ["git", "add", "-A"],
-                        ["git", "-c", "user.name=b", "-c", "user.email=b@b", "commit", "-qm",
-                         "benchmark copy"]):
-            subprocess.run(command, cwd=copy, check=True, capture_output=True)
-        started = time.perf_counter()
-        log = subprocess.run(["dvc", "repro"], cwd=copy, capture_output=True, text=True)
-        total = time.perf_counter() - started
-        if log.returncode != 0:
-            raise RuntimeError(f"dvc repro failed in the benchmark copy:\n{log.stdout[-3000:]}"
-                               f"{log.stderr[-3000:]}")
-        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-        results.append(_row("full real-data reproduction, empty cache", total, "s", 300.0,
-                            "at most", f"dataset=cutting, seeds {seeds}, all stages"))
-        results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
-                            "max RSS of the stage processes"))
-        if breakdown:
-            results += stage_breakdown(copy)
+        copy = benchmark_copy(project, data, ["dataset=cutting", *seed_override,
+                                              "trust.models=[]", "trust.reduced=[]"],
+                              Path(folder) / "paper")
+        total, peak_mb = run_measured(["dvc", "repro"], copy)
+        results.append(_row("real-data reproduction of the paper's models, empty cache", total,
+                            "s", 300.0, "at most", f"dataset=cutting, seeds {seeds}: "
+                            "C1, C2, CLSTM, Gen x 3, Grad-CAM, report; trust study off"))
         started = time.perf_counter()
         subprocess.run(["dvc", "repro"], cwd=copy, check=True, capture_output=True)
-        results.append(_row("no-op dvc repro", time.perf_counter() - started, "s", 5.0,
-                            "at most", "every stage up to date"))
+        no_op = time.perf_counter() - started
+        if breakdown:
+            everything = benchmark_copy(project, data, ["dataset=cutting", *seed_override],
+                                        Path(folder) / "all")
+            stages = stage_breakdown(everything)
+            peak_mb = max([peak_mb] + [row["peak_mb"] for row in stages])
+            results.append(_info("every stage, trust included, one at a time", sum(
+                row["value"] for row in stages), "s", f"sum of the {len(stages)} stages below "
+                "(each its own dvc call), empty cache"))
+            results += [{k: v for k, v in row.items() if k != "peak_mb"} for row in stages]
+            seconds, _ = run_measured(["dvc", "repro", "--single-item", "scale"], everything)
+            results.append(_info("DVC cost of one up-to-date stage", seconds, "s",
+                                 "dvc repro --single-item scale, nothing to run"))
+        results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
+                            "largest resident set of a stage process or its workers (wait4)"))
+        results.append(_row("no-op dvc repro", no_op, "s", 5.0, "at most",
+                            "every stage up to date"))
     return results
 
 
@@ -278,23 +295,15 @@ def run_measured(command: list[str], cwd: Path) -> tuple[float, float]:
 
 
 def stage_breakdown(copy: Path) -> list[dict[str, Any]]:
-    """Each stage rerun alone (``dvc repro --force --single-item``): wall seconds, peak RSS.
-
-    Run after the full reproduction, so every stage's inputs exist; each timing includes DVC's
-    own cost for one stage (hashing, locking, the lock file), measured apart as the no-op
-    ``dvc repro --single-item`` of a stage that is up to date.
-    """
+    """Every stage of ``copy`` from an empty cache, one ``dvc repro --single-item`` at a time,
+    in the graph's order: wall seconds (DVC's own cost for the stage included) and peak RSS
+    (also under ``peak_mb``)."""
     rows: list[dict[str, Any]] = []
     for name in stage_names(copy):
-        seconds, peak_mb = run_measured(["dvc", "repro", "--force", "--single-item", name], copy)
-        rows.append({"measurement": f"stage {name}", "value": seconds, "unit": "s",
-                     "reference": None, "reference_kind": "", "ratio": None, "met": None,
-                     "note": f"peak RSS {peak_mb:.0f} MB"})
+        seconds, peak_mb = run_measured(["dvc", "repro", "--single-item", name], copy)
+        rows.append({**_info(f"stage {name}", seconds, "s", f"peak RSS {peak_mb:.0f} MB"),
+                     "peak_mb": peak_mb})
         logger.info("stage %s: %.1f s, peak RSS %.0f MB", name, seconds, peak_mb)
-    seconds, _ = run_measured(["dvc", "repro", "--single-item", "scale"], copy)
-    rows.append({"measurement": "DVC cost of one up-to-date stage", "value": seconds,
-                 "unit": "s", "reference": None, "reference_kind": "", "ratio": None,
-                 "met": None, "note": "dvc repro --single-item scale, nothing to run"})
     return rows
 
 
@@ -327,7 +336,8 @@ def main() -> None:
     parser.add_argument("--pipeline", action="store_true",
                         help="also time the full reproduction (one seed) in a throwaway copy")
     parser.add_argument("--stages", action="store_true",
-                        help="with --pipeline: then rerun each stage alone, its time and memory")
+                        help="with --pipeline: also run every stage, trust included, one at a "
+                        "time from an empty cache (its time and memory)")
     parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
     args = parser.parse_args()
     setup_logging()
