@@ -348,6 +348,12 @@ def write_report(
             "same image three times; here the ConvLSTM sees the three consecutive blocks k-2, "
             "k-1, k of one trial, so the samples of each test trial's first two blocks are "
             "left out.\n")
+    mixed = [m for m in model_runs if model_runs[m][0].spec.precision != "float32"]
+    if mixed:
+        add("**Precision.** " + ", ".join(model_title(m) for m in mixed) + " trained its steps "
+            "under bfloat16 autocast (mixed precision: float32 weights and optimiser state); "
+            "validation, test predictions and Grad-CAM are float32. The other models are "
+            "float32 throughout.\n")
     add(f"**Outcomes.** {OUTCOME_CONVENTION}\n")
 
     add("## Table I: F1 scores\n")
@@ -365,8 +371,8 @@ def write_report(
 
     add("\n## Feature utilisation on the test set (Fig. 5)\n")
     add("Share of the samples of each outcome whose Grad-CAM maximum lies in each feature row "
-        "(seed mean). Maps: ReLU of the signed Grad-CAM, upsampled to 9 x M, averaged over the "
-        "three frames for the ConvLSTM, min-max normalised per sample.\n")
+        f"(seed mean). Maps: ReLU of the signed Grad-CAM, upsampled to {len(layout)} x M, "
+        "averaged over the three frames for the ConvLSTM, min-max normalised per sample.\n")
     compared = [m for m in settings["compared"] if m in model_runs]
     utilisation_metrics_all: dict[str, Any] = {}
     grids, totals = {}, {}
