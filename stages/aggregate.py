@@ -11,6 +11,7 @@ from kinodyn.aggregate import load_run, write_report
 from kinodyn.artifacts import read_json, read_npz, write_json
 from kinodyn.config import load_params, run_stage
 from kinodyn.experiment import run_specs
+from kinodyn.features import layout_from_params
 from kinodyn.provenance import run_provenance, stable_provenance
 
 
@@ -27,7 +28,8 @@ def main() -> None:
     args = parser.parse_args()
     params = load_params()
     specs = run_specs(params)
-    size = (9, int(params["encode"]["block_size"]))
+    size = (len(layout_from_params(params["dataset"]["features"])),
+            int(params["encode"]["block_size"]))
     runs = [load_run(spec, read_npz(args.explanations / f"{spec.run_id}.npz"), size)
             for spec in specs]
     visual = {split: read_npz(args.images / f"{split}.npz")["test_visual"]

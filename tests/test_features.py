@@ -173,3 +173,21 @@ def test_eleven_rows_from_images_to_grad_cam(simulated: Path) -> None:
     model = seeded_model("eventnet_c", 11, 10, seed=0)
     cam = grad_cam(model, torch.from_numpy(split.test.images[:8]), model.target_layer)
     assert cam.signed.shape == (8, 11, 4)
+
+
+@pytest.mark.slow
+def test_eleven_feature_smoke_pipeline_with_the_real_dvc(tmp_path: Path) -> None:
+    """Every stage, ingest to report, on dataset=smoke with the 11-feature list."""
+    from pipeline_copy import compose, copy_project, dvc, set_param
+
+    project = copy_project(tmp_path / "repo", None)
+    compose(project, "dataset=smoke")
+    features = yaml.safe_load((CONF / "paper_joint_velocities.yaml").read_text())
+    set_param(project, "dataset.features", features)
+    dvc(project, "repro")
+    with np.load(project / "data" / "processed" / "images" / "random.npz") as images:
+        assert images["train_images"].shape[1:] == (3, 11, 10)
+    report = (project / "reports" / "smoke" / "report.md").read_text()
+    assert "11 features (Δp_x, Δp_y, Δp_z, F_x, F_y, F_z, u_x, u_y, u_z, q̇_1, q̇_2)" in report
+    assert "upsampled to 11 x M" in report
+    assert "Data and pipelines are up to date" in dvc(project, "status")
