@@ -18,8 +18,8 @@ def test_convlstm_macs_by_hand() -> None:
 
 def test_markdown_marks_missed_targets() -> None:
     rows = [{"measurement": "a", "value": 2.0, "unit": "s", "reference": 1.0,
-             "reference_kind": "at most", "ratio": 2.0, "met": False},
+             "reference_kind": "at most", "ratio": 2.0, "met": False, "note": "n"},
             {"measurement": "b", "value": 3.0, "unit": "s", "reference": None,
-             "reference_kind": "", "ratio": None, "met": None}]
-    assert markdown(rows).splitlines()[2:] == ["| a | 2 s | at most 1 | 2.00 | **no** |",
-                                               "| b | 3 s |  |  |  |"]
+             "reference_kind": "", "ratio": None, "met": None, "note": ""}]
+    assert markdown(rows).splitlines()[2:] == ["| a | 2 s | at most 1 | 2.00 | **no** | n |",
+                                               "| b | 3 s |  |  |  |  |"]

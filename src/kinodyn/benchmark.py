@@ -104,7 +104,7 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
     labelled = label_blocks(blocks, 3, params["label"]["feature"], params["label"]["threshold"])
     images = encode_blocks(blocks, training_scaler, visual_scaler, table)["images"]
     x = torch.from_numpy(images[labelled["image_index"].to_numpy()]).to(device)
-    y = torch.from_numpy(labelled["label"].to_numpy()).to(device)
+    y = torch.tensor(labelled["label"].to_numpy(), dtype=torch.int64, device=device)
     model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
     seconds = median_seconds(lambda: grad_cam(model, x, model.target_layer), repeats)
     record("Grad-CAM, EventNetC", len(x) / seconds, "samples/s", 5000, "at least",
@@ -262,7 +262,8 @@ def measure_pipeline(project: Path, data: Path, seeds: list[int] | None,
             results.append(_info("DVC cost of one up-to-date stage", seconds, "s",
                                  "dvc repro --single-item scale, nothing to run"))
         results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
-                            "largest resident set of a stage process or its workers (wait4)"))
+                            "largest resident set of a dvc call, its stage process or the "
+                            "stage's workers (wait4)"))
         results.append(_row("no-op dvc repro", no_op, "s", 5.0, "at most",
                             "every stage up to date"))
     return results
@@ -317,13 +318,15 @@ def _row(name: str, value: float, unit: str, reference: float, kind: str,
 
 
 def markdown(results: list[dict[str, Any]]) -> str:
-    lines = ["| measurement | value | reference | ratio | met |", "|---|---:|---:|---:|---|"]
+    """The results as a Markdown table: value, reference, ratio, met, and the note."""
+    lines = ["| measurement | value | reference | ratio | met | note |",
+             "|---|---:|---:|---:|---|---|"]
     for r in results:
         reference = "" if r["reference"] is None else f"{r['reference_kind']} {r['reference']:.3g}"
         ratio = "" if r["ratio"] is None else f"{r['ratio']:.2f}"
         met = "" if r["met"] is None else ("yes" if r["met"] else "**no**")
         lines.append(f"| {r['measurement']} | {r['value']:.3g} {r['unit']} | {reference} | "
-                     f"{ratio} | {met} |")
+                     f"{ratio} | {met} | {r.get('note', '')} |")
     return "\n".join(lines)
 
 
