@@ -191,3 +191,18 @@ def test_eleven_feature_smoke_pipeline_with_the_real_dvc(tmp_path: Path) -> None
     assert "11 features (Δp_x, Δp_y, Δp_z, F_x, F_y, F_z, u_x, u_y, u_z, q̇_1, q̇_2)" in report
     assert "upsampled to 11 x M" in report
     assert "Data and pipelines are up to date" in dvc(project, "status")
+
+
+def test_scalers_refuse_names_or_groups_that_do_not_fit_the_rows() -> None:
+    from kinodyn.scaling import fit_minmax, fit_visual
+
+    rows = np.arange(12.0).reshape(3, 4)
+    with pytest.raises(ValueError, match=r"rows must be \(n, 9\) for the features dp_x"):
+        fit_minmax(rows)  # the paper's nine names for four columns
+    with pytest.raises(ValueError, match=r"groups \[\[0, 1\], \[3\]\] must cover each of the "
+                                         "4 features exactly once"):
+        fit_visual(rows, [[0, 1], [3]], ["a", "b", "c", "d"])
+    visual = fit_visual(rows, [[0, 1], [2, 3]], ["a", "b", "c", "d"])
+    # group (a, b) spans 0 .. 9, group (c, d) spans 2 .. 11
+    np.testing.assert_array_equal(visual.group_min, [0, 0, 2, 2])
+    np.testing.assert_array_equal(visual.group_max, [9, 9, 11, 11])
