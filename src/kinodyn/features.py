@@ -102,10 +102,6 @@ class FeatureLayout:
         return tuple(tuple(rows) for rows in order.values())
 
     @property
-    def group_names(self) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(f.group for f in self.features))
-
-    @property
     def sources(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
         """``(file, its value columns)`` in order of first appearance; columns in row order."""
         order: dict[str, list[str]] = {}

@@ -21,6 +21,7 @@ MODEL_INPUT_KINDS: dict[str, ModelInputKind] = {
     "eventnet_clstm": "sequence",
 }
 
+
 @contextlib.contextmanager
 def eval_mode(model: nn.Module) -> Iterator[None]:
     """``model`` in eval mode inside the block; its previous train/eval mode restored after."""

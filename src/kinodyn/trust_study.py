@@ -130,22 +130,13 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
     }
 
 
-def reduction_study(reference: RunSpec, encoded: dict[str, np.ndarray], labels: pd.DataFrame,
-                    names: list[str], feature_names: Sequence[str] = FEATURES,
-                    ) -> list[dict[str, Any]]:
-    """Train each reduced network as ``reference`` was trained (same split, validation trials,
-    learning rate, epochs, selection); its test F1 and Grad-CAM utilisation per outcome.
-
-    One :func:`reduced_network_result` per name, in order (the trust stage runs them in
-    parallel processes)."""
-    return [reduced_network_result(reference, encoded, labels, name, feature_names)
-            for name in names]
-
-
 def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
                            labels: pd.DataFrame, name: str,
                            feature_names: Sequence[str] = FEATURES) -> dict[str, Any]:
-    """One reduced network of :func:`reduction_study`, trained and explained."""
+    """Train the reduced network ``name`` as ``reference`` was trained (same split, validation
+    trials, learning rate, epochs, selection); its test F1 and Grad-CAM utilisation per outcome.
+
+    The trust stage runs one per reduced network, in parallel processes."""
     torch.set_num_threads(1)
     rows = side_labels(labels, reference.split, "train")
     fit_trials, validation_trials = split_validation_trials(
