@@ -13,6 +13,7 @@ stages:
     deps:
       - stages/simulate.py
       - src/kinodyn/simulator.py
+      - src/kinodyn/artifacts.py
       - src/kinodyn/config.py
       - src/kinodyn/errors.py
       - src/kinodyn/features.py
@@ -44,9 +45,6 @@ stages:
       - dataset.objects
       - dataset.unknown_object_fold
       - dataset.generalization_split
-      - encode.block_size
-      - label.horizon
-      - label.heldout_horizon
     outs:
       - ${interim}/rows.parquet
       - ${interim}/trials.parquet

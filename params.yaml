@@ -1,3 +1,10 @@
+overrides: []
+simulation:
+  seed: 0
+  n_trials: 48
+  held_out: felt
+diff:
+  tolerance: 0.0
 dataset:
   features:
   - name: p_x
@@ -160,9 +167,3 @@ aggregate:
       test:
       - 0.97
       - 0.95
-simulation:
-  seed: 0
-  n_trials: 48
-  held_out: felt
-diff:
-  tolerance: 0.0

@@ -36,7 +36,7 @@ def main() -> None:
               for split in sorted({spec.split for spec in specs})}
     curves = {spec.run_id: pd.read_csv(args.curves / f"{spec.run_id}.tsv", sep="\t")
               .to_dict(orient="records") for spec in specs}
-    upstream = ["simulate", "ingest", "scale", "encode", "label", "train", "gradcam"]
+    upstream = ["simulate", "ingest", "scale", "encode", "label", "train", "gradcam", "trust"]
     lock = Path("dvc.lock")
     metrics = write_report(runs, params, visual, curves, args.report,
                            trust=read_json(args.trust),

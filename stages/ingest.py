@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from kinodyn.artifacts import write_json, write_parquet
-from kinodyn.config import check_block_size, check_label_params, load_params, run_stage
+from kinodyn.config import load_params, run_stage
 from kinodyn.features import layout_from_params
 from kinodyn.ingest import ingest
 
@@ -18,15 +18,12 @@ def main() -> None:
     parser.add_argument("--splits", required=True, type=Path)
     args = parser.parse_args()
     params = load_params()
-    dataset, label = params["dataset"], params["label"]
-    check_label_params(label)
+    dataset = params["dataset"]
     result = ingest(
         raw_dir=Path(dataset["raw_dir"]),
         descriptions_path=Path(dataset["descriptions"]),
         objects=dataset["objects"],
         unknown_object_fold=dataset["unknown_object_fold"],
-        block_size=check_block_size(params["encode"]["block_size"]),
-        max_horizon=max(label["horizon"], label["heldout_horizon"]),
         generalization_split=dataset["generalization_split"],
         layout=layout_from_params(dataset["features"]),
     )

@@ -18,6 +18,7 @@ from kinodyn.config import (
 )
 from kinodyn.dataset import SIDES, label_blocks
 from kinodyn.features import layout_from_params
+from kinodyn.ingest import check_trial_length
 
 
 def main() -> None:
@@ -32,9 +33,12 @@ def main() -> None:
     block_size = check_block_size(params["encode"]["block_size"])
     layout = layout_from_params(params["dataset"]["features"])
     rows = read_parquet(args.rows)
+    n_rows = rows.groupby("trial", sort=False).size()
     frames = []
     for name, members in read_json(args.splits).items():
         horizon = split_horizon(name, label)
+        for trial in sorted({t for side in SIDES for t in members[side]}):
+            check_trial_length(trial, int(n_rows[trial]), block_size, horizon, layout)
         for side in SIDES:
             blocks = trial_blocks(rows, members[side], block_size, layout)
             labelled = label_blocks(blocks, horizon, label["feature"], float(label["threshold"]),

@@ -1,18 +1,17 @@
-"""The committed params.yaml is the Hydra composition of conf/ (DVC composes only on exp run)."""
+"""The committed params.yaml is the Hydra composition of conf/ with the overrides it records."""
 
 from __future__ import annotations
 
 import yaml
 from conftest import PROJECT_ROOT
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
+
+from kinodyn.config import composed_params
 
 
-def test_params_yaml_equals_the_composition_of_conf():
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        composed = OmegaConf.to_container(compose(config_name="config"), resolve=True)
+def test_params_yaml_equals_the_composition_of_its_recorded_overrides():
     committed = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
-    assert committed == composed
+    assert committed["overrides"] == []  # the default dataset, as `dvc repro` runs it
+    assert committed == composed_params(PROJECT_ROOT / "conf", committed["overrides"])
 
 
 def test_dvc_composes_from_conf():

@@ -56,7 +56,16 @@ def test_bad_cell_stops_ingest_with_one_located_line_and_keeps_old_outputs(tmp_p
     assert (tmp_path / "out" / "rows.parquet").read_bytes() == b"previous complete output"
 
 
-def test_short_trial_stops_ingest(tmp_path):
+def run_label(project: Path) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
+    return subprocess.run(
+        [sys.executable, "-m", "stages.label", "--rows", "out/rows.parquet",
+         "--splits", "out/splits.json", "--out", "out/labels.parquet"],
+        cwd=project, env=env, capture_output=True, text=True)
+
+
+def test_short_trial_stops_label_not_ingest(tmp_path):
+    """The trial-length check is where the horizon is used, so H reruns label, not ingest."""
     raw_dir = write_dataset(tmp_path / "raw", {**minimal_trials(n_rows=60),
                                               "12_05/09": {"folders": ("train",),
                                                            "object": "carrot", "n_rows": 49}})
@@ -64,9 +73,12 @@ def test_short_trial_stops_ingest(tmp_path):
     params["dataset"].update(raw_dir=str(raw_dir),
                              descriptions=str(tmp_path / "raw" / "dataset_descriptions.csv"))
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    result = run_ingest(tmp_path)
+    assert run_ingest(tmp_path).returncode == 0
+    result = run_label(tmp_path)
     assert result.returncode == 1
-    # H = 3 (the larger of label.horizon and heldout_horizon), M = 10: 5 blocks = 50 rows
+    # the random split's H = 3, M = 10: 5 blocks = 50 rows (its leave-one-object-out folds,
+    # H = 2, need 40 and pass)
     assert ("trial 12_05/09, positions.txt, line 50: trial has 49 rows, fewer than the 50 "
-            "needed for one sample") in result.stderr
-    assert not (tmp_path / "out").exists()
+            "needed for one sample (H + 2 = 5 blocks of M = 10)") in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "out" / "labels.parquet").exists()

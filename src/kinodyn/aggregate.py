@@ -467,6 +467,11 @@ def write_report(
         metrics["trust"] = trust_metrics(trust)
     if provenance is not None:
         add("\n## Provenance\n")
+        overrides = provenance.get("overrides")
+        add("Params composed by `python -m kinodyn.config "
+            + (" ".join(overrides) if overrides else "--reset") + "`.\n" if overrides is not None
+            else "Params composed by `dvc exp run` (its overrides are the experiment's `-S` "
+            "values, not recorded here).\n")
         add(f"Params SHA-256 `{provenance['params_sha256'][:16]}…` (of the composed params), "
             f"seeds {provenance['seeds']}, device `{provenance['device']}`, Python "
             f"{provenance['python']}; packages: "
@@ -480,8 +485,10 @@ def write_report(
                                                  path.split(":", 1)[1].startswith(
                                                      ("src/", "stages/")))]
         add(markdown_table(pd.DataFrame(rows)))
-        add("\nThe git revision that produced this report is in `provenance.json` beside it; "
-            "README, \"Auditing a past run\", says how to get back to it.\n")
+        add("\nThe git revision that produced this report, its composed params and its "
+            "stages' `dvc.lock` entries are in `provenance.json` beside it; `python -m "
+            "kinodyn.audit` checks them and `--reproduce` rebuilds the report from them "
+            "(README, \"Auditing a past run\").\n")
         metrics["provenance"] = compact_provenance(provenance)
     write_text(out_dir / "report.md", "\n".join(lines))
     return metrics

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 from collections.abc import Callable
 from pathlib import Path
@@ -63,28 +65,125 @@ def run_stage(main: Callable[[], None]) -> None:
         raise SystemExit(1) from None
 
 
-def compose_params(conf_dir: str | Path = "conf", overrides: list[str] | None = None) -> dict:
-    """The Hydra composition of ``conf_dir`` (what DVC writes to params.yaml on exp run)."""
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
+OVERRIDES_KEY = "overrides"
 
-    with initialize_config_dir(config_dir=str(Path(conf_dir).resolve()), version_base="1.3"):
-        config = compose(config_name="config", overrides=overrides or [])
-    return OmegaConf.to_container(config, resolve=True)  # type: ignore[return-value]
+
+def params_digest(params: dict[str, Any]) -> str:
+    """SHA-256 of the params that produce results: every section but ``diff`` (it only sets the
+    CI tolerance) and ``overrides`` (how the composition was asked for, not what it is)."""
+    relevant = {key: value for key, value in params.items() if key not in ("diff", "overrides")}
+    return hashlib.sha256(json.dumps(relevant, sort_keys=True).encode()).hexdigest()
+
+
+def compose_params(conf_dir: str | Path = "conf", overrides: list[str] | None = None) -> dict:
+    """The Hydra composition of ``conf_dir`` (what DVC writes to params.yaml on exp run).
+
+    A Hydra error (an unknown choice, a malformed override, a key that does not exist) becomes
+    one :class:`ConfigError` line; an unknown choice lists the valid ones.
+    """
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException, MissingConfigException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        with initialize_config_dir(config_dir=str(Path(conf_dir).resolve()), version_base="1.3"):
+            config = compose(config_name="config", overrides=overrides or [])
+        return OmegaConf.to_container(config, resolve=True)  # type: ignore[return-value]
+    except MissingConfigException as error:
+        missing = error.missing_cfg_file or ""
+        group, _, choice = missing.rpartition("/")
+        options = ", ".join(error.options or [])
+        raise ConfigError(f"{group}={choice}: unknown choice {choice!r} for {group} (choose "
+                          f"from {options})" if group else str(error).splitlines()[0]) from None
+    except (HydraException, OmegaConfBaseException) as error:
+        lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+        raise ConfigError(f"overrides {overrides}: {' '.join(lines[:2])}") from None
+
+
+def override_key(override: str) -> str:
+    """What an override sets: ``label.horizon`` of ``label.horizon=4``, ``experiment`` of
+    ``+experiment=table1`` (a later override of the same key replaces an earlier one)."""
+    return override.split("=", 1)[0].lstrip("+~")
+
+
+def merge_overrides(earlier: list[str], later: list[str]) -> list[str]:
+    """``earlier`` with each of ``later`` added; an override of a key already set replaces it
+    in place (``dataset=smoke`` after ``dataset=cutting`` leaves ``dataset=smoke``)."""
+    merged = list(earlier)
+    for override in later:
+        keys = [override_key(o) for o in merged]
+        if override_key(override) in keys:
+            merged[keys.index(override_key(override))] = override
+        else:
+            merged.append(override)
+    return merged
+
+
+def recorded_overrides(path: str | Path) -> list[str]:
+    """The overrides ``params.yaml`` records (``[]`` if it is absent or records none)."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    recorded = (yaml.safe_load(path.read_text()) or {}).get(OVERRIDES_KEY)
+    return [str(o) for o in recorded] if isinstance(recorded, list) else []
+
+
+def composed_params(conf_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
+    """The composition with ``overrides``, recording them under ``overrides``, checked by the
+    schema (a violation is one :class:`ConfigError` line)."""
+    from kinodyn.schema import validate_params
+
+    params = compose_params(conf_dir, overrides)
+    params[OVERRIDES_KEY] = list(overrides)
+    validate_params(params)
+    return params
 
 
 def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf",
-                 overrides: list[str] | None = None) -> None:
-    """Write the composition of ``conf_dir`` (with Hydra ``overrides``) to ``path``.
+                 overrides: list[str] | None = None) -> dict[str, Any]:
+    """Write the checked composition of ``conf_dir`` with ``overrides`` to ``path`` (atomically;
+    nothing is written when it fails) and return it."""
+    from kinodyn.artifacts import write_text
 
-    ``python -m kinodyn.config [OVERRIDE ...]`` runs it: after editing conf/, or to switch a
-    plain ``dvc repro`` to another composition (e.g. ``dataset=cutting``).
-    """
-    text = yaml.safe_dump(compose_params(conf_dir, overrides), sort_keys=False)
-    Path(path).write_text(text)
+    params = composed_params(conf_dir, list(overrides or []))
+    write_text(path, yaml.safe_dump(params, sort_keys=False))
+    return params
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m kinodyn.config [--reset] [OVERRIDE ...]``: exit 0 written, 2 refused."""
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="python -m kinodyn.config",
+        description="Compose conf/ with Hydra overrides, check it and write params.yaml. The "
+                    "overrides are added to the ones params.yaml records (an override of the "
+                    "same key replaces the earlier one); --reset starts from the defaults.",
+        epilog="examples: dataset=cutting | encode.colormap=viridis label.horizon=4 | "
+               "+experiment=table1 | --reset")
+    parser.add_argument("overrides", nargs="*", metavar="OVERRIDE",
+                        help="a Hydra override, e.g. dataset=cutting or train.seeds=[0]")
+    parser.add_argument("--reset", action="store_true",
+                        help="forget the overrides params.yaml records")
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"),
+                        help="the file to write (default params.yaml)")
+    parser.add_argument("--conf", type=Path, default=Path("conf"),
+                        help="the Hydra config folder (default conf)")
+    args = parser.parse_args(argv)
+    setup_logging()
+    log = logging.getLogger("kinodyn.config")
+    earlier = [] if args.reset else recorded_overrides(args.params)
+    overrides = merge_overrides(earlier, args.overrides)
+    try:
+        params = write_params(args.params, args.conf, overrides)
+    except KinodynError as error:
+        log.error("%s (%s left as it was)", error, args.params)
+        return 2
+    log.info("%s: overrides [%s], params SHA-256 %s", args.params, " ".join(overrides),
+             params_digest(params))
+    return 0
 
 
 if __name__ == "__main__":
-    import sys
-
-    write_params(overrides=sys.argv[1:])
+    raise SystemExit(main())

@@ -52,6 +52,8 @@ DESCRIPTION_COLUMNS: dict[str, str] = {
     "Z decrements (m)": "z_step_m",
     "Object": "object",
 }
+#: The columns every descriptions file needs; the others are optional (unknown where absent).
+REQUIRED_DESCRIPTION_COLUMNS: tuple[str, ...] = ("Folder name", "Object")
 
 
 @dataclass(frozen=True)
@@ -235,7 +237,8 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
     """Parse ``dataset_descriptions.csv`` (``;``-separated, decimal commas, CRLF).
 
     Returns one row per described trial with columns trial, Ka, duration_s, sawing_range_m,
-    repetitions, z_step_m, object.
+    repetitions, z_step_m, object. ``Folder name`` (``<day>/<trial>``) and ``Object`` (one of
+    ``objects``) are required; the other columns are optional (None where the file lacks them).
     """
     name = path.name
     if not path.is_file():
@@ -251,7 +254,7 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
         raise RawDataError(None, name, "file is empty")
     header_line, header = numbered[0]
     columns = [cell.strip() for cell in header.split(";")]
-    for column in DESCRIPTION_COLUMNS:
+    for column in REQUIRED_DESCRIPTION_COLUMNS:
         if column not in columns:
             raise RawDataError(None, name, "column is missing from the header",
                                line=header_line, column=column)
@@ -264,6 +267,9 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
         row = dict(zip(columns, cells, strict=True))
         record: dict[str, object] = {}
         for column, key in DESCRIPTION_COLUMNS.items():
+            if column not in row:  # an optional column the file does not have
+                record[key] = None
+                continue
             cell = row[column]
             if key == "trial":
                 record[key] = cell
@@ -327,29 +333,44 @@ def discover_trials(raw_dir: Path) -> dict[str, list[str]]:
     return dict(sorted(found.items()))
 
 
+def check_trial_length(trial_id: str, n_rows: int, block_size: int, horizon: int,
+                       layout: FeatureLayout) -> None:
+    """Stop unless a trial of ``n_rows`` rows gives one labelled sample: H + 2 blocks of M rows
+    (block 0 is dropped, and the sample of block k needs block k + H)."""
+    min_rows = (horizon + 2) * block_size
+    if n_rows < min_rows:
+        raise RawDataError(
+            trial_id, layout.sources[0][0],
+            f"trial has {n_rows} rows, fewer than the {min_rows} needed for one sample "
+            f"(H + 2 = {horizon + 2} blocks of M = {block_size})",
+            line=n_rows + 1)
+
+
 def ingest(
     raw_dir: Path,
     descriptions_path: Path,
     objects: Sequence[str],
-    unknown_object_fold: str,
-    block_size: int,
-    max_horizon: int,
-    generalization_split: str = "zucchini_out",
+    unknown_object_fold: str | None,
+    block_size: int | None = None,
+    max_horizon: int | None = None,
+    generalization_split: str | None = "zucchini_out",
     layout: FeatureLayout = PAPER_FEATURES,
 ) -> IngestResult:
     """Read every trial once, check it, and build the rows, trials and splits tables.
 
     ``layout`` says which files and columns hold the features (the paper's nine by default).
 
-    A trial found in several split folders must have byte-identical files there. Each trial
-    needs at least ``max_horizon + 2`` blocks of ``block_size`` rows (one labelled sample).
-    Trials with no description are kept with an unknown object; in the leave-one-object-out
-    folds they sit on the training side of the ``unknown_object_fold`` fold and are left out of
-    the others (as the authors' generalisation split had ``12_05/25``).
+    A trial found in several split folders must have byte-identical files there. With
+    ``block_size`` and ``max_horizon`` given, each trial needs at least ``max_horizon + 2``
+    blocks of ``block_size`` rows (one labelled sample); the pipeline checks that in its label
+    stage instead, where the horizon is used. Trials with no description are kept with an
+    unknown object; in the leave-one-object-out folds they sit on the training side of the
+    ``unknown_object_fold`` fold and are left out of the others (as the authors' generalisation
+    split had ``12_05/25``). With no ``objects`` (and a descriptions file of just its header)
+    the splits are the folder splits only.
     """
     membership = discover_trials(raw_dir)
     descriptions = read_descriptions(descriptions_path, objects).set_index("trial")
-    min_rows = (max_horizon + 2) * block_size
     row_frames: list[pd.DataFrame] = []
     trial_records: list[dict[str, object]] = []
     for trial_id, folders in membership.items():
@@ -361,12 +382,8 @@ def ingest(
                     trial_id, f"{other}/{trial_id}",
                     f"duplicate trial id with different content from {folders[0]}/{trial_id}")
         n_rows = len(trial.seq)
-        if n_rows < min_rows:
-            raise RawDataError(
-                trial_id, layout.sources[0][0],
-                f"trial has {n_rows} rows, fewer than the {min_rows} needed for one sample "
-                f"(H + 2 = {max_horizon + 2} blocks of M = {block_size})",
-                line=n_rows + 1)
+        if block_size is not None and max_horizon is not None:
+            check_trial_length(trial_id, n_rows, block_size, max_horizon, layout)
         frame = pd.DataFrame(trial.features, columns=list(layout.names))
         frame.insert(0, "stamp_ns", trial.stamp_ns)
         frame.insert(0, "seq", trial.seq)
@@ -395,24 +412,25 @@ def ingest(
 
 
 def build_splits(
-    trials: pd.DataFrame, objects: Sequence[str], unknown_object_fold: str,
-    generalization_split: str = "zucchini_out",
+    trials: pd.DataFrame, objects: Sequence[str], unknown_object_fold: str | None,
+    generalization_split: str | None = "zucchini_out",
 ) -> dict[str, dict[str, list[str]]]:
     """The paper's two folder splits and one leave-one-object-out fold per object.
 
     ``random`` and ``generalization_split`` (the cutting data's ``zucchini_out``) come from
     folder membership (train/test and generalization_train/generalization_test);
-    ``loo_<object>`` from the descriptions.
+    ``loo_<object>`` from the descriptions. ``generalization_split`` None: a dataset with no
+    generalization folders; no ``objects``: no leave-one-object-out folds.
     """
     def in_folder(folder: str) -> list[str]:
         return [t for t, f in zip(trials["trial"], trials["folders"], strict=True)
                 if folder in f.split(",")]
 
     splits: dict[str, dict[str, list[str]]] = {
-        "random": {"train": in_folder("train"), "test": in_folder("test")},
-        generalization_split: {"train": in_folder("generalization_train"),
-                         "test": in_folder("generalization_test")},
-    }
+        "random": {"train": in_folder("train"), "test": in_folder("test")}}
+    if generalization_split is not None:
+        splits[generalization_split] = {"train": in_folder("generalization_train"),
+                                        "test": in_folder("generalization_test")}
     known = trials["object"].notna()
     for held_out in objects:
         test = trials.loc[known & (trials["object"] == held_out), "trial"].tolist()

@@ -8,7 +8,6 @@ the git revision and dirty flag of the working tree that produced the result.
 from __future__ import annotations
 
 import hashlib
-import json
 import platform
 import subprocess
 from importlib import metadata
@@ -16,6 +15,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from kinodyn.config import params_digest
 
 PACKAGES: tuple[str, ...] = ("kinodyn", "torch", "numpy", "pandas", "pyarrow", "matplotlib",
                              "scikit-learn", "captum", "hydra-core", "omegaconf", "dvc")
@@ -29,13 +30,6 @@ def package_versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
     return versions
-
-
-def params_digest(params: dict[str, Any]) -> str:
-    """SHA-256 of the params that produce results (every section but ``diff``, which only sets
-    the CI tolerance and is not an input of any stage)."""
-    relevant = {key: value for key, value in params.items() if key != "diff"}
-    return hashlib.sha256(json.dumps(relevant, sort_keys=True).encode()).hexdigest()
 
 
 def lock_hashes(lock_path: Path, stages: list[str] | None = None) -> dict[str, dict[str, str]]:
@@ -60,6 +54,7 @@ def stable_provenance(params: dict[str, Any], lock_path: Path, device: str,
     """Content-addressed provenance: equal inputs give equal bytes."""
     return {
         "params_sha256": params_digest(params),
+        "overrides": params.get("overrides"),
         "seeds": params.get("train", {}).get("seeds"),
         "device": device,
         "packages": package_versions(),
@@ -81,9 +76,48 @@ def git_state(root: Path) -> dict[str, Any]:
     return {"revision": revision, "dirty": None if status is None else bool(status)}
 
 
+def lock_entries(lock_path: Path, stages: list[str] | None = None) -> dict[str, Any]:
+    """The ``dvc.lock`` entries (cmd, deps, params, outs) of ``stages`` (all when None)."""
+    if not lock_path.is_file():
+        return {}
+    recorded = (yaml.safe_load(lock_path.read_text()) or {}).get("stages") or {}
+    return {name: entry for name, entry in recorded.items() if stages is None or name in stages}
+
+
+def file_md5(path: Path) -> str:
+    """MD5 of a file's bytes (what DVC 3 records for a file)."""
+    digest = hashlib.md5()  # noqa: S324 - a content hash, as DVC's, not a security measure
+    with open(path, "rb") as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def tree_md5s(path: Path) -> dict[str, str]:
+    """``{relative path: md5}`` of every file below ``path`` (links followed, sorted; a file:
+    ``{"": md5}``; ``{}`` when it does not exist)."""
+    if path.is_file():
+        return {"": file_md5(path)}
+    if not path.is_dir():
+        return {}
+    return {file.relative_to(path).as_posix(): file_md5(file)
+            for file in sorted(path.rglob("*")) if file.is_file()}
+
+
+def raw_inputs(params: dict[str, Any]) -> list[str]:
+    """The dataset's raw inputs, as ``dvc.yaml`` names them: its raw folder and descriptions."""
+    dataset = params["dataset"]
+    return [str(dataset["raw_dir"]), str(dataset["descriptions"])]
+
+
 def run_provenance(params: dict[str, Any], lock_path: Path, device: str, root: Path,
                    stages: list[str] | None = None) -> dict[str, Any]:
-    return {**stable_provenance(params, lock_path, device, stages), "git": git_state(root)}
+    """Everything needed to recreate the run: the stable facts, the git state, the composed
+    params and their overrides, the upstream stages' ``dvc.lock`` entries and the MD5 of every
+    raw input file (``kinodyn.audit`` checks and rebuilds from these)."""
+    return {**stable_provenance(params, lock_path, device, stages), "git": git_state(root),
+            "params": params, "lock": lock_entries(lock_path, stages),
+            "raw_files": {name: tree_md5s(root / name) for name in raw_inputs(params)}}
 
 
 def compact_provenance(full: dict[str, Any]) -> dict[str, Any]:
@@ -94,7 +128,9 @@ def compact_provenance(full: dict[str, Any]) -> dict[str, Any]:
     raw = {path: md5 for stage in ("simulate", "ingest") for path, md5 in
            inputs.get(stage, {}).items() if path.startswith("deps:data/")}
     models = inputs.get("train", {}).get("outs:models")
+    overrides = full.get("overrides")
     return {"params_sha256": full["params_sha256"],
+            "overrides": "not recorded" if overrides is None else " ".join(overrides),
             "seeds": ",".join(map(str, full.get("seeds") or [])), "device": full["device"],
             "kinodyn": full["packages"].get("kinodyn"), "torch": full["packages"].get("torch"),
             "raw_data_md5": ";".join(f"{p[5:]}={m}" for p, m in sorted(raw.items())),

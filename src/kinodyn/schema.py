@@ -62,9 +62,20 @@ def validate_params(params: dict[str, Any]) -> None:
                           f"_ or - (it names reports/<name>/), got {name!r}")
     layout = layout_from_params(_get(params, "dataset.features"))
     objects = _get(params, "dataset.objects")
-    if not isinstance(objects, list) or not objects or len(set(objects)) != len(objects):
-        raise ConfigError(f"dataset.objects must be a non-empty list of distinct names, "
-                          f"got {objects!r}")
+    if not isinstance(objects, list) or len(set(objects)) != len(objects) or not all(
+            isinstance(o, str) and o for o in objects):
+        raise ConfigError(f"dataset.objects must be a list of distinct names ([] for a dataset "
+                          f"without leave-one-object-out folds), got {objects!r}")
+    fold = _get(params, "dataset.unknown_object_fold")
+    if objects and fold not in objects:
+        raise ConfigError(f"dataset.unknown_object_fold must be one of dataset.objects "
+                          f"({', '.join(objects)}), got {fold!r}")
+    generalization = _get(params, "dataset.generalization_split")
+    if generalization is not None and (not isinstance(generalization, str) or generalization in (
+            "random", *(f"loo_{o}" for o in objects))):
+        raise ConfigError(f"dataset.generalization_split must be null (no generalization_train/ "
+                          f"and generalization_test/ folders) or a split name other than random "
+                          f"and loo_<object>, got {generalization!r}")
     colormap = _get(params, "encode.colormap")
     if colormap not in matplotlib.colormaps:
         raise ConfigError(f"encode.colormap: unknown colormap {colormap!r} (any name of "
@@ -82,7 +93,7 @@ def validate_params(params: dict[str, Any]) -> None:
     _integer(params, "label.horizon", 1)
     _integer(params, "label.heldout_horizon", 1)
     if "models" in params:
-        splits = ["random", _get(params, "dataset.generalization_split"),
+        splits = ["random", *([generalization] if generalization else []),
                   *(f"loo_{o}" for o in objects)]
         models = params["models"]
         if not isinstance(models, dict) or not models:

@@ -1,8 +1,0 @@
-# The cutting experiments do not read the simulated trials; the simulate stage still writes
-# them, so that switching datasets needs no other change.
-# The pushing simulator (kinodyn.simulator): SIMULATED trials in the authors' file format.
-# 48 trials (4 added masses x 5 surfaces, repeated); the generalisation folders hold out one
-# surface.
-seed: 0
-n_trials: 48
-held_out: felt

@@ -1,3 +1,0 @@
-# The same simulated trials as dataset=pushing.
-defaults:
-  - pushing
