@@ -248,9 +248,10 @@ stages:
       - ${processed}/explanations
       - ${processed}/trust.json
       - reports/${dataset.name}/training
-    # every section the report records the hash of (its provenance), so the report reruns
-    # when any of them changes
+    # every section the report records the hash of (its provenance), and the overrides it
+    # names, so the report reruns when any of them changes
     params:
+      - overrides
       - models
       - train
       - encode

@@ -33,7 +33,7 @@ def test_exp_run_reruns_only_what_the_override_touches(smoke_project):
     assert "encode" in colour and colour.isdisjoint({"simulate", "ingest", "scale", "label"})
     horizon = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis",
                              "-S", "label.horizon=4"))
-    assert "label" in horizon and horizon.isdisjoint({"simulate", "scale", "encode"})
+    assert "label" in horizon and horizon.isdisjoint({"simulate", "ingest", "scale", "encode"})
     seed = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis",
                           "-S", "label.horizon=4", "-S", "train.seeds=[5]"))
     assert seed == {"train", "gradcam", "trust", "aggregate"}
@@ -91,3 +91,17 @@ def test_diff_report_shows_a_changed_metric_and_fails(smoke_project, tmp_path):
     assert "| params.yaml | `train.seeds` | [0, 1, 2] | [3] |" in report
     assert "`scores.p.test_f1_0.mean`" in report and "**yes**" in report
     assert "reports/smoke/figures/" in report  # the changed figures, side by side
+
+
+@pytest.mark.slow
+def test_horizon_experiment_on_the_default_dataset_leaves_ingest(tmp_path):
+    """`dvc exp run -S label.horizon=4` on the default (pushing) data, up to the label stage."""
+    project = copy_project(tmp_path / "repo", None)
+    dvc(project, "repro", "label")
+    subprocess.run(["git", "add", "-A"], cwd=project, check=True, capture_output=True)
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm",
+                    "data stages"], cwd=project, check=True, capture_output=True)
+    output = dvc(project, "exp", "run", "-S", "label.horizon=4", "label")
+    assert "Stage 'simulate' didn't change" in output
+    assert "Stage 'ingest' didn't change" in output
+    assert ran_stages(output) == {"label"}

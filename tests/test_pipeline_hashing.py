@@ -38,8 +38,7 @@ def test_selective_reruns_and_outputs_equal_the_loader(tmp_path, real_data):
 
     set_param(project, "label.horizon", 2)
     relabelled = dvc(project, "repro", *DATA_STAGES)
-    # ingest checks trial lengths against H, so it reruns; its outputs are unchanged, so
-    # scale and encode do not
-    assert "label" in ran_stages(relabelled)
-    assert ran_stages(relabelled).isdisjoint({"scale", "encode"})
+    # the trial-length check that needs H is in label, so only label reruns
+    assert ran_stages(relabelled) == {"label"}
+    assert "Stage 'ingest' didn't change" in relabelled
     assert "up to date" in dvc(project, "status", *DATA_STAGES)

@@ -62,10 +62,15 @@ class RunRecord:
     revision: str
     dirty: bool | None
     overrides: list[str] | None
-    params: dict[str, Any]
+    params_yaml: str
     params_sha256: str
     inputs: dict[str, dict[str, str]]
     raw_files: dict[str, dict[str, str]]
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The composed params the run read (its params.yaml)."""
+        return yaml.safe_load(self.params_yaml)
 
 
 def read_record(folder: Path) -> RunRecord:
@@ -77,7 +82,7 @@ def read_record(folder: Path) -> RunRecord:
         record = json.loads(path.read_text())
     except json.JSONDecodeError as error:
         raise AuditError(f"{path}: not a JSON file ({error})") from None
-    missing = [key for key in ("git", "params", "params_sha256", "inputs", "raw_files")
+    missing = [key for key in ("git", "params_yaml", "params_sha256", "inputs", "raw_files")
                if key not in record]
     if missing:
         raise AuditError(f"{path}: the record has no {', '.join(missing)} (made before reports "
@@ -86,7 +91,7 @@ def read_record(folder: Path) -> RunRecord:
     if not revision:
         raise AuditError(f"{path}: no git revision recorded (the run was made outside git)")
     return RunRecord(folder=folder, revision=revision, dirty=record["git"].get("dirty"),
-                     overrides=record.get("overrides"), params=record["params"],
+                     overrides=record.get("overrides"), params_yaml=record["params_yaml"],
                      params_sha256=record["params_sha256"], inputs=record["inputs"],
                      raw_files=record["raw_files"])
 
@@ -136,6 +141,12 @@ def check_params(record: RunRecord, root: Path) -> list[str]:
         raise AuditError(f"overrides [{' '.join(record.overrides)}] compose, with conf/ at "
                          f"{record.revision[:12]}, to params {digest[:16]}…, not the run's "
                          f"{record.params_sha256[:16]}…")
+    composed["overrides"] = record.overrides
+    if yaml.safe_dump(composed, sort_keys=False) != yaml.safe_dump(record.params,
+                                                                   sort_keys=False):
+        raise AuditError(f"overrides [{' '.join(record.overrides)}] compose, with conf/ at "
+                         f"{record.revision[:12]}, to the run's values in another order (the "
+                         f"order of models decides the report's rows)")
     notes.append(f"overrides [{' '.join(record.overrides)}] compose at {record.revision[:12]} "
                  f"to the recorded params {digest[:16]}…")
     return notes
@@ -179,7 +190,8 @@ def check_data(record: RunRecord, root: Path) -> list[str]:
         extra = sorted(set(actual) - set(recorded))
         if extra:
             raise AuditError(f"{name}/{extra[0]}: on disk but not read by the run")
-        notes.append(f"{name}: {len(recorded)} files match")
+        notes.append(f"{name}: {len(recorded)} file{'s' if len(recorded) != 1 else ''} "
+                     f"as the run read {'them' if len(recorded) != 1 else 'it'}")
     return notes
 
 
@@ -241,7 +253,7 @@ def reproduce(folder: Path, run_cache: bool = True, keep: Path | None = None) ->
             target = worktree / name
             target.parent.mkdir(parents=True, exist_ok=True)
             target.symlink_to(source.resolve())
-        (worktree / "params.yaml").write_text(yaml.safe_dump(record.params, sort_keys=False))
+        (worktree / "params.yaml").write_text(record.params_yaml, encoding="utf-8")
         dvc = dvc_executable()
         cache = root / ".dvc" / "cache"
         if cache.is_dir():

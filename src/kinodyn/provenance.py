@@ -111,12 +111,15 @@ def raw_inputs(params: dict[str, Any]) -> list[str]:
 
 
 def run_provenance(params: dict[str, Any], lock_path: Path, device: str, root: Path,
-                   stages: list[str] | None = None) -> dict[str, Any]:
+                   stages: list[str] | None = None,
+                   params_path: Path = Path("params.yaml")) -> dict[str, Any]:
     """Everything needed to recreate the run: the stable facts, the git state, the composed
-    params and their overrides, the upstream stages' ``dvc.lock`` entries and the MD5 of every
-    raw input file (``kinodyn.audit`` checks and rebuilds from these)."""
+    params (``params_yaml``: the text of ``params_path``, whose key order decides the order of
+    models in the report) and their overrides, the upstream stages' ``dvc.lock`` entries and
+    the MD5 of every raw input file (``kinodyn.audit`` checks and rebuilds from these)."""
     return {**stable_provenance(params, lock_path, device, stages), "git": git_state(root),
-            "params": params, "lock": lock_entries(lock_path, stages),
+            "params_yaml": params_path.read_text(encoding="utf-8"),
+            "lock": lock_entries(lock_path, stages),
             "raw_files": {name: tree_md5s(root / name) for name in raw_inputs(params)}}
 
 

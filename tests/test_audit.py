@@ -1,0 +1,132 @@
+"""`kinodyn.audit`: a report's record is checked against git, conf/ and the data on disk."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import PROJECT_ROOT
+
+from kinodyn.audit import AuditError, audit, main
+from kinodyn.config import write_params
+from kinodyn.provenance import run_provenance
+
+OVERRIDES = ["dataset=smoke", "dataset.raw_dir=data/raw/mine",
+             "dataset.descriptions=data/raw/mine.csv"]
+STAGE_CODE = b"print('ingest')\n"
+
+
+def git(root: Path, *args: str) -> str:
+    return subprocess.run(["git", *args], cwd=root, check=True, capture_output=True,
+                          text=True).stdout.strip()
+
+
+def commit(root: Path, message: str) -> str:
+    git(root, "add", "-A")
+    git(root, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", message)
+    return git(root, "rev-parse", "HEAD")
+
+
+@pytest.fixture()
+def repo(tmp_path: Path) -> Path:
+    """A committed project of conf/, one stage module and a lock; a report recorded from it."""
+    root = tmp_path / "repo"
+    shutil.copytree(PROJECT_ROOT / "conf", root / "conf")
+    (root / "stages").mkdir()
+    (root / "stages" / "ingest.py").write_bytes(STAGE_CODE)
+    write_params(root / "params.yaml", root / "conf", OVERRIDES)
+    (root / "dvc.lock").write_text(yaml.safe_dump({"schema": "2.0", "stages": {"ingest": {
+        "cmd": "python -m stages.ingest",
+        "deps": [{"path": "stages/ingest.py", "md5": hashlib.md5(STAGE_CODE).hexdigest()},
+                 {"path": "data/raw/mine", "md5": "0" * 32 + ".dir"}],
+        "outs": [{"path": "data/interim/rows.parquet", "md5": "1" * 32}]}}}))
+    (root / ".gitignore").write_text("/data/\n")
+    raw = root / "data" / "raw"
+    (raw / "mine" / "train").mkdir(parents=True)
+    (raw / "mine" / "train" / "a.txt").write_text("1,2\n")
+    (raw / "mine" / "b.txt").write_text("3,4\n")
+    (raw / "mine.csv").write_text("Folder name;Object\n")
+    git(root, "init", "-q")
+    commit(root, "code")
+    params = yaml.safe_load((root / "params.yaml").read_text())
+    record = run_provenance(params, root / "dvc.lock", "cpu", root, ["ingest"],
+                            params_path=root / "params.yaml")
+    (root / "reports" / "mine").mkdir(parents=True)
+    (root / "reports" / "mine" / "provenance.json").write_text(json.dumps(record))
+    commit(root, "report")
+    return root
+
+
+def edit_record(root: Path, change) -> None:
+    path = root / "reports" / "mine" / "provenance.json"
+    record = json.loads(path.read_text())
+    change(record)
+    path.write_text(json.dumps(record))
+
+
+def test_a_faithful_record_passes_and_says_what_it_checked(repo):
+    revision = git(repo, "rev-parse", "HEAD~1")[:12]
+    notes = audit(repo / "reports" / "mine")
+    assert notes[0] == f"{repo / 'reports' / 'mine'}: made at {revision}"
+    assert notes[1].startswith(f"overrides [{' '.join(OVERRIDES)}] compose at {revision} to "
+                               "the recorded params ")
+    assert notes[2:] == [f"1 code and config dependencies match {revision}",
+                         "data/raw/mine: 2 files as the run read them",
+                         "data/raw/mine.csv: 1 file as the run read it"]
+
+
+def test_later_commits_of_conf_and_code_do_not_break_the_record(repo):
+    (repo / "conf" / "encode" / "seismic.yaml").write_text("colormap: viridis\nblock_size: 10\n")
+    (repo / "stages" / "ingest.py").write_text("print('changed')\n")
+    commit(repo, "later work")
+    assert len(audit(repo / "reports" / "mine")) == 5
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (lambda r: r.update(params_yaml=r["params_yaml"].replace("block_size: 10", "block_size: 9")),
+     "the recorded params hash to "),
+    (lambda r: r.update(overrides=["dataset=smoke"]),
+     "overrides [dataset=smoke] compose, with conf/ at "),
+    (lambda r: r["git"].update(revision="f" * 40),
+     f"revision {'f' * 12} is not a commit of "),
+    (lambda r: r["inputs"]["ingest"].update({"deps:stages/ingest.py": "2" * 32}),
+     f"stages/ingest.py (stage ingest): md5 {hashlib.md5(STAGE_CODE).hexdigest()} at "),
+    (lambda r: r.pop("raw_files"), "the record has no raw_files (made before reports "),
+])
+def test_a_record_that_does_not_lead_back_is_refused(repo, change, message):
+    edit_record(repo, change)
+    with pytest.raises(AuditError) as caught:
+        audit(repo / "reports" / "mine")
+    assert message in str(caught.value)
+    assert "\n" not in str(caught.value)
+
+
+def test_data_on_disk_must_be_what_the_run_read(repo, capsys):
+    raw = repo / "data" / "raw" / "mine"
+    (raw / "train" / "a.txt").write_text("1,2 \n")
+    with pytest.raises(AuditError, match=r"^data/raw/mine/train/a.txt: md5 [0-9a-f]{32} on disk, "
+                                         r"the run read [0-9a-f]{32}$"):
+        audit(repo / "reports" / "mine")
+    (raw / "train" / "a.txt").write_text("1,2\n")
+    (raw / "c.txt").write_text("")
+    with pytest.raises(AuditError, match="^data/raw/mine/c.txt: on disk but not read by the run$"):
+        audit(repo / "reports" / "mine")
+    (raw / "c.txt").unlink()
+    (raw / "b.txt").unlink()
+    with pytest.raises(AuditError, match="^data/raw/mine/b.txt: missing on disk"):
+        audit(repo / "reports" / "mine")
+    assert main([str(repo / "reports" / "mine")]) == 1
+    shutil.rmtree(raw)  # not on disk at all: said, not checked
+    assert audit(repo / "reports" / "mine")[3] == "data/raw/mine: not on disk, not checked"
+    assert main([str(repo / "reports" / "mine")]) == 0
+
+
+@pytest.mark.parametrize("dataset", ["pushing", "cutting", "pushing_joints"])
+def test_every_committed_report_leads_back_to_its_run(dataset):
+    notes = audit(PROJECT_ROOT / "reports" / dataset)
+    assert any(note.startswith("overrides [") for note in notes)
