@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import yaml
 from conftest import PROJECT_ROOT
 
@@ -17,3 +18,17 @@ def test_params_yaml_equals_the_composition_of_its_recorded_overrides():
 def test_dvc_composes_from_conf():
     config = (PROJECT_ROOT / ".dvc" / "config").read_text()
     assert "[hydra]" in config and "enabled = true" in config
+
+
+@pytest.mark.parametrize("overrides", [[], ["dataset=cutting"], ["dataset=smoke"],
+                                       ["dataset=pushing_joints"], ["+experiment=table1"]])
+def test_dvc_exp_run_composes_what_kinodyn_config_composes(tmp_path, overrides):
+    """DVC resolves the composition in place (OmegaConf.resolve), which refuses some
+    interpolations that a plain to_container accepts: compose with DVC's own function."""
+    from dvc.utils.hydra import compose_and_dump
+
+    compose_and_dump(tmp_path / "params.yaml", str(PROJECT_ROOT / "conf"), None, "config", "",
+                     overrides)
+    by_dvc = yaml.safe_load((tmp_path / "params.yaml").read_text())
+    assert by_dvc["overrides"] is None  # DVC does not record them
+    assert by_dvc == {**composed_params(PROJECT_ROOT / "conf", overrides), "overrides": None}

@@ -1,6 +1,6 @@
 # Every model of `models` is trained once per seed: the dataset's own `seeds` where its
 # conf/dataset/<name>.yaml sets them, else three.
-seeds: ${oc.select:dataset.seeds,[0, 1, 2]}
+seeds: ${oc.select:dataset.seeds,${oc.create:[0, 1, 2]}}
 batch_size: 32
 # validation: keep the epoch of best macro-F1 on validation trials carved from the training
 # trials; last: keep the last epoch. The test trials never choose anything.
