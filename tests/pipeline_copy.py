@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import yaml
@@ -38,9 +39,16 @@ def copy_project(destination: Path, data: Path | None) -> Path:
     return destination
 
 
+def dvc_executable() -> str:
+    """The ``dvc`` of the running environment (beside ``sys.executable``), else PATH's."""
+    beside = Path(sys.executable).with_name("dvc")
+    return str(beside) if beside.is_file() else "dvc"
+
+
 def dvc(project: Path, *args: str) -> str:
     """Run ``dvc`` in ``project``; return its combined output, failing loudly on error."""
-    result = subprocess.run(["dvc", *args], cwd=project, capture_output=True, text=True)
+    result = subprocess.run([dvc_executable(), *args], cwd=project, capture_output=True,
+                            text=True)
     output = result.stdout + result.stderr
     assert result.returncode == 0, f"dvc {' '.join(args)} failed:\n{output}"
     return output
@@ -64,7 +72,5 @@ def set_param(project: Path, dotted: str, value: object) -> None:
 
 def compose(project: Path, *overrides: str) -> None:
     """Rewrite the copy's params.yaml as the composition of its conf/ with ``overrides``."""
-    import sys
-
     subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=project,
                    check=True, capture_output=True)

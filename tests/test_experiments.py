@@ -1,4 +1,7 @@
-"""What users run, on a throwaway copy with the real dvc and the tiny simulated dataset."""
+"""What users run, on a throwaway copy with the real dvc and the tiny simulated dataset.
+
+The README's own experiment commands (exp run, exp show, kinodyn.diff) are run as written by
+tests/test_readme_experiments.py."""
 
 from __future__ import annotations
 
@@ -23,22 +26,6 @@ def smoke_project(tmp_path_factory):
     subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm",
                     "smoke baseline"], cwd=project, check=True, capture_output=True)
     return project
-
-
-@pytest.mark.slow
-def test_exp_run_reruns_only_what_the_override_touches(smoke_project):
-    project = smoke_project
-    # each run composes conf/ with its overrides; they accumulate so that each adds one change
-    colour = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis"))
-    assert "encode" in colour and colour.isdisjoint({"simulate", "ingest", "scale", "label"})
-    horizon = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis",
-                             "-S", "label.horizon=4"))
-    assert "label" in horizon and horizon.isdisjoint({"simulate", "ingest", "scale", "encode"})
-    seed = ran_stages(dvc(project, "exp", "run", "-S", SMOKE, "-S", "encode.colormap=viridis",
-                          "-S", "label.horizon=4", "-S", "train.seeds=[5]"))
-    assert seed == {"train", "gradcam", "trust", "aggregate"}
-    shown = json.loads(dvc(project, "exp", "show", "--json"))
-    assert sum(len(entry.get("experiments") or []) for entry in shown) >= 3
 
 
 @pytest.mark.slow
@@ -76,21 +63,6 @@ def test_hydra_multirun_two_jobs_land_in_dvc_exp_show(smoke_project, launcher, s
               for entry in shown for experiment in entry.get("experiments") or []
               if experiment["name"].startswith("sweep-") for rev in experiment["revs"]]
     assert [seeds[0]] in params and [seeds[1]] in params
-
-
-@pytest.mark.slow
-def test_diff_report_shows_a_changed_metric_and_fails(smoke_project, tmp_path):
-    project = smoke_project
-    compose(project, SMOKE, "train.seeds=[3]")
-    dvc(project, "repro")
-    out = tmp_path / "diff.md"
-    result = subprocess.run([sys.executable, "-m", "kinodyn.diff", "HEAD", "--out", str(out)],
-                            cwd=project, capture_output=True, text=True)
-    report = out.read_text()
-    assert result.returncode == 1  # diff.tolerance is 0: any moved metric fails
-    assert "| params.yaml | `train.seeds` | [0, 1, 2] | [3] |" in report
-    assert "`scores.p.test_f1_0.mean`" in report and "**yes**" in report
-    assert "reports/smoke/figures/" in report  # the changed figures, side by side
 
 
 @pytest.mark.slow

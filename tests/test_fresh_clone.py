@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from pipeline_copy import compose, copy_project
@@ -14,10 +15,15 @@ from pipeline_copy import compose, copy_project
 def test_fresh_clone_installs_and_reproduces_offline(tmp_path):
     project = copy_project(tmp_path / "clone", None)
     assert not (project.parent / "shared").exists()
-    # the README's install line, offline: a venv that sees the installed dependencies
+    # the README's install line, offline: a venv that sees the dependencies of the running
+    # environment (a virtualenv's or the base interpreter's; --system-site-packages would reach
+    # the base interpreter's only, whatever venv runs the tests)
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip",
-                    str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    parents = [p for p in sys.path if Path(p).name in ("site-packages", "dist-packages")]
+    (venv / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}" / "site-packages"
+     / "_running_environment.pth").write_text(
+        "".join(f"import site; site.addsitedir({p!r})\n" for p in parents))
     install = subprocess.run(
         [str(venv / "bin" / "python"), "-m", "pip", "install", "--no-index", "--no-deps",
          "--no-build-isolation", "-e", ".[dev]"], cwd=project, capture_output=True, text=True)
