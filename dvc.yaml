@@ -12,11 +12,15 @@ stages:
     cmd: python -m stages.simulate --root data/raw
     deps:
       - stages/simulate.py
-      - src/kinodyn/simulator.py
-      - src/kinodyn/config.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/features.py
-      - src/kinodyn/schema.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/data/simulator.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
     params:
       - simulation
     outs:
@@ -29,12 +33,16 @@ stages:
       --splits ${interim}/splits.json
     deps:
       - stages/ingest.py
-      - src/kinodyn/ingest.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/config.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/features.py
-      - src/kinodyn/schema.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/data/ingest.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
       - ${dataset.raw_dir}
       - ${dataset.descriptions}
     params:
@@ -58,17 +66,20 @@ stages:
       --out ${processed}/scalers.json
     deps:
       - stages/scale.py
-      - src/kinodyn/blocks.py
-      - src/kinodyn/scaling.py
-      - src/kinodyn/dataset.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/config.py
-      - src/kinodyn/encoding.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/features.py
-      - src/kinodyn/ingest.py
-      - src/kinodyn/labels.py
-      - src/kinodyn/schema.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
+      - src/kinodyn/data/encoding.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/data/labels.py
+      - src/kinodyn/data/scaling.py
+      - src/kinodyn/data/splits.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
@@ -83,17 +94,20 @@ stages:
       --scalers ${processed}/scalers.json --out ${processed}/images
     deps:
       - stages/encode.py
-      - src/kinodyn/blocks.py
-      - src/kinodyn/encoding.py
-      - src/kinodyn/dataset.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/config.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/features.py
-      - src/kinodyn/ingest.py
-      - src/kinodyn/labels.py
-      - src/kinodyn/scaling.py
-      - src/kinodyn/schema.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
+      - src/kinodyn/data/encoding.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/data/labels.py
+      - src/kinodyn/data/scaling.py
+      - src/kinodyn/data/splits.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
       - ${processed}/scalers.json
@@ -110,17 +124,20 @@ stages:
       --out ${processed}/labels.parquet
     deps:
       - stages/label.py
-      - src/kinodyn/blocks.py
-      - src/kinodyn/labels.py
-      - src/kinodyn/dataset.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/config.py
-      - src/kinodyn/encoding.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/features.py
-      - src/kinodyn/ingest.py
-      - src/kinodyn/scaling.py
-      - src/kinodyn/schema.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
+      - src/kinodyn/data/encoding.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/data/labels.py
+      - src/kinodyn/data/scaling.py
+      - src/kinodyn/data/splits.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
@@ -139,15 +156,20 @@ stages:
       --models models --curves reports/${dataset.name}/training
     deps:
       - stages/train.py
-      - src/kinodyn/experiment.py
-      - src/kinodyn/parallel.py
-      - src/kinodyn/models.py
-      - src/kinodyn/training.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/config.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/features.py
-      - src/kinodyn/schema.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/training.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/parallel.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
       - ${processed}/images
       - ${processed}/labels.parquet
     params:
@@ -167,17 +189,23 @@ stages:
       --models models --out ${processed}/explanations
     deps:
       - stages/gradcam.py
-      - src/kinodyn/explain.py
-      - src/kinodyn/gradcam.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/config.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/experiment.py
-      - src/kinodyn/features.py
-      - src/kinodyn/models.py
-      - src/kinodyn/parallel.py
-      - src/kinodyn/schema.py
-      - src/kinodyn/training.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/explain/__init__.py
+      - src/kinodyn/explain/gradcam.py
+      - src/kinodyn/explain/maps.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/training.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/parallel.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
       - ${processed}/images
       - ${processed}/labels.parquet
       - models
@@ -194,22 +222,29 @@ stages:
       --models models --out ${processed}/trust.json
     deps:
       - stages/trust.py
-      - src/kinodyn/trust.py
-      - src/kinodyn/trust_study.py
-      - src/kinodyn/reduced.py
-      - src/kinodyn/explain.py
-      - src/kinodyn/gradcam.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/blocks.py
-      - src/kinodyn/config.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/evaluation.py
-      - src/kinodyn/experiment.py
-      - src/kinodyn/features.py
-      - src/kinodyn/models.py
-      - src/kinodyn/parallel.py
-      - src/kinodyn/schema.py
-      - src/kinodyn/training.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/explain/__init__.py
+      - src/kinodyn/explain/gradcam.py
+      - src/kinodyn/explain/maps.py
+      - src/kinodyn/explain/sanity.py
+      - src/kinodyn/explain/study.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/reduced.py
+      - src/kinodyn/learn/training.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/parallel.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/report/__init__.py
+      - src/kinodyn/report/evaluation.py
       - ${processed}/images
       - ${processed}/labels.parquet
       - models
@@ -230,22 +265,29 @@ stages:
       --provenance reports/${dataset.name}/provenance.json
     deps:
       - stages/aggregate.py
-      - src/kinodyn/aggregate.py
-      - src/kinodyn/explain.py
-      - src/kinodyn/evaluation.py
-      - src/kinodyn/figures.py
-      - src/kinodyn/report.py
-      - src/kinodyn/provenance.py
-      - src/kinodyn/artifacts.py
-      - src/kinodyn/blocks.py
-      - src/kinodyn/config.py
-      - src/kinodyn/errors.py
-      - src/kinodyn/experiment.py
-      - src/kinodyn/features.py
-      - src/kinodyn/gradcam.py
-      - src/kinodyn/models.py
-      - src/kinodyn/schema.py
-      - src/kinodyn/training.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/explain/__init__.py
+      - src/kinodyn/explain/gradcam.py
+      - src/kinodyn/explain/maps.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/training.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/provenance.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/report/__init__.py
+      - src/kinodyn/report/aggregate.py
+      - src/kinodyn/report/evaluation.py
+      - src/kinodyn/report/figures.py
+      - src/kinodyn/report/markdown.py
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json

@@ -7,12 +7,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from kinodyn.aggregate import load_run, write_report
-from kinodyn.artifacts import read_json, read_npz, write_json
-from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import run_specs
-from kinodyn.features import layout_from_params
-from kinodyn.provenance import run_provenance, stable_provenance
+from kinodyn.data.features import layout_from_params
+from kinodyn.learn.experiment import run_specs
+from kinodyn.pipeline.artifacts import read_json, read_npz, write_json
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.provenance import run_provenance, stable_provenance
+from kinodyn.pipeline.stage import run_stage
+from kinodyn.report.aggregate import load_run, write_report
 
 
 def main() -> None:

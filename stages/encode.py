@@ -5,13 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kinodyn.artifacts import read_json, read_parquet, write_npz
-from kinodyn.blocks import trial_blocks
-from kinodyn.config import check_block_size, load_params, run_stage
-from kinodyn.dataset import SIDES, encode_blocks
-from kinodyn.encoding import color_table
-from kinodyn.features import layout_from_params
-from kinodyn.scaling import scalers_from_json
+from kinodyn.data.blocks import trial_blocks
+from kinodyn.data.encoding import color_table
+from kinodyn.data.features import layout_from_params
+from kinodyn.data.scaling import scalers_from_json
+from kinodyn.data.splits import SIDES, encode_blocks
+from kinodyn.pipeline.artifacts import read_json, read_parquet, write_npz
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.stage import run_stage
 
 
 def main() -> None:
@@ -22,7 +23,7 @@ def main() -> None:
     parser.add_argument("--out", required=True, type=Path, help="folder of <split>.npz")
     args = parser.parse_args()
     params = load_params()
-    block_size = check_block_size(params["encode"]["block_size"])
+    block_size = params["encode"]["block_size"]
     table = color_table(params["encode"]["colormap"])
     layout = layout_from_params(params["dataset"]["features"])
     rows = read_parquet(args.rows)

@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kinodyn.artifacts import read_parquet
-from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import RunSpec, run_specs
-from kinodyn.explain import explain_run
-from kinodyn.parallel import parallel_map
+from kinodyn.explain.maps import explain_run
+from kinodyn.learn.experiment import RunSpec, run_specs
+from kinodyn.pipeline.artifacts import read_parquet
+from kinodyn.pipeline.parallel import parallel_map
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.stage import run_stage
 
 
 def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,

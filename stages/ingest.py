@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kinodyn.artifacts import write_json, write_parquet
-from kinodyn.config import check_block_size, check_label_params, load_params, run_stage
-from kinodyn.features import layout_from_params
-from kinodyn.ingest import ingest
+from kinodyn.data.features import layout_from_params
+from kinodyn.data.ingest import ingest
+from kinodyn.pipeline.artifacts import write_json, write_parquet
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.stage import run_stage
 
 
 def main() -> None:
@@ -19,13 +20,12 @@ def main() -> None:
     args = parser.parse_args()
     params = load_params()
     dataset, label = params["dataset"], params["label"]
-    check_label_params(label)
     result = ingest(
         raw_dir=Path(dataset["raw_dir"]),
         descriptions_path=Path(dataset["descriptions"]),
         objects=dataset["objects"],
         unknown_object_fold=dataset["unknown_object_fold"],
-        block_size=check_block_size(params["encode"]["block_size"]),
+        block_size=params["encode"]["block_size"],
         max_horizon=max(label["horizon"], label["heldout_horizon"]),
         generalization_split=dataset["generalization_split"],
         layout=layout_from_params(dataset["features"]),

@@ -7,17 +7,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from kinodyn.artifacts import read_json, read_parquet, write_parquet
-from kinodyn.blocks import trial_blocks
-from kinodyn.config import (
-    check_block_size,
-    check_label_params,
-    load_params,
-    run_stage,
-    split_horizon,
-)
-from kinodyn.dataset import SIDES, label_blocks
-from kinodyn.features import layout_from_params
+from kinodyn.data.blocks import trial_blocks
+from kinodyn.data.features import layout_from_params
+from kinodyn.data.splits import SIDES, label_blocks
+from kinodyn.pipeline.artifacts import read_json, read_parquet, write_parquet
+from kinodyn.pipeline.params import load_params, split_horizon
+from kinodyn.pipeline.stage import run_stage
 
 
 def main() -> None:
@@ -28,8 +23,7 @@ def main() -> None:
     args = parser.parse_args()
     params = load_params()
     label = params["label"]
-    check_label_params(label)
-    block_size = check_block_size(params["encode"]["block_size"])
+    block_size = params["encode"]["block_size"]
     layout = layout_from_params(params["dataset"]["features"])
     rows = read_parquet(args.rows)
     frames = []

@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kinodyn.artifacts import read_json, read_parquet, write_json
-from kinodyn.config import check_block_size, load_params, run_stage
-from kinodyn.dataset import fit_split_scalers
-from kinodyn.features import layout_from_params
+from kinodyn.data.features import layout_from_params
+from kinodyn.data.splits import fit_split_scalers
+from kinodyn.pipeline.artifacts import read_json, read_parquet, write_json
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.stage import run_stage
 
 
 def main() -> None:
@@ -18,7 +19,7 @@ def main() -> None:
     parser.add_argument("--out", required=True, type=Path)
     args = parser.parse_args()
     params = load_params()
-    block_size = check_block_size(params["encode"]["block_size"])
+    block_size = params["encode"]["block_size"]
     layout = layout_from_params(params["dataset"]["features"])
     rows = read_parquet(args.rows)
     scalers = {}

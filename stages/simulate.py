@@ -6,8 +6,9 @@ import argparse
 import shutil
 from pathlib import Path
 
-from kinodyn.config import load_params, run_stage
-from kinodyn.simulator import DATASET_FOLDER, DESCRIPTIONS_FILE, write_pushing_dataset
+from kinodyn.data.simulator import DATASET_FOLDER, DESCRIPTIONS_FILE, write_pushing_dataset
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.stage import run_stage
 
 
 def main() -> None:

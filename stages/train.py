@@ -6,10 +6,11 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from kinodyn.artifacts import read_parquet, write_tsv
-from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import RunSpec, run_specs, train_run
-from kinodyn.parallel import parallel_map
+from kinodyn.learn.experiment import RunSpec, run_specs, train_run
+from kinodyn.pipeline.artifacts import read_parquet, write_tsv
+from kinodyn.pipeline.parallel import parallel_map
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.stage import run_stage
 
 
 def train_one(spec: RunSpec, images: Path, labels: Path, models: Path) -> list[dict[str, Any]]:

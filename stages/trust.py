@@ -6,12 +6,13 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from kinodyn.artifacts import read_npz, read_parquet, write_json
-from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import RunSpec, run_specs
-from kinodyn.features import layout_from_params
-from kinodyn.parallel import parallel_map
-from kinodyn.trust_study import analyse_model, json_ready, reduced_network_result
+from kinodyn.data.features import layout_from_params
+from kinodyn.explain.study import analyse_model, json_ready, reduced_network_result
+from kinodyn.learn.experiment import RunSpec, run_specs
+from kinodyn.pipeline.artifacts import read_npz, read_parquet, write_json
+from kinodyn.pipeline.parallel import parallel_map
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.stage import run_stage
 
 
 def analyse_one(spec: RunSpec, images: Path, labels: Path, models: Path,

@@ -7,7 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from kinodyn.aggregate import (
+from kinodyn.data.features import PAPER_FEATURES
+from kinodyn.learn.experiment import RunSpec
+from kinodyn.report.aggregate import (
     RunResult,
     SideResult,
     choose_transition,
@@ -15,8 +17,6 @@ from kinodyn.aggregate import (
     utilisation_of,
     write_report,
 )
-from kinodyn.experiment import RunSpec
-from kinodyn.features import PAPER_FEATURES
 
 
 def side(labels, predicted, main_rows, trial="t/01"):

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from kinodyn.benchmark import convlstm_forward_macs, markdown
-from kinodyn.models import EventNetCLSTM
+from kinodyn.learn.models import EventNetCLSTM
+from kinodyn.tools.benchmark import convlstm_forward_macs, markdown
 
 
 def test_convlstm_macs_by_hand() -> None:

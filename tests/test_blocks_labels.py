@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.blocks import relative_blocks, trial_blocks
-from kinodyn.dataset import label_blocks
-from kinodyn.ingest import RAW_FEATURES
-from kinodyn.labels import binary_labels, inhibited_blocks, multiclass_labels
+from kinodyn.data.blocks import relative_blocks, trial_blocks
+from kinodyn.data.ingest import RAW_FEATURES
+from kinodyn.data.labels import binary_labels, inhibited_blocks, multiclass_labels
+from kinodyn.data.splits import label_blocks
 
 
 def tiny_trial() -> np.ndarray:

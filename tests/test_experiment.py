@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.artifacts import write_npz
-from kinodyn.experiment import RunSpec, side_inputs, train_run
+from kinodyn.learn.experiment import RunSpec, side_inputs, train_run
+from kinodyn.pipeline.artifacts import write_npz
 
 TRIALS = {"train": ["a/01", "a/02", "a/03", "a/04", "a/05"], "test": ["z/01"]}
 BLOCKS_PER_TRIAL = 8

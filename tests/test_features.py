@@ -11,13 +11,11 @@ import torch
 import yaml
 from conftest import PROJECT_ROOT
 
-from kinodyn.blocks import trial_blocks
-from kinodyn.dataset import fit_split_scalers, label_blocks, load_split
-from kinodyn.errors import ConfigError
-from kinodyn.features import PAPER_FEATURES, layout_from_params
-from kinodyn.gradcam import grad_cam
-from kinodyn.ingest import ingest, read_topic
-from kinodyn.simulator import (
+from kinodyn.data.blocks import trial_blocks
+from kinodyn.data.features import PAPER_FEATURES, layout_from_params
+from kinodyn.data.ingest import ingest, read_topic
+from kinodyn.data.loader import load_split
+from kinodyn.data.simulator import (
     ARM_LINKS_M,
     JOINT_HEADER,
     N_ROWS,
@@ -25,7 +23,10 @@ from kinodyn.simulator import (
     planar_arm_joints,
     write_pushing_dataset,
 )
-from kinodyn.training import seeded_model
+from kinodyn.data.splits import fit_split_scalers, label_blocks
+from kinodyn.explain.gradcam import grad_cam
+from kinodyn.learn.training import seeded_model
+from kinodyn.pipeline.errors import ConfigError
 
 CONF = PROJECT_ROOT / "conf" / "features"
 OBJECTS = ["cork", "sandpaper", "felt", "gouache_paper", "crafting_paper"]
@@ -194,7 +195,7 @@ def test_eleven_feature_smoke_pipeline_with_the_real_dvc(tmp_path: Path) -> None
 
 
 def test_scalers_refuse_names_or_groups_that_do_not_fit_the_rows() -> None:
-    from kinodyn.scaling import fit_minmax, fit_visual
+    from kinodyn.data.scaling import fit_minmax, fit_visual
 
     rows = np.arange(12.0).reshape(3, 4)
     with pytest.raises(ValueError, match=r"rows must be \(n, 9\) for the features dp_x"):

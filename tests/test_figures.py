@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.blocks import FEATURES
-from kinodyn.evaluation import feature_utilisation
-from kinodyn.figures import (
+from kinodyn.data.blocks import FEATURES
+from kinodyn.report.evaluation import feature_utilisation
+from kinodyn.report.figures import (
     TransitionRow,
     feature_label,
     plot_training_curves,
@@ -21,7 +21,7 @@ from kinodyn.figures import (
     plot_utilisation,
     plot_utilisation_grid,
 )
-from kinodyn.report import figure_link, markdown_table
+from kinodyn.report.markdown import figure_link, markdown_table
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -9,7 +9,7 @@ import torch
 from captum.attr import LayerGradCam
 from torch import nn
 
-from kinodyn.gradcam import (
+from kinodyn.explain.gradcam import (
     grad_cam,
     grad_cam_sequence,
     normalise_per_sample,
@@ -17,7 +17,7 @@ from kinodyn.gradcam import (
     relu,
     upsample_width,
 )
-from kinodyn.models import EventNetC, EventNetCLSTM
+from kinodyn.learn.models import EventNetC, EventNetCLSTM
 
 
 class HandWeighted(nn.Module):

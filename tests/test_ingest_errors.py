@@ -35,8 +35,8 @@ from rawfactory import (
     write_trial,
 )
 
-from kinodyn.errors import RawDataError
-from kinodyn.ingest import SOURCES, ingest, read_descriptions, read_topic, read_trial
+from kinodyn.data.ingest import SOURCES, ingest, read_descriptions, read_topic, read_trial
+from kinodyn.pipeline.errors import RawDataError
 
 TRIAL = "06_05/02"
 N_ROWS = 5  # data on lines 2..6

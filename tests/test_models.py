@@ -8,7 +8,7 @@ import pytest
 import torch
 from torch import nn
 
-from kinodyn.models import (
+from kinodyn.learn.models import (
     ConvLSTMCell,
     EventNetC,
     EventNetCLSTM,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from pipeline_copy import compose, copy_project, dvc, ran_stages, set_param
 
-from kinodyn.artifacts import read_npz, read_parquet
-from kinodyn.dataset import load_split
+from kinodyn.data.loader import load_split
+from kinodyn.pipeline.artifacts import read_npz, read_parquet
 
 DATA_STAGES = {"ingest", "scale", "encode", "label"}
 

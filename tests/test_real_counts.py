@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.dataset import load_split
-from kinodyn.ingest import ingest
+from kinodyn.data.ingest import ingest
+from kinodyn.data.loader import load_split
 
 
 @pytest.fixture(scope="module")

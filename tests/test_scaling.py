@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.preprocessing import MinMaxScaler as SkMinMaxScaler
 
-from kinodyn.scaling import fit_minmax, fit_visual, scalers_from_json
+from kinodyn.data.scaling import fit_minmax, fit_visual, scalers_from_json
 
 
 def test_training_scaler_equals_sklearn_bit_for_bit():

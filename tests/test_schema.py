@@ -11,9 +11,10 @@ import pytest
 import yaml
 from conftest import PROJECT_ROOT
 
-from kinodyn.config import compose_params, load_params
-from kinodyn.errors import ConfigError
-from kinodyn.schema import validate_params
+from kinodyn.config import compose_params
+from kinodyn.pipeline.errors import ConfigError
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.schema import validate_params
 
 PARAMS = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
 

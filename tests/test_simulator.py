@@ -1,6 +1,6 @@
 """The pushing simulator: its physics, its trajectory and the dataset it writes.
 
-Numbers in the assertions come from the module's parameters (kinodyn.simulator docstring):
+Numbers in the assertions come from the module's parameters (kinodyn.data.simulator docstring):
 Ka = 0.005 m/(s N), Kp = 2 1/s, contact stiffness 5000 N/m, g = 9.81 m/s^2.
 """
 
@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from rawfactory import HEADERS
 
-from kinodyn import simulator as sim
-from kinodyn.blocks import relative_blocks, trial_blocks
-from kinodyn.ingest import IngestResult, ingest, read_topic
-from kinodyn.labels import inhibited_blocks
+from kinodyn.data import simulator as sim
+from kinodyn.data.blocks import relative_blocks, trial_blocks
+from kinodyn.data.ingest import IngestResult, ingest, read_topic
+from kinodyn.data.labels import inhibited_blocks
 
 LIGHT_KG = sim.BOX_MASS_KG  # 0.190 kg
 HEAVY_KG = sim.BOX_MASS_KG + 0.645  # 0.835 kg

@@ -14,18 +14,33 @@ PACKAGE = PROJECT_ROOT / "src" / "kinodyn"
 STAGES = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
 
 
+def module_file(name: str) -> Path | None:
+    """The file of ``kinodyn.<a>.<b>``: ``<a>/<b>.py``, or ``<a>/<b>/__init__.py`` for a package."""
+    parts = name.split(".")[1:]
+    for candidate in (PACKAGE.joinpath(*parts).with_suffix(".py") if parts else None,
+                      PACKAGE.joinpath(*parts, "__init__.py")):
+        if candidate is not None and candidate.is_file():
+            return candidate
+    return None
+
+
 def kinodyn_imports(path: Path) -> set[str]:
-    """Names ``kinodyn.<module>`` imported by the file at ``path`` (one level, not transitive)."""
+    """Names ``kinodyn.<module>`` imported by the file at ``path`` (one level, not transitive),
+    with every subpackage above each (Python runs its ``__init__`` first; ``kinodyn/__init__``
+    itself imports nothing at import time: its notebook loader is loaded on first use)."""
     names: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            if node.module == "kinodyn":
-                names.update(f"kinodyn.{alias.name}" for alias in node.names
-                             if (PACKAGE / f"{alias.name}.py").exists())
-            elif node.module.startswith("kinodyn."):
-                names.add(node.module)
+            if node.module == "kinodyn" or node.module.startswith("kinodyn."):
+                if node.module != "kinodyn":
+                    names.add(node.module)
+                names.update(f"{node.module}.{alias.name}" for alias in node.names
+                             if module_file(f"{node.module}.{alias.name}") is not None)
         elif isinstance(node, ast.Import):
             names.update(alias.name for alias in node.names if alias.name.startswith("kinodyn."))
+    for name in list(names):
+        parts = name.split(".")
+        names.update(".".join(parts[:i]) for i in range(2, len(parts)))
     return names
 
 
@@ -35,7 +50,8 @@ def module_closure(path: Path) -> set[str]:
     pending = [path]
     while pending:
         for name in kinodyn_imports(pending.pop()):
-            module = PACKAGE / f"{name.removeprefix('kinodyn.')}.py"
+            module = module_file(name)
+            assert module is not None, f"{path}: no file for {name}"
             relative = module.relative_to(PROJECT_ROOT).as_posix()
             if relative not in seen:
                 seen.add(relative)
@@ -44,8 +60,8 @@ def module_closure(path: Path) -> set[str]:
 
 
 def test_closure_follows_imports_transitively(tmp_path: Path) -> None:
-    assert "src/kinodyn/artifacts.py" in module_closure(PACKAGE / "training.py")
-    assert module_closure(PACKAGE / "errors.py") == set()
+    assert "src/kinodyn/pipeline/artifacts.py" in module_closure(PACKAGE / "learn" / "training.py")
+    assert module_closure(PACKAGE / "pipeline" / "errors.py") == set()
 
 
 @pytest.mark.parametrize("name", sorted(STAGES))
@@ -55,6 +71,6 @@ def test_stage_declares_the_modules_it_imports(name: str) -> None:
     assert stage["cmd"].startswith(f"python -m stages.{name} ")
     deps = set(stage["deps"])
     needed = {module} | module_closure(PROJECT_ROOT / module)
-    # __init__ re-exports the notebook loader; the stages never go through it
+    # kinodyn/__init__ imports nothing at import time (the notebook loader is lazy)
     needed.discard("src/kinodyn/__init__.py")
     assert sorted(needed - deps) == []

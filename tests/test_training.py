@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from kinodyn.training import (
+from kinodyn.learn.training import (
     TrainConfig,
     load_checkpoint,
     per_class_f1,

@@ -24,18 +24,13 @@ import torch
 from scipy.stats import spearmanr
 from torch import nn
 
-from kinodyn.evaluation import main_feature
-from kinodyn.gradcam import grad_cam, grad_cam_sequence, normalise_per_sample, upsample_width
-from kinodyn.models import EventNetC, EventNetCLSTM
-from kinodyn.reduced import (
-    REDUCED_MODELS,
-    ReducedNet1,
-    ReducedNet2,
-    ReducedNet3,
-    build_reduced,
+from kinodyn.explain.gradcam import (
+    grad_cam,
+    grad_cam_sequence,
+    normalise_per_sample,
+    upsample_width,
 )
-from kinodyn.training import TrainConfig, seeded_model, train_classifier
-from kinodyn.trust import (
+from kinodyn.explain.sanity import (
     EVENTNET_C_LAYERS_TOP_DOWN,
     cascading_randomisation,
     compare_methods,
@@ -55,6 +50,16 @@ from kinodyn.trust import (
     top_feature_agreement,
     top_feature_shares,
 )
+from kinodyn.learn.models import EventNetC, EventNetCLSTM
+from kinodyn.learn.reduced import (
+    REDUCED_MODELS,
+    ReducedNet1,
+    ReducedNet2,
+    ReducedNet3,
+    build_reduced,
+)
+from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
+from kinodyn.report.evaluation import main_feature
 
 torch.set_num_threads(1)
 

@@ -1,9 +1,25 @@
 """Kinodynamic images: interpretable outcome prediction for contact-rich manipulation.
 
-The one-call loader for notebooks is :func:`kinodyn.load_split`.
+The one-call loader for notebooks is :func:`kinodyn.load_split`; it is imported on first use,
+so ``import kinodyn`` (and so every stage) does not load the ingest chain.
+
+Layout: :mod:`kinodyn.data` (stages simulate to label), :mod:`kinodyn.learn` (train),
+:mod:`kinodyn.explain` (gradcam, trust), :mod:`kinodyn.report` (aggregate),
+:mod:`kinodyn.pipeline` (what every stage shares), :mod:`kinodyn.tools` (benchmark, diff,
+sweep); :mod:`kinodyn.config` composes params.yaml.
 """
 
-from kinodyn.dataset import SplitData, load_split
+from __future__ import annotations
+
+from typing import Any
 
 __all__ = ["SplitData", "load_split"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> Any:
+    if name in __all__:
+        from kinodyn.data import loader
+
+        return getattr(loader, name)
+    raise AttributeError(f"module 'kinodyn' has no attribute {name!r}")

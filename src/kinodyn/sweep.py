@@ -1,62 +1,6 @@
-"""Hydra multirun entry point: every job is one DVC experiment with the job's overrides.
+"""``python -m kinodyn.sweep``, kept under its old name: runs :mod:`kinodyn.tools.sweep`."""
 
-Run from the project root, e.g.::
-
-    python -m kinodyn.sweep --multirun hydra/launcher=joblib hydra.launcher.n_jobs=2 \\
-        'train.seeds=[0],[1]' encode.colormap=seismic,viridis
-
-Each job calls ``dvc exp run --temp -S <override> ...`` (DVC composes params.yaml from conf/
-with the same overrides), so its params, metrics and plots are in ``dvc exp show``, ``dvc exp
-diff`` and ``python -m kinodyn.diff``, and its outputs in the DVC cache. Any Hydra launcher
-works: ``basic`` (sequential), ``joblib`` (processes here), ``submitit_local``, or on a cluster
-``submitit_slurm`` / ``ray`` (each job then needs the repository and DVC cache on shared disk).
-"""
-
-from __future__ import annotations
-
-import logging
-import re
-import subprocess
-from pathlib import Path
-
-import hydra
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
-
-logger = logging.getLogger("kinodyn.sweep")
-PROJECT_ROOT = Path.cwd()
-
-
-def experiment_name(overrides: list[str]) -> str:
-    """A DVC-safe experiment name made of the overrides, e.g. ``sweep-train.seeds-0``."""
-    text = "-".join(overrides) or "defaults"
-    return "sweep-" + re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip("-")[:80]
-
-
-def dvc_exp_command(overrides: list[str]) -> list[str]:
-    command = ["dvc", "exp", "run", "--temp", "--name", experiment_name(overrides)]
-    for override in overrides:
-        command += ["-S", override]
-    return command
-
-
-@hydra.main(config_path=str(PROJECT_ROOT / "conf"), config_name="config", version_base="1.3")
-def job(config: DictConfig) -> str:
-    """One sweep job: validate the composed config, then run it as a DVC experiment."""
-    from omegaconf import OmegaConf
-
-    from kinodyn.schema import validate_params
-
-    validate_params(OmegaConf.to_container(config, resolve=True))  # fail before any compute
-    overrides = [o for o in HydraConfig.get().overrides.task if not o.startswith("hydra")]
-    command = dvc_exp_command(overrides)
-    logger.info("%s", " ".join(command))
-    result = subprocess.run(command, cwd=PROJECT_ROOT, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} failed:\n{result.stdout[-2000:]}"
-                           f"{result.stderr[-2000:]}")
-    return experiment_name(overrides)
-
+from kinodyn.tools.sweep import job
 
 if __name__ == "__main__":
     job()

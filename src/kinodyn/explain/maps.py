@@ -12,10 +12,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from kinodyn.artifacts import read_npz, write_npz
-from kinodyn.errors import ConfigError
-from kinodyn.experiment import RunSpec, side_inputs, side_labels
-from kinodyn.gradcam import (
+from kinodyn.explain.gradcam import (
     grad_cam,
     grad_cam_sequence,
     normalise_per_sample,
@@ -23,8 +20,11 @@ from kinodyn.gradcam import (
     relu,
     upsample_width,
 )
-from kinodyn.models import model_input_kind
-from kinodyn.training import load_checkpoint, seeded_model
+from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
+from kinodyn.learn.models import model_input_kind
+from kinodyn.learn.training import load_checkpoint, seeded_model
+from kinodyn.pipeline.artifacts import read_npz, write_npz
+from kinodyn.pipeline.errors import ConfigError
 
 logger = logging.getLogger(__name__)
 

@@ -1,7 +1,6 @@
-"""Split-level data path (scale, encode, label) and the one-call loader for notebooks.
+"""The one-call loader for notebooks: ``kinodyn.load_split`` (raw trials -> images, labels).
 
-The same pure functions back the DVC stages and :func:`load_split`, so what a researcher loads
-in a notebook is what the pipeline trains on.
+It runs the stages' own functions (:mod:`kinodyn.data.splits`) in memory.
 """
 
 from __future__ import annotations
@@ -12,72 +11,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from kinodyn.blocks import BlockSet, trial_blocks
-from kinodyn.encoding import ColorTable, color_table, encode_images
-from kinodyn.errors import ConfigError
-from kinodyn.features import PAPER_FEATURES, FeatureLayout
-from kinodyn.ingest import ingest
-from kinodyn.labels import binary_labels, inhibited_blocks, multiclass_labels
-from kinodyn.scaling import MinMaxScaler, VisualScaler, fit_minmax, fit_visual
+from kinodyn.data.blocks import trial_blocks
+from kinodyn.data.encoding import color_table
+from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.ingest import ingest
+from kinodyn.data.scaling import MinMaxScaler, VisualScaler
+from kinodyn.data.splits import SIDES, encode_blocks, fit_split_scalers, label_blocks
+from kinodyn.pipeline.errors import ConfigError
 
-SIDES: tuple[str, str] = ("train", "test")
 DEFAULT_OBJECTS: tuple[str, ...] = ("zucchini", "potato", "carrot")
-
-
-def fit_split_scalers(
-    rows: pd.DataFrame, train_trials: list[str], block_size: int,
-    layout: FeatureLayout = PAPER_FEATURES,
-) -> tuple[MinMaxScaler, VisualScaler]:
-    """Training and visual scaler fitted on all relative rows of the training trials."""
-    blocks = trial_blocks(rows, train_trials, block_size, layout)
-    flat = blocks.values.reshape(-1, blocks.values.shape[-1])
-    return (fit_minmax(flat, layout.block_names),
-            fit_visual(flat, layout.groups, layout.block_names))
-
-
-def encode_blocks(
-    blocks: BlockSet, training_scaler: MinMaxScaler, visual_scaler: VisualScaler,
-    table: ColorTable,
-) -> dict[str, np.ndarray]:
-    """Network images and visual images of every relative block.
-
-    Returns ``images`` and ``visual`` ``(N, 3, L, M)`` float32, ``trial`` ``(N,)`` str and
-    ``block`` ``(N,)`` int64.
-    """
-    return {
-        "images": encode_images(training_scaler.transform(blocks.values), table),
-        "visual": encode_images(visual_scaler.transform(blocks.values), table),
-        "trial": blocks.trial,
-        "block": blocks.block,
-    }
-
-
-def label_blocks(
-    blocks: BlockSet, horizon: int, feature: str, threshold: float,
-    layout: FeatureLayout = PAPER_FEATURES,
-) -> pd.DataFrame:
-    """One row per labelled sample, in block order: trial, block, image_index, label, multiclass.
-
-    A block is inhibited when ``|feature|`` at its last row is at most ``threshold``
-    (``feature`` names a row of ``layout``, e.g. ``p_z``: the relative displacement on z).
-    ``image_index`` is the sample's row in the encoded arrays of the same trials; a trial with
-    n relative blocks gives n - H samples (k = 0 .. n - H - 1).
-    """
-    row = layout.row(feature)
-    frames = []
-    starts = np.flatnonzero(np.r_[True, blocks.trial[1:] != blocks.trial[:-1]])
-    ends = np.r_[starts[1:], len(blocks)]
-    for start, end in zip(starts, ends, strict=True):
-        inhibited = inhibited_blocks(blocks.values[start:end], row, threshold)
-        n_samples = end - start - horizon
-        frames.append(pd.DataFrame({
-            "trial": blocks.trial[start : start + n_samples],
-            "block": blocks.block[start : start + n_samples],
-            "image_index": np.arange(start, start + n_samples, dtype=np.int64),
-            "label": binary_labels(inhibited, horizon),
-            "multiclass": multiclass_labels(inhibited, horizon),
-        }))
-    return pd.concat(frames, ignore_index=True)
 
 
 @dataclass(frozen=True)

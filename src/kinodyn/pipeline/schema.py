@@ -10,11 +10,9 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-import matplotlib
-
-from kinodyn.config import MIN_BLOCK_SIZE
-from kinodyn.errors import ConfigError
-from kinodyn.features import layout_from_params
+from kinodyn.data.features import layout_from_params
+from kinodyn.pipeline.errors import ConfigError
+from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
 
 _DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 ARCHITECTURES: tuple[str, ...] = ("eventnet_c", "eventnet_clstm", "reduced_net1",
@@ -34,10 +32,7 @@ def _get(params: dict[str, Any], dotted: str) -> Any:
 
 
 def _integer(params: dict[str, Any], key: str, minimum: int) -> int:
-    value = _get(params, key)
-    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-        raise ConfigError(f"{key} must be an integer >= {minimum}, got {value!r}")
-    return value
+    return integer_at_least(key, _get(params, key), minimum)
 
 
 def _number(params: dict[str, Any], key: str, check: Callable[[float], bool], rule: str) -> float:
@@ -65,15 +60,8 @@ def validate_params(params: dict[str, Any]) -> None:
     if not isinstance(objects, list) or not objects or len(set(objects)) != len(objects):
         raise ConfigError(f"dataset.objects must be a non-empty list of distinct names, "
                           f"got {objects!r}")
-    colormap = _get(params, "encode.colormap")
-    if colormap not in matplotlib.colormaps:
-        raise ConfigError(f"encode.colormap: unknown colormap {colormap!r} (any name of "
-                          "matplotlib.colormaps, e.g. seismic, viridis, coolwarm)")
-    block_size = _get(params, "encode.block_size")
-    if not isinstance(block_size, int) or isinstance(block_size, bool) or (
-            block_size < MIN_BLOCK_SIZE):
-        raise ConfigError(f"encode.block_size must be an integer >= {MIN_BLOCK_SIZE} (the CNN's "
-                          f"kernels (1,5) and (1,3) need it), got {block_size!r}")
+    colormap(_get(params, "encode.colormap"))
+    check_block_size(_get(params, "encode.block_size"))
     label_feature = _get(params, "label.feature")
     if label_feature not in layout.names:
         raise ConfigError(f"label.feature must be one of dataset.features' names "

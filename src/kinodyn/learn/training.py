@@ -25,8 +25,8 @@ from safetensors.torch import load_file, save_file
 from torch import nn
 from torch.nn import functional
 
-from kinodyn.artifacts import atomic_path
-from kinodyn.models import build_model, eval_mode
+from kinodyn.learn.models import build_model, eval_mode
+from kinodyn.pipeline.artifacts import atomic_path
 
 logger = logging.getLogger(__name__)
 

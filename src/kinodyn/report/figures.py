@@ -21,9 +21,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from kinodyn.artifacts import atomic_path
-from kinodyn.blocks import FEATURES
-from kinodyn.evaluation import OUTCOMES, outcomes
+from kinodyn.data.blocks import FEATURES
+from kinodyn.pipeline.artifacts import atomic_path
+from kinodyn.report.evaluation import OUTCOMES, outcomes
 
 #: Resolution of every PNG, dots per inch.
 DPI: int = 100
@@ -309,7 +309,7 @@ def plot_training_curves(
     """Write train loss (left) and validation macro-F1 (right) per epoch, one line per run.
 
     ``histories`` maps run name to its per-epoch records, each with ``epoch_key``, ``loss_key``
-    and ``score_key`` (as :mod:`kinodyn.training` records; a None score, as without
+    and ``score_key`` (as :mod:`kinodyn.learn.training` records; a None score, as without
     validation data, is not drawn). Each run's selected epoch (``selected[run]``, an
     ``epoch_key`` value, e.g. the training result's ``selected_epoch``; by default the first
     epoch of highest validation macro-F1, or the last epoch where there is none) is marked with

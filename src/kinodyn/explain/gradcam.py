@@ -21,7 +21,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
-from kinodyn.models import eval_mode
+from kinodyn.learn.models import eval_mode
 
 logger = logging.getLogger(__name__)
 

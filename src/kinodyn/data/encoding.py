@@ -9,10 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import matplotlib
 import numpy as np
 
-from kinodyn.errors import ConfigError
+from kinodyn.pipeline.rules import colormap
 
 
 @dataclass(frozen=True)
@@ -26,11 +25,7 @@ class ColorTable:
 
 def color_table(name: str) -> ColorTable:
     """The lookup table of a registered matplotlib colormap."""
-    try:
-        cmap = matplotlib.colormaps[name]
-    except KeyError:
-        raise ConfigError(f"unknown colormap {name!r}: use a name from matplotlib.colormaps "
-                          "(e.g. seismic, viridis, coolwarm)") from None
+    cmap = colormap(name)
     n = cmap.N
     table = np.vstack([cmap(np.arange(n)), cmap.get_under(), cmap.get_over(), cmap.get_bad()])
     return ColorTable(name=name, n_colors=n, rgb=np.ascontiguousarray(table[:, :3]))

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.errors import ArtifactError
+from kinodyn.pipeline.errors import ArtifactError
 
 
 @contextlib.contextmanager

@@ -17,14 +17,10 @@ import numpy as np
 import pandas as pd
 import torch
 
-from kinodyn.blocks import FEATURES
-from kinodyn.evaluation import NO_FEATURE, f1_per_class, feature_utilisation
-from kinodyn.experiment import RunSpec, side_inputs, side_labels
-from kinodyn.explain import display_maps, load_model
-from kinodyn.gradcam import grad_cam
-from kinodyn.reduced import build_reduced
-from kinodyn.training import TrainConfig, predict_logits, split_validation_trials, train_classifier
-from kinodyn.trust import (
+from kinodyn.data.blocks import FEATURES
+from kinodyn.explain.gradcam import grad_cam
+from kinodyn.explain.maps import display_maps, load_model
+from kinodyn.explain.sanity import (
     cascading_randomisation,
     compare_methods,
     deletion_test,
@@ -37,6 +33,15 @@ from kinodyn.trust import (
     randomisation_frame,
     top_feature_shares,
 )
+from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
+from kinodyn.learn.reduced import build_reduced
+from kinodyn.learn.training import (
+    TrainConfig,
+    predict_logits,
+    split_validation_trials,
+    train_classifier,
+)
+from kinodyn.report.evaluation import NO_FEATURE, f1_per_class, feature_utilisation
 
 logger = logging.getLogger(__name__)
 

@@ -1,7 +1,7 @@
 """Reading the authors' raw trial files (``rostopic echo -p`` CSV exports) into tables.
 
 A trial is a folder ``<day>/<trial>`` holding one topic file per source of its features
-(:mod:`kinodyn.features`; the paper's are ``positions.txt``, ``forces.txt`` and ``f_ref.txt``),
+(:mod:`kinodyn.data.features`; the paper's are ``positions.txt``, ``forces.txt`` and ``f_ref.txt``),
 whose rows are the same timesteps (same ``field.header.seq`` on every row). The paper's nine
 features, in image-row order, are p_x, p_y, p_z, F_x, F_y, F_z, u_x, u_y, u_z (REFERENCE.md 1).
 Every defect stops reading with a :class:`~kinodyn.errors.RawDataError` naming the trial, the
@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from kinodyn.errors import RawDataError
-from kinodyn.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.pipeline.errors import RawDataError
 
 logger = logging.getLogger(__name__)
 

@@ -42,16 +42,16 @@ from captum.attr import FeatureAblation, IntegratedGradients
 from scipy.stats import rankdata
 from torch import nn
 
-from kinodyn.evaluation import NO_FEATURE, main_feature
-from kinodyn.gradcam import (
+from kinodyn.explain.gradcam import (
     grad_cam,
     grad_cam_sequence,
     normalise_per_sample,
     relu,
     upsample_width,
 )
-from kinodyn.models import eval_mode
-from kinodyn.training import TrainConfig, predict_logits, seeded_model, train_classifier
+from kinodyn.learn.models import eval_mode
+from kinodyn.learn.training import TrainConfig, predict_logits, seeded_model, train_classifier
+from kinodyn.report.evaluation import NO_FEATURE, main_feature
 
 logger = logging.getLogger(__name__)
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from kinodyn.blocks import FEATURES, GROUPS
+from kinodyn.data.blocks import FEATURES, GROUPS
 
 
 @dataclass(frozen=True)

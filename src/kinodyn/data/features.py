@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from kinodyn.errors import ConfigError
+from kinodyn.pipeline.errors import ConfigError
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 _FIELDS = ("name", "file", "column", "group", "relative", "symbol")

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from kinodyn.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
 
 #: The paper's feature names of a relative block, in image-row order (top row first).
 FEATURES: tuple[str, ...] = PAPER_FEATURES.block_names

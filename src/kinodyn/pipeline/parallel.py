@@ -11,7 +11,7 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any, TypeVar
 
-from kinodyn.config import setup_logging
+from kinodyn.pipeline.stage import setup_logging
 
 T = TypeVar("T")
 PR_SET_PDEATHSIG = 1

@@ -3,7 +3,7 @@
 A *run* is one model configuration (``models.<key>`` in params) trained with one seed. Its
 inputs come from the encode and label stages' outputs; only the ``train`` side of a split is
 read for training and model selection — the test side is read by the gradcam stage alone
-(:mod:`kinodyn.explain`).
+(:mod:`kinodyn.explain.maps`).
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import numpy as np
 import pandas as pd
 import torch
 
-from kinodyn.models import model_input_kind
-from kinodyn.training import (
+from kinodyn.learn.models import model_input_kind
+from kinodyn.learn.training import (
     TrainConfig,
     save_checkpoint,
     seeded_model,

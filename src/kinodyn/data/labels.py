@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from kinodyn.pipeline.rules import integer_at_least
+
 
 def inhibited_blocks(relative: np.ndarray, row: int, threshold: float) -> np.ndarray:
     """``(n,)`` bool: block k is inhibited when ``|feature row|`` at its last row <= threshold.
@@ -21,15 +23,13 @@ def inhibited_blocks(relative: np.ndarray, row: int, threshold: float) -> np.nda
 
 def binary_labels(inhibited: np.ndarray, horizon: int) -> np.ndarray:
     """``(n - H,)`` int64: the sample of block k takes the state of block k + H."""
-    if horizon < 1:
-        raise ValueError(f"horizon must be >= 1, got {horizon}")
+    integer_at_least("horizon", horizon, 1)
     return inhibited[horizon:].astype(np.int64)
 
 
 def multiclass_labels(inhibited: np.ndarray, horizon: int) -> np.ndarray:
     """``(n - H,)`` int64: the first h in 1..H whose block k + h is inhibited, 0 if none is."""
-    if horizon < 1:
-        raise ValueError(f"horizon must be >= 1, got {horizon}")
+    integer_at_least("horizon", horizon, 1)
     n_samples = inhibited.shape[0] - horizon
     labels = np.zeros(max(n_samples, 0), dtype=np.int64)
     for h in range(horizon, 0, -1):  # smaller h overwrite: the first inhibited one wins

@@ -1,0 +1,1 @@
+"""Stages gradcam and trust: Grad-CAM maps and the analyses of how far to trust them."""

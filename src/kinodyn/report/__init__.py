@@ -1,0 +1,1 @@
+"""Stage aggregate: evaluation, metrics, figures and the Markdown report."""

@@ -1,0 +1,1 @@
+"""Developer tools, not stages: benchmark, diff, sweep (``python -m kinodyn.<tool>``)."""

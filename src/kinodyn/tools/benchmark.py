@@ -1,0 +1,366 @@
+"""Performance against the project's targets: ``python -m kinodyn.benchmark [--pipeline]``.
+
+Each measurement prints beside its reference: the tight PyTorch loop for training (same model,
+same preloaded tensors, batch 32, one thread), the fixed targets otherwise. The table and the
+machine facts go to ``reports/benchmark.json``. Timings are wall-clock medians of repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch.nn import functional
+
+from kinodyn.config import compose_params
+from kinodyn.data.blocks import trial_blocks
+from kinodyn.data.encoding import color_table
+from kinodyn.data.ingest import ingest
+from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks
+from kinodyn.explain.gradcam import grad_cam
+from kinodyn.learn.models import EventNetCLSTM
+from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
+from kinodyn.pipeline.artifacts import write_json
+from kinodyn.pipeline.stage import setup_logging
+
+logger = logging.getLogger("kinodyn.benchmark")
+
+
+def pick_device(requested: str) -> torch.device:
+    """``auto``: CUDA when present, else CPU."""
+    if requested == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(requested)
+
+
+def median_seconds(function: Callable[[], Any], repeats: int) -> float:
+    """Median wall seconds of ``function()``; CUDA work is waited for inside each timing."""
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        function()
+        if torch.cuda.is_available():
+            torch.cuda.synchronize()
+        times.append(time.perf_counter() - started)
+    return statistics.median(times)
+
+
+def tight_loop_epoch(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, lr: float,
+                     seed: int) -> None:
+    """The reference: one epoch of the barest loop over preloaded tensors, batch 32."""
+    optimiser = torch.optim.Adam(model.parameters(), lr=lr)
+    order = torch.randperm(len(x), generator=torch.Generator().manual_seed(seed))
+    model.train()
+    for start in range(0, len(x), 32):
+        batch = order[start : start + 32]
+        optimiser.zero_grad()
+        functional.cross_entropy(model(x[batch]), y[batch]).backward()
+        optimiser.step()
+
+
+def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repeats: int,
+                   epochs: int) -> list[dict[str, Any]]:
+    torch.set_num_threads(1)
+    params = compose_params("conf", ["dataset=cutting"])  # the real data's settings
+    objects = params["dataset"]["objects"]
+    block_size = params["encode"]["block_size"]
+    results: list[dict[str, Any]] = []
+
+    def record(name: str, value: float, unit: str, reference: float, kind: str,
+               note: str = "") -> None:
+        ratio = value / reference
+        met = ratio <= 1 if kind == "at most" else ratio >= 1
+        results.append({"measurement": name, "value": value, "unit": unit,
+                        "reference": reference, "reference_kind": kind, "ratio": ratio,
+                        "met": met, "note": note})
+        logger.info("%s: %.3g %s (%s %.3g; ratio %.2f)", name, value, unit, kind, reference, ratio)
+
+    seconds = median_seconds(lambda: ingest(raw_dir, descriptions, objects, "zucchini",
+                                            block_size, 3), repeats)
+    record("ingest, 44 trials", seconds, "s", 3.0, "at most")
+    data = ingest(raw_dir, descriptions, objects, "zucchini", block_size, 3)
+    members = data.splits["random"]
+    training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size)
+    blocks = trial_blocks(data.rows, members["train"], block_size)
+    table = color_table(params["encode"]["colormap"])
+    seconds = median_seconds(lambda: encode_blocks(blocks, training_scaler, visual_scaler, table),
+                             repeats)
+    record("encode (network + visual images)", 2 * len(blocks) / seconds, "images/s", 200_000,
+           "at least", f"{len(blocks)} blocks, two images each")
+
+    labelled = label_blocks(blocks, 3, params["label"]["feature"], params["label"]["threshold"])
+    images = encode_blocks(blocks, training_scaler, visual_scaler, table)["images"]
+    x = torch.from_numpy(images[labelled["image_index"].to_numpy()]).to(device)
+    y = torch.tensor(labelled["label"].to_numpy(), dtype=torch.int64, device=device)
+    model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
+    seconds = median_seconds(lambda: grad_cam(model, x, model.target_layer), repeats)
+    record("Grad-CAM, EventNetC", len(x) / seconds, "samples/s", 5000, "at least",
+           f"{len(x)} samples, batched")
+
+    # interleaved, one epoch at a time, after one warm-up epoch each: median seconds per epoch
+    reference_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
+    ours_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
+    config = TrainConfig(learning_rate=1e-3, epochs=1, seed=0, selection="last")
+    loop_times, ours_times = [], []
+    for repeat in range(epochs + 1):
+        loop = median_seconds(lambda r=repeat: tight_loop_epoch(reference_model, x, y, 1e-3, r), 1)
+        ours = median_seconds(lambda: train_classifier(ours_model, x, y, None, None, config), 1)
+        if repeat:  # the first round warms both up
+            loop_times.append(loop)
+            ours_times.append(ours)
+    loop, ours = statistics.median(loop_times), statistics.median(ours_times)
+    results.append({"measurement": "tight PyTorch loop, EventNetC1 epoch", "value": loop,
+                    "unit": "s/epoch", "reference": None, "reference_kind": "", "ratio": None,
+                    "met": None, "note": f"{len(x)} samples, batch 32, 1 thread"})
+    record("train_classifier, EventNetC1 epoch", ours, "s/epoch", 1.25 * loop, "at most",
+           "reference = 1.25 x the tight loop above; interleaved epochs, median")
+    results += convlstm_benchmarks(len(x), block_size, device, repeats)
+    return results
+
+
+def convlstm_forward_macs(model: EventNetCLSTM, length: int) -> int:
+    """Multiply-accumulates of one EventNetCLSTM forward pass of one sequence of ``length``.
+
+    Gate convolutions only (the rest is < 1 %): a step from a state computes 4 gates from
+    input and hidden channels, the first step (zero state, :meth:`ConvLSTMCell.first_step`)
+    3 gates from the input channels alone.
+    """
+    positions = model.n_features * model.block_size
+    total = 0
+    for cell in model.cells:
+        kernel = math.prod(cell.gates.kernel_size)
+        hidden = cell.hidden_channels
+        total += cell.in_channels * 3 * hidden * kernel * positions
+        total += (length - 1) * (cell.in_channels + hidden) * 4 * hidden * kernel * positions
+    return total
+
+
+def peak_matmul_flops(dtype: torch.dtype, device: torch.device, repeats: int) -> float:
+    """FLOP/s of a 1024 x 1024 matrix product on one thread: what the core sustains."""
+    a = torch.rand(1024, 1024, device=device).to(dtype)
+    b = torch.rand(1024, 1024, device=device).to(dtype)
+    torch.mm(a, b)
+    seconds = median_seconds(lambda: torch.mm(a, b), max(repeats, 5))
+    return 2 * 1024**3 / seconds
+
+
+def convlstm_benchmarks(n_samples: int, block_size: int, device: torch.device,
+                        repeats: int) -> list[dict[str, Any]]:
+    """EventNetCLSTM's training throughput in float32 and bfloat16 against the core's peak.
+
+    Random sequences ``(n, 3, 3, 9, M)`` (the time does not depend on the values), one epoch
+    of ``n_samples / 4`` samples per precision after one warm-up batch; the tight loop is the
+    float32 reference, ``train_classifier`` runs the configured bfloat16.
+    """
+    n = max(n_samples // 4, 32)
+    generator = torch.Generator().manual_seed(0)
+    x = torch.rand(n, 3, 3, 9, block_size, generator=generator).to(device)
+    y = torch.randint(0, 2, (n,), generator=generator).to(device)
+    model = seeded_model("eventnet_clstm", 9, block_size, seed=0).to(device)
+    assert isinstance(model, EventNetCLSTM)
+    tight_loop_epoch(model, x[:32], y[:32], 1e-3, 0)
+    loop = median_seconds(lambda: tight_loop_epoch(model, x, y, 1e-3, 1), 1)
+    bf16 = TrainConfig(learning_rate=1e-3, epochs=1, seed=0, selection="last",
+                       precision="bfloat16")
+    ours = median_seconds(lambda: train_classifier(model, x, y, None, None, bf16), 1)
+    train_flops = 3 * 2 * convlstm_forward_macs(model, 3) * n  # forward + two backward products
+    peak32 = peak_matmul_flops(torch.float32, device, repeats)
+    peak16 = peak_matmul_flops(torch.bfloat16, device, repeats)
+    rows = [
+        _info("EventNetCLSTM training, float32 tight loop", n / loop, "samples/s",
+              f"{train_flops / loop / 1e9:.0f} GFLOP/s in the gate convolutions = "
+              f"{train_flops / loop / peak32:.0%} of the float32 matmul peak"),
+        _info("EventNetCLSTM train_classifier, bfloat16 autocast", n / ours, "samples/s",
+              f"{loop / ours:.2f}x the float32 loop; {train_flops / ours / peak16:.0%} of the "
+              f"bfloat16 matmul peak"),
+        _info("matmul peak, float32, one thread", peak32 / 1e9, "GFLOP/s", "1024 x 1024"),
+        _info("matmul peak, bfloat16, one thread", peak16 / 1e9, "GFLOP/s", "1024 x 1024"),
+    ]
+    for row in rows:
+        logger.info("%s: %.4g %s (%s)", row["measurement"], row["value"], row["unit"],
+                    row["note"])
+    return rows
+
+
+def _info(name: str, value: float, unit: str, note: str) -> dict[str, Any]:
+    """A measurement without a target (context for the ones that have one)."""
+    return {"measurement": name, "value": value, "unit": unit, "reference": None,
+            "reference_kind": "", "ratio": None, "met": None, "note": note}
+
+
+def benchmark_copy(project: Path, data: Path, overrides: list[str], copy: Path) -> Path:
+    """A throwaway git copy of ``project``'s tracked files at ``copy``, the authors' data linked
+    in, no dvc.lock (nothing is cached: DVC's cache and run-cache are the copy's own, empty),
+    params composed with ``overrides``."""
+    listed = subprocess.run(["git", "ls-files", "-z"], cwd=project, check=True,
+                            capture_output=True).stdout.decode().split("\0")
+    for name in filter(None, listed):
+        target = copy / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(project / name, target)
+    (copy / "data" / "raw").mkdir(parents=True, exist_ok=True)
+    for name in ("cutting_datasets", "dataset_descriptions.csv"):
+        (copy / "data" / "raw" / name).unlink(missing_ok=True)
+        (copy / "data" / "raw" / name).symlink_to(data / name)
+    (copy / "dvc.lock").unlink(missing_ok=True)
+    subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=copy, check=True,
+                   capture_output=True)
+    for command in (["git", "init", "-q"], ["git", "add", "-A"],
+                    ["git", "-c", "user.name=b", "-c", "user.email=b@b", "commit", "-qm",
+                     "benchmark copy"]):
+        subprocess.run(command, cwd=copy, check=True, capture_output=True)
+    return copy
+
+
+def measure_pipeline(project: Path, data: Path, seeds: list[int] | None,
+                     breakdown: bool = False) -> list[dict[str, Any]]:
+    """The real-data reproduction from an empty cache in throwaway copies, and a no-op repro.
+
+    The target's scope is the paper's: C1, C2, CLSTM and the three Gen models with one seed,
+    Grad-CAM and the report, with the trust study (beyond the paper) switched off
+    (``trust.models=[]``). ``breakdown`` adds a second copy that runs every stage, trust
+    included, one ``dvc repro --single-item`` at a time from an empty cache: each stage's wall
+    time and peak memory, and their sum. ``seeds`` overrides train.seeds (the target: one seed).
+    """
+    seed_override = ([f"train.seeds=[{','.join(map(str, seeds))}]"] if seeds is not None
+                     else [])
+    results: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory() as folder:
+        copy = benchmark_copy(project, data, ["dataset=cutting", *seed_override,
+                                              "trust.models=[]", "trust.reduced=[]"],
+                              Path(folder) / "paper")
+        total, peak_mb = run_measured(["dvc", "repro"], copy)
+        results.append(_row("real-data reproduction of the paper's models, empty cache", total,
+                            "s", 300.0, "at most", f"dataset=cutting, seeds {seeds}: "
+                            "C1, C2, CLSTM, Gen x 3, Grad-CAM, report; trust study off"))
+        started = time.perf_counter()
+        subprocess.run(["dvc", "repro"], cwd=copy, check=True, capture_output=True)
+        no_op = time.perf_counter() - started
+        if breakdown:
+            everything = benchmark_copy(project, data, ["dataset=cutting", *seed_override],
+                                        Path(folder) / "all")
+            stages = stage_breakdown(everything)
+            peak_mb = max([peak_mb] + [row["peak_mb"] for row in stages])
+            results.append(_info("every stage, trust included, one at a time", sum(
+                row["value"] for row in stages), "s", f"sum of the {len(stages)} stages below "
+                "(each its own dvc call), empty cache"))
+            results += [{k: v for k, v in row.items() if k != "peak_mb"} for row in stages]
+            seconds, _ = run_measured(["dvc", "repro", "--single-item", "scale"], everything)
+            results.append(_info("DVC cost of one up-to-date stage", seconds, "s",
+                                 "dvc repro --single-item scale, nothing to run"))
+        results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
+                            "largest resident set of a dvc call, its stage process or the "
+                            "stage's workers (wait4)"))
+        results.append(_row("no-op dvc repro", no_op, "s", 5.0, "at most",
+                            "every stage up to date"))
+    return results
+
+
+def stage_names(project: Path) -> list[str]:
+    """The stages of ``project``'s dvc.yaml in the order written (a topological order)."""
+    listed = subprocess.run(["dvc", "stage", "list", "--name-only"], cwd=project, check=True,
+                            capture_output=True, text=True).stdout
+    return [name for name in listed.split() if name]
+
+
+def run_measured(command: list[str], cwd: Path) -> tuple[float, float]:
+    """Run ``command``; ``(wall seconds, peak RSS in MB)`` of it and every process it waited for.
+
+    The peak is ``wait4``'s ``ru_maxrss``: the largest resident set of the child or of any of
+    its descendants that were waited for (the stage processes under ``dvc``).
+    """
+    started = time.perf_counter()
+    process = subprocess.Popen(command, cwd=cwd, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE)
+    assert process.stderr is not None
+    errors = process.stderr.read()
+    _, status, usage = os.wait4(process.pid, 0)
+    seconds = time.perf_counter() - started
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed in {cwd}:\n{errors.decode()[-3000:]}")
+    return seconds, usage.ru_maxrss / 1024
+
+
+def stage_breakdown(copy: Path) -> list[dict[str, Any]]:
+    """Every stage of ``copy`` from an empty cache, one ``dvc repro --single-item`` at a time,
+    in the graph's order: wall seconds (DVC's own cost for the stage included) and peak RSS
+    (also under ``peak_mb``)."""
+    rows: list[dict[str, Any]] = []
+    for name in stage_names(copy):
+        seconds, peak_mb = run_measured(["dvc", "repro", "--single-item", name], copy)
+        rows.append({**_info(f"stage {name}", seconds, "s", f"peak RSS {peak_mb:.0f} MB"),
+                     "peak_mb": peak_mb})
+        logger.info("stage %s: %.1f s, peak RSS %.0f MB", name, seconds, peak_mb)
+    return rows
+
+
+def _row(name: str, value: float, unit: str, reference: float, kind: str,
+         note: str) -> dict[str, Any]:
+    ratio = value / reference
+    met = ratio <= 1 if kind == "at most" else ratio >= 1
+    logger.info("%s: %.3g %s (%s %.3g; ratio %.2f)", name, value, unit, kind, reference, ratio)
+    return {"measurement": name, "value": value, "unit": unit, "reference": reference,
+            "reference_kind": kind, "ratio": ratio, "met": met, "note": note}
+
+
+def markdown(results: list[dict[str, Any]]) -> str:
+    """The results as a Markdown table: value, reference, ratio, met, and the note."""
+    lines = ["| measurement | value | reference | ratio | met | note |",
+             "|---|---:|---:|---:|---|---|"]
+    for r in results:
+        reference = "" if r["reference"] is None else f"{r['reference_kind']} {r['reference']:.3g}"
+        ratio = "" if r["ratio"] is None else f"{r['ratio']:.2f}"
+        met = "" if r["met"] is None else ("yes" if r["met"] else "**no**")
+        lines.append(f"| {r['measurement']} | {r['value']:.3g} {r['unit']} | {reference} | "
+                     f"{ratio} | {met} | {r.get('note', '')} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--raw-dir", type=Path, default=Path("data/raw/cutting_datasets"))
+    parser.add_argument("--device", default="auto", help="auto (CUDA if present), cpu or cuda")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--epochs", type=int, default=2, help="epochs timed for training")
+    parser.add_argument("--pipeline", action="store_true",
+                        help="also time the full reproduction (one seed) in a throwaway copy")
+    parser.add_argument("--stages", action="store_true",
+                        help="with --pipeline: also run every stage, trust included, one at a "
+                        "time from an empty cache (its time and memory)")
+    parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
+    args = parser.parse_args()
+    setup_logging()
+    device = pick_device(args.device)
+    raw_dir = args.raw_dir.resolve()
+    results = run_benchmarks(raw_dir, raw_dir.parent / "dataset_descriptions.csv", device,
+                             args.repeats, args.epochs)
+    if args.pipeline:
+        results += measure_pipeline(Path.cwd(), raw_dir.parent, seeds=[0],
+                                    breakdown=args.stages)
+    machine = {"device": str(device), "device_name": (torch.cuda.get_device_name(device)
+                                                      if device.type == "cuda" else
+                                                      platform.processor() or platform.machine()),
+               "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
+               "python": sys.version.split()[0], "torch": torch.__version__,
+               "numpy": np.__version__, "platform": platform.platform()}
+    write_json(args.out, {"machine": machine, "results": results})
+    sys.stdout.write(f"device: {device}\n{markdown(results)}\n")
+
+
+if __name__ == "__main__":
+    main()
