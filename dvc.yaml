@@ -15,6 +15,8 @@ stages:
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/simulator.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/errors.py
       - src/kinodyn/pipeline/params.py
@@ -36,6 +38,8 @@ stages:
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/ingest.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
@@ -73,6 +77,8 @@ stages:
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
@@ -101,6 +107,8 @@ stages:
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
@@ -131,6 +139,8 @@ stages:
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
@@ -161,6 +171,7 @@ stages:
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -197,6 +208,7 @@ stages:
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -234,6 +246,7 @@ stages:
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/reduced.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -274,6 +287,7 @@ stages:
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py

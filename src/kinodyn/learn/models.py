@@ -8,18 +8,14 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Iterator
-from typing import Literal
 
 import torch
 from torch import nn
 from torch.nn import functional
 
-ModelInputKind = Literal["image", "sequence"]
+from kinodyn.learn.registry import InputKind, architecture
 
-MODEL_INPUT_KINDS: dict[str, ModelInputKind] = {
-    "eventnet_c": "image",
-    "eventnet_clstm": "sequence",
-}
+ModelInputKind = InputKind
 
 
 @contextlib.contextmanager
@@ -220,15 +216,9 @@ def build_model(name: str, n_features: int, block_size: int, n_classes: int = 2)
     Initialisation uses the global torch RNG; see :func:`kinodyn.training.seeded_model` for a
     seeded one.
     """
-    if name == "eventnet_c":
-        return EventNetC(n_features, block_size, n_classes)
-    if name == "eventnet_clstm":
-        return EventNetCLSTM(n_features, block_size, n_classes)
-    raise ValueError(f"unknown model {name!r}: one of {', '.join(MODEL_INPUT_KINDS)}")
+    return architecture(name, "model").model_class()(n_features, block_size, n_classes)
 
 
 def model_input_kind(name: str) -> ModelInputKind:
     """``"image"`` for a ``(B, 3, L, M)`` network, ``"sequence"`` for ``(B, T, 3, L, M)``."""
-    if name not in MODEL_INPUT_KINDS:
-        raise ValueError(f"unknown model {name!r}: one of {', '.join(MODEL_INPUT_KINDS)}")
-    return MODEL_INPUT_KINDS[name]
+    return architecture(name, "model").input_kind

@@ -13,13 +13,16 @@ convolution as ``target_layer`` so :func:`kinodyn.gradcam.grad_cam` works unchan
 * ``reduced_net3`` (:class:`ReducedNet3`): a single Conv(3->16, (1,5)) -> Linear, so the whole
   network is affine in its input; Grad-CAM layer ``conv1``, ``(B, 16, L, M - 4)``.
 
-These are not registered in :func:`kinodyn.models.build_model`; use :func:`build_reduced`.
+They are registered (:mod:`kinodyn.learn.registry`) with role ``reduced``: not for
+:func:`kinodyn.learn.models.build_model`; use :func:`build_reduced`.
 """
 
 from __future__ import annotations
 
 import torch
 from torch import nn
+
+from kinodyn.learn.registry import architecture, names
 
 
 def _check_sizes(name: str, n_features: int, block_size: int, n_classes: int,
@@ -128,12 +131,9 @@ class ReducedNet3(nn.Module):
         return self.classifier(self.conv1(images).flatten(1))
 
 
-#: Name -> class of the reduced networks (all take ``(B, 3, L, M)`` images).
+#: Name -> class of the reduced networks (all take ``(B, 3, L, M)`` images), as registered.
 REDUCED_MODELS: dict[str, type[nn.Module]] = {
-    "reduced_net1": ReducedNet1,
-    "reduced_net2": ReducedNet2,
-    "reduced_net3": ReducedNet3,
-}
+    name: architecture(name, "reduced").model_class() for name in names("reduced")}
 
 
 def build_reduced(name: str, n_features: int, block_size: int, n_classes: int = 2) -> nn.Module:
@@ -142,6 +142,4 @@ def build_reduced(name: str, n_features: int, block_size: int, n_classes: int = 
     Initialisation uses the global torch RNG (wrap in ``torch.random.fork_rng`` and seed it for
     a reproducible one, as :func:`kinodyn.training.seeded_model` does).
     """
-    if name not in REDUCED_MODELS:
-        raise ValueError(f"unknown reduced model {name!r}: one of {', '.join(REDUCED_MODELS)}")
-    return REDUCED_MODELS[name](n_features, block_size, n_classes)
+    return architecture(name, "reduced").model_class()(n_features, block_size, n_classes)

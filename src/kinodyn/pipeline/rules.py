@@ -12,6 +12,7 @@ from typing import Any
 
 import matplotlib
 
+from kinodyn.learn.registry import ARCHITECTURES
 from kinodyn.pipeline.errors import ConfigError
 
 
@@ -31,9 +32,9 @@ def colormap(name: Any, key: str = "encode.colormap") -> matplotlib.colors.Color
     return matplotlib.colormaps[name]
 
 
-#: The smallest block (M columns) every registered network accepts: EventNetC's (1,5) and (1,3)
-#: kernels remove 6 columns.
-MIN_BLOCK_SIZE = 7
+#: The smallest block (M columns) every registered network accepts (7: EventNetC's (1,5) and
+#: (1,3) kernels remove 6 columns).
+MIN_BLOCK_SIZE = max(spec.min_block_size for spec in ARCHITECTURES.values())
 
 
 def check_block_size(value: Any, key: str = "encode.block_size") -> int:

@@ -11,12 +11,11 @@ from collections.abc import Callable
 from typing import Any
 
 from kinodyn.data.features import layout_from_params
+from kinodyn.learn.registry import names
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
 
 _DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
-ARCHITECTURES: tuple[str, ...] = ("eventnet_c", "eventnet_clstm", "reduced_net1",
-                                  "reduced_net2", "reduced_net3")
 SELECTIONS: tuple[str, ...] = ("validation", "last")
 GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
@@ -76,11 +75,13 @@ def validate_params(params: dict[str, Any]) -> None:
         if not isinstance(models, dict) or not models:
             raise ConfigError("models must map at least one model key to its settings")
         for key in models:
-            _choice(params, f"models.{key}.architecture", ARCHITECTURES)
+            _choice(params, f"models.{key}.architecture", names("model"))
             _choice(params, f"models.{key}.split", splits)
             _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
             _integer(params, f"models.{key}.epochs", 1)
             _choice(params, f"models.{key}.precision", PRECISIONS)
+    if "trust" in params:
+        _check_trust(params)
     if "train" in params:
         seeds = _get(params, "train.seeds")
         if not isinstance(seeds, list) or not seeds or not all(
@@ -101,3 +102,25 @@ def validate_params(params: dict[str, Any]) -> None:
     if "simulation" in params:
         _integer(params, "simulation.seed", 0)
         _integer(params, "simulation.n_trials", 3)
+
+
+def _names(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[str]) -> list[str]:
+    value = _get(params, key)
+    if not isinstance(value, list) or any(item not in allowed for item in value):
+        raise ConfigError(f"{key} must be a list of names from {', '.join(allowed)}, "
+                          f"got {value!r}")
+    return value
+
+
+def _check_trust(params: dict[str, Any]) -> None:
+    """trust.models and trust.reduction_reference name configured models (keys of
+    ``models``), trust.reduced registered reduced networks."""
+    models = list(_get(params, "models")) if "models" in params else []
+    analysed = _names(params, "trust.models", models)
+    reduced = _names(params, "trust.reduced", names("reduced"))
+    if reduced and _get(params, "trust.reduction_reference") in analysed:
+        _choice(params, "trust.reduction_reference", models)
+    _integer(params, "trust.max_samples", 1)
+    _number(params, "trust.max_rank_correlation", lambda v: -1 <= v <= 1, "in [-1, 1]")
+    _integer(params, "trust.label_randomisation_epochs", 1)
+    _integer(params, "trust.label_randomisation_samples", 1)

@@ -16,6 +16,7 @@ import pandas as pd
 from kinodyn.data.features import PAPER_FEATURES, FeatureLayout, layout_from_params
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import RunSpec
+from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.provenance import compact_provenance
 from kinodyn.report.evaluation import (
@@ -42,17 +43,7 @@ from kinodyn.report.markdown import figure_link, markdown_table
 
 logger = logging.getLogger(__name__)
 
-MODEL_TITLES = {"c1": "EventNetC1", "c2": "EventNetC2", "clstm": "EventNetCLSTM",
-                "p": "EventNetP", "reduced_net1": "ReducedNet1", "reduced_net2": "ReducedNet2",
-                "reduced_net3": "ReducedNet3"}
 SIDES = ("train", "test")
-
-
-def model_title(key: str) -> str:
-    """The paper's name of a model key (``gen_<object>``: EventNetGen with that object out)."""
-    if key.startswith("gen_"):
-        return f"EventNetGen ({key[4:].replace('_', ' ')} out)"
-    return MODEL_TITLES.get(key, key)
 
 
 @dataclass(frozen=True)

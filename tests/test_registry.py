@@ -1,0 +1,97 @@
+"""The one model registry: every name, its class, input kind, title and smallest block."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+from conftest import PROJECT_ROOT
+
+from kinodyn.config import compose_params
+from kinodyn.learn.models import EventNetC, EventNetCLSTM, build_model
+from kinodyn.learn.reduced import ReducedNet1, ReducedNet2, ReducedNet3, build_reduced
+from kinodyn.learn.registry import ARCHITECTURES, architecture, model_title, names
+from kinodyn.pipeline.errors import ConfigError
+from kinodyn.pipeline.rules import MIN_BLOCK_SIZE
+from kinodyn.pipeline.schema import validate_params
+
+PARAMS = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
+
+
+def test_registry_entries() -> None:
+    assert {name: (spec.model_class(), spec.input_kind, spec.title, spec.min_block_size,
+                   spec.role) for name, spec in ARCHITECTURES.items()} == {
+        "eventnet_c": (EventNetC, "image", "EventNetC", 7, "model"),
+        "eventnet_clstm": (EventNetCLSTM, "sequence", "EventNetCLSTM", 1, "model"),
+        "reduced_net1": (ReducedNet1, "image", "ReducedNet1", 7, "reduced"),
+        "reduced_net2": (ReducedNet2, "image", "ReducedNet2", 7, "reduced"),
+        "reduced_net3": (ReducedNet3, "image", "ReducedNet3", 5, "reduced"),
+    }
+    assert names("model") == ("eventnet_c", "eventnet_clstm")
+    assert names("reduced") == ("reduced_net1", "reduced_net2", "reduced_net3")
+    assert MIN_BLOCK_SIZE == 7
+
+
+@pytest.mark.parametrize("name", ["eventnet_c", "reduced_net1", "reduced_net2", "reduced_net3"])
+def test_min_block_size_is_the_smallest_that_builds(name: str) -> None:
+    spec = ARCHITECTURES[name]
+    build = build_model if spec.role == "model" else build_reduced
+    assert isinstance(build(name, 9, spec.min_block_size), spec.model_class())
+    with pytest.raises(ValueError, match=f"needs block_size >= {spec.min_block_size}"):
+        build(name, 9, spec.min_block_size - 1)
+
+
+def test_roles_keep_builders_apart() -> None:
+    with pytest.raises(ValueError, match="unknown model 'reduced_net1': one of eventnet_c, "
+                                         "eventnet_clstm"):
+        build_model("reduced_net1", 9, 10)
+    with pytest.raises(ValueError, match="unknown reduced model 'eventnet_c': one of "
+                                         "reduced_net1, reduced_net2, reduced_net3"):
+        build_reduced("eventnet_c", 9, 10)
+    assert architecture("eventnet_clstm", "model").input_kind == "sequence"
+
+
+@pytest.mark.parametrize(("key", "title"), [
+    ("c1", "EventNetC1"), ("c2", "EventNetC2"), ("clstm", "EventNetCLSTM"), ("p", "EventNetP"),
+    ("gen_zucchini", "EventNetGen (zucchini out)"),
+    ("gen_gouache_paper", "EventNetGen (gouache paper out)"),
+    ("reduced_net2", "ReducedNet2"), ("mine", "mine"), ("eventnet_c", "eventnet_c"),
+])
+def test_titles(key: str, title: str) -> None:
+    assert model_title(key) == title
+
+
+def _with(changes: dict[str, object]) -> dict:
+    params = copy.deepcopy(PARAMS)
+    for dotted, value in changes.items():
+        node = params
+        *parents, leaf = dotted.split(".")
+        for key in parents:
+            node = node[key]
+        node[leaf] = value
+    return params
+
+
+@pytest.mark.parametrize(("changes", "message"), [
+    ({"models.c1.architecture": "reduced_net1"},
+     "models.c1.architecture must be one of eventnet_c, eventnet_clstm, got 'reduced_net1'"),
+    ({"trust.models": ["c1", "c9"]},
+     "trust.models must be a list of names from c1, c2, clstm, gen_zucchini, gen_potato, "
+     "gen_carrot, got ['c1', 'c9']"),
+    ({"trust.reduced": ["eventnet_c"]},
+     "trust.reduced must be a list of names from reduced_net1, reduced_net2, reduced_net3, "
+     "got ['eventnet_c']"),
+    ({"trust.reduction_reference": "c9", "trust.models": ["c9"]},
+     "trust.models must be a list of names from"),
+    ({"trust.max_samples": 0}, "trust.max_samples must be an integer >= 1, got 0"),
+])
+def test_schema_reads_the_registry_and_checks_trust(changes: dict, message: str) -> None:
+    with pytest.raises(ConfigError) as error:
+        validate_params(_with(changes))
+    assert str(error.value).startswith(message)
+
+
+def test_trust_study_switched_off_is_valid() -> None:
+    validate_params(_with({"trust.models": [], "trust.reduced": []}))
+    # the reference only matters when it is analysed and there are reduced networks
+    validate_params(_with({"trust.models": ["c2"], "trust.reduction_reference": "nope"}))
