@@ -12,7 +12,7 @@ from kinodyn.learn.experiment import run_specs
 from kinodyn.pipeline.artifacts import read_json, read_npz, write_json
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.provenance import run_provenance, stable_provenance
-from kinodyn.pipeline.stage import run_stage
+from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.report.aggregate import load_run, write_report
 
 
@@ -31,19 +31,19 @@ def main() -> None:
     specs = run_specs(params)
     size = (len(layout_from_params(params["dataset"]["features"])),
             int(params["encode"]["block_size"]))
-    runs = [load_run(spec, read_npz(args.explanations / f"{spec.run_id}.npz"), size)
+    runs = [load_run(spec, read_npz(spec.run.explanation(args.explanations)), size)
             for spec in specs]
     visual = {split: read_npz(args.images / f"{split}.npz")["test_visual"]
               for split in sorted({spec.split for spec in specs})}
-    curves = {spec.run_id: pd.read_csv(args.curves / f"{spec.run_id}.tsv", sep="\t")
+    curves = {spec.run_id: pd.read_csv(spec.run.curve(args.curves), sep="\t")
               .to_dict(orient="records") for spec in specs}
-    upstream = ["simulate", "ingest", "scale", "encode", "label", "train", "gradcam"]
+    upstream = list(REPORTED_STAGES)
     lock = Path("dvc.lock")
     metrics = write_report(runs, params, visual, curves, args.report,
                            trust=read_json(args.trust),
-                           provenance=stable_provenance(params, lock, "cpu", upstream))
+                           provenance=stable_provenance(params, lock, DEVICE, upstream))
     write_json(args.metrics, metrics)
-    write_json(args.provenance, run_provenance(params, lock, "cpu", Path.cwd(), upstream))
+    write_json(args.provenance, run_provenance(params, lock, DEVICE, Path.cwd(), upstream))
 
 
 if __name__ == "__main__":

@@ -15,8 +15,8 @@ from kinodyn.pipeline.stage import run_stage
 
 def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,
                 variant: str, batch_size: int) -> None:
-    explain_run(spec, images, read_parquet(labels), models / f"{spec.run_id}.safetensors",
-                out / f"{spec.run_id}.npz", variant=variant, batch_size=batch_size)
+    explain_run(spec, images, read_parquet(labels), spec.run.checkpoint(models),
+                spec.run.explanation(out), variant=variant, batch_size=batch_size)
 
 
 def main() -> None:

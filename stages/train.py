@@ -14,7 +14,7 @@ from kinodyn.pipeline.stage import run_stage
 
 
 def train_one(spec: RunSpec, images: Path, labels: Path, models: Path) -> list[dict[str, Any]]:
-    return train_run(spec, images, read_parquet(labels), models / f"{spec.run_id}.safetensors")
+    return train_run(spec, images, read_parquet(labels), spec.run.checkpoint(models))
 
 
 def main() -> None:
@@ -30,7 +30,7 @@ def main() -> None:
     curves = parallel_map(train_one, [(s, args.images, args.labels, args.models) for s in specs],
                           int(params["train"]["workers"]))
     for spec, curve in zip(specs, curves, strict=True):
-        write_tsv(args.curves / f"{spec.run_id}.tsv", curve)
+        write_tsv(spec.run.curve(args.curves), curve)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ from kinodyn.pipeline.stage import run_stage
 
 def analyse_one(spec: RunSpec, images: Path, labels: Path, models: Path,
                 settings: dict[str, Any], feature_names: tuple[str, ...]) -> dict[str, Any]:
-    return analyse_model(spec, models / f"{spec.run_id}.safetensors",
+    return analyse_model(spec, spec.run.checkpoint(models),
                          read_npz(images / f"{spec.split}.npz"), read_parquet(labels), settings,
                          feature_names)
 

@@ -35,8 +35,34 @@ SEQUENCE_LENGTH = 3  # EventNetCLSTM sees blocks k-2, k-1, k (REFERENCE.md item 
 
 
 @dataclass(frozen=True)
+class Run:
+    """One model key trained with one seed: the identity of a run.
+
+    Its files are named by :attr:`name` (``c1-s0``): ``models/c1-s0.safetensors``,
+    ``explanations/c1-s0.npz``, ``training/c1-s0.tsv``. This is the one place that spells the
+    name; nothing parses it back.
+    """
+
+    model: str
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.model}-s{self.seed}"
+
+    def checkpoint(self, models: Path) -> Path:
+        return models / f"{self.name}.safetensors"
+
+    def explanation(self, folder: Path) -> Path:
+        return folder / f"{self.name}.npz"
+
+    def curve(self, folder: Path) -> Path:
+        return folder / f"{self.name}.tsv"
+
+
+@dataclass(frozen=True)
 class RunSpec:
-    """One model trained with one seed."""
+    """One model trained with one seed, and how (:attr:`run` is its identity)."""
 
     model: str
     seed: int
@@ -50,8 +76,13 @@ class RunSpec:
     precision: str = "float32"
 
     @property
+    def run(self) -> Run:
+        return Run(self.model, self.seed)
+
+    @property
     def run_id(self) -> str:
-        return f"{self.model}-s{self.seed}"
+        """The run's name, ``<model>-s<seed>`` (:attr:`Run.name`)."""
+        return self.run.name
 
     @property
     def init_seed(self) -> int:

@@ -7,6 +7,13 @@ from collections.abc import Callable
 
 from kinodyn.pipeline.errors import KinodynError
 
+#: Where the stages run torch: its default device. The report and its provenance name it.
+DEVICE = "cpu"
+#: The stages whose dvc.lock hashes the report's provenance records (trust's own output is not
+#: among them: adding it would change every report).
+REPORTED_STAGES: tuple[str, ...] = ("simulate", "ingest", "scale", "encode", "label", "train",
+                                    "gradcam")
+
 
 def setup_logging() -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")

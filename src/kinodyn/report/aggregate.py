@@ -351,7 +351,8 @@ def write_report(
     add("Seed mean ± standard deviation; the paper's value in parentheses.\n")
     add(markdown_table(table))
     for model in model_runs:
-        histories = {r: curves[r] for r in curves if r.rsplit("-s", 1)[0] == model}
+        histories = {r.spec.run_id: curves[r.spec.run_id] for r in model_runs[model]
+                     if r.spec.run_id in curves}
         if histories:
             selected = {r: next(int(e["epoch"]) for e in h if e["selected"])
                         for r, h in histories.items()}
@@ -534,12 +535,14 @@ def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]]
     if reduction.get("networks"):
         reference = reduction["reference"]
         lines.append("\n### Model reduction (the authors' README)\n")
+        ref_runs = model_runs.get(reference, [])
+        # the trust stage trains them as the reference's first seed
+        seed = ref_runs[0].spec.seed if ref_runs else "of its first run"
         lines.append(f"Each reduced network is trained exactly as {model_title(reference)} "
-                     "(same split, validation trials, learning rate, epochs, seed 0): "
+                     f"(same split, validation trials, learning rate, epochs, seed {seed}): "
                      "ReducedNet1 has half the channels, ReducedNet2 no third conv, ReducedNet3 "
                      "one conv of 16 channels.\n")
         rows = []
-        ref_runs = model_runs.get(reference, [])
         utilisations: dict[str, pd.DataFrame] = {}
         if ref_runs:
             run = ref_runs[0].sides["test"]
