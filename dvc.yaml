@@ -238,8 +238,11 @@ stages:
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/features.py
       - src/kinodyn/explain/__init__.py
+      - src/kinodyn/explain/attributions.py
+      - src/kinodyn/explain/deletion.py
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/maps.py
+      - src/kinodyn/explain/rows.py
       - src/kinodyn/explain/sanity.py
       - src/kinodyn/explain/study.py
       - src/kinodyn/learn/__init__.py

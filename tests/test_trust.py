@@ -24,31 +24,34 @@ import torch
 from scipy.stats import spearmanr
 from torch import nn
 
+from kinodyn.explain.attributions import (
+    gradcam_maps,
+    gradcam_rows,
+    integrated_gradients_rows,
+    neutral_image,
+    occlusion_rows,
+)
+from kinodyn.explain.deletion import delete_rows, deletion_test
 from kinodyn.explain.gradcam import (
     grad_cam,
     grad_cam_sequence,
     normalise_per_sample,
     upsample_width,
 )
-from kinodyn.explain.sanity import (
-    EVENTNET_C_LAYERS_TOP_DOWN,
-    cascading_randomisation,
+from kinodyn.explain.rows import (
     compare_methods,
-    delete_rows,
-    deletion_test,
-    gradcam_maps,
-    gradcam_rows,
-    integrated_gradients_rows,
-    label_randomisation_check,
-    layers_top_down,
     nan_mean,
-    neutral_image,
-    occlusion_rows,
-    randomisation_frame,
     rank_correlation,
     row_scores,
     top_feature_agreement,
     top_feature_shares,
+)
+from kinodyn.explain.sanity import (
+    EVENTNET_C_LAYERS_TOP_DOWN,
+    cascading_randomisation,
+    label_randomisation_check,
+    layers_top_down,
+    randomisation_frame,
 )
 from kinodyn.learn.models import EventNetC, EventNetCLSTM
 from kinodyn.learn.reduced import (

@@ -18,20 +18,21 @@ import pandas as pd
 import torch
 
 from kinodyn.data.blocks import FEATURES
-from kinodyn.explain.gradcam import grad_cam
-from kinodyn.explain.maps import display_maps, load_model
-from kinodyn.explain.sanity import (
-    cascading_randomisation,
-    compare_methods,
-    deletion_test,
+from kinodyn.explain.attributions import (
     gradcam_rows,
     integrated_gradients_rows,
-    label_randomisation_check,
-    layers_top_down,
     neutral_image,
     occlusion_rows,
+)
+from kinodyn.explain.deletion import deletion_test
+from kinodyn.explain.gradcam import grad_cam
+from kinodyn.explain.maps import display_maps, load_model
+from kinodyn.explain.rows import compare_methods, top_feature_shares
+from kinodyn.explain.sanity import (
+    cascading_randomisation,
+    label_randomisation_check,
+    layers_top_down,
     randomisation_frame,
-    top_feature_shares,
 )
 from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
 from kinodyn.learn.reduced import build_reduced
