@@ -2,41 +2,32 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
+from typing import Any
 
-from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.encoding import color_table
 from kinodyn.data.features import layout_from_params
 from kinodyn.data.scaling import scalers_from_json
-from kinodyn.data.splits import SIDES, encode_blocks
+from kinodyn.data.splits import encode_blocks, side_blocks
 from kinodyn.pipeline.artifacts import read_json, read_parquet, write_npz
-from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import run_stage
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--rows", required=True, type=Path)
-    parser.add_argument("--splits", required=True, type=Path)
-    parser.add_argument("--scalers", required=True, type=Path)
-    parser.add_argument("--out", required=True, type=Path, help="folder of <split>.npz")
-    args = parser.parse_args()
-    params = load_params()
-    block_size = params["encode"]["block_size"]
+def main(params: dict[str, Any], rows: Path, splits: Path, scalers: Path, out: Path) -> None:
+    """Write ``out``/<split>.npz: ``{train,test}_{images,visual,trial,block}``."""
     table = color_table(params["encode"]["colormap"])
     layout = layout_from_params(params["dataset"]["features"])
-    rows = read_parquet(args.rows)
-    scalers = read_json(args.scalers)
-    for name, members in read_json(args.splits).items():
-        training, visual = scalers_from_json(scalers[name])
+    frame = read_parquet(rows)
+    fitted = read_json(scalers)
+    for name, members in read_json(splits).items():
+        training, visual = scalers_from_json(fitted[name])
         arrays = {}
-        for side in SIDES:
-            encoded = encode_blocks(trial_blocks(rows, members[side], block_size, layout),
-                                    training, visual, table)
+        for side, blocks in side_blocks(frame, members, params["encode"]["block_size"],
+                                        layout).items():
+            encoded = encode_blocks(blocks, training, visual, table)
             arrays.update({f"{side}_{key}": value for key, value in encoded.items()})
-        write_npz(args.out / f"{name}.npz", arrays)
+        write_npz(out / f"{name}.npz", arrays)
 
 
 if __name__ == "__main__":
-    run_stage(main)
+    run_stage(main, "rows", "splits", "scalers", "out")

@@ -2,23 +2,17 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
+from typing import Any
 
 from kinodyn.data.features import layout_from_params
 from kinodyn.data.ingest import ingest
 from kinodyn.pipeline.artifacts import write_json, write_parquet
-from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import run_stage
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--rows", required=True, type=Path)
-    parser.add_argument("--trials", required=True, type=Path)
-    parser.add_argument("--splits", required=True, type=Path)
-    args = parser.parse_args()
-    params = load_params()
+def main(params: dict[str, Any], rows: Path, trials: Path, splits: Path) -> None:
+    """Read ``dataset.raw_dir`` and write the rows, trials and splits tables."""
     dataset, label = params["dataset"], params["label"]
     result = ingest(
         raw_dir=Path(dataset["raw_dir"]),
@@ -30,10 +24,10 @@ def main() -> None:
         generalization_split=dataset["generalization_split"],
         layout=layout_from_params(dataset["features"]),
     )
-    write_parquet(args.rows, result.rows)
-    write_parquet(args.trials, result.trials)
-    write_json(args.splits, result.splits)
+    write_parquet(rows, result.rows)
+    write_parquet(trials, result.trials)
+    write_json(splits, result.splits)
 
 
 if __name__ == "__main__":
-    run_stage(main)
+    run_stage(main, "rows", "trials", "splits")

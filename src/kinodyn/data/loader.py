@@ -11,12 +11,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.encoding import color_table
 from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
 from kinodyn.data.ingest import ingest
 from kinodyn.data.scaling import MinMaxScaler, VisualScaler
-from kinodyn.data.splits import SIDES, encode_blocks, fit_split_scalers, label_blocks
+from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks, side_blocks
 from kinodyn.pipeline.errors import ConfigError
 
 DEFAULT_OBJECTS: tuple[str, ...] = ("zucchini", "potato", "carrot")
@@ -96,8 +95,7 @@ def load_split(
                                                        layout)
     table = color_table(colormap)
     sides = {}
-    for side in SIDES:
-        blocks = trial_blocks(data.rows, members[side], block_size, layout)
+    for side, blocks in side_blocks(data.rows, members, block_size, layout).items():
         encoded = encode_blocks(blocks, training_scaler, visual_scaler, table)
         sides[side] = make_samples(encoded, label_blocks(blocks, horizon, feature, threshold,
                                                          layout))

@@ -19,6 +19,13 @@ from kinodyn.data.scaling import MinMaxScaler, VisualScaler, fit_minmax, fit_vis
 SIDES: tuple[str, str] = ("train", "test")
 
 
+def side_blocks(rows: pd.DataFrame, members: dict[str, list[str]], block_size: int,
+                layout: FeatureLayout) -> dict[str, BlockSet]:
+    """The relative blocks of each side (``train``, ``test``) of one split, whose trial ids per
+    side are ``members`` (an entry of splits.json)."""
+    return {side: trial_blocks(rows, members[side], block_size, layout) for side in SIDES}
+
+
 def fit_split_scalers(
     rows: pd.DataFrame, train_trials: list[str], block_size: int,
     layout: FeatureLayout = PAPER_FEATURES,

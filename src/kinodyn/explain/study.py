@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,6 +19,7 @@ import pandas as pd
 import torch
 
 from kinodyn.data.blocks import FEATURES
+from kinodyn.data.features import layout_from_params
 from kinodyn.explain.attributions import (
     gradcam_rows,
     integrated_gradients_rows,
@@ -34,7 +36,7 @@ from kinodyn.explain.sanity import (
     layers_top_down,
     randomisation_frame,
 )
-from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
+from kinodyn.learn.experiment import RunSpec, run_specs, side_inputs, side_labels
 from kinodyn.learn.reduced import build_reduced
 from kinodyn.learn.training import (
     TrainConfig,
@@ -42,6 +44,8 @@ from kinodyn.learn.training import (
     split_validation_trials,
     train_classifier,
 )
+from kinodyn.pipeline.artifacts import read_npz, read_parquet
+from kinodyn.pipeline.parallel import parallel_map
 from kinodyn.report.evaluation import NO_FEATURE, f1_per_class, feature_utilisation
 
 logger = logging.getLogger(__name__)
@@ -176,3 +180,43 @@ def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
         "test_f1_0": f1[0], "test_f1_1": f1[1],
         "utilisation": {o: dict(zip(g["feature"], map(float, g["share"]), strict=True))
                         for o, g in utilisation.groupby("outcome", sort=False)}}
+
+
+def _analyse_one(spec: RunSpec, images: Path, labels: Path, models: Path,
+                 settings: dict[str, Any], feature_names: tuple[str, ...]) -> dict[str, Any]:
+    return analyse_model(spec, spec.run.checkpoint(models), read_npz(images / f"{spec.split}.npz"),
+                         read_parquet(labels), settings, feature_names)
+
+
+def _reduce_one(spec: RunSpec, images: Path, labels: Path, name: str,
+                feature_names: tuple[str, ...]) -> dict[str, Any]:
+    return reduced_network_result(spec, read_npz(images / f"{spec.split}.npz"),
+                                  read_parquet(labels), name, feature_names)
+
+
+def _call(function: Any, arguments: tuple[Any, ...]) -> dict[str, Any]:
+    return function(*arguments)
+
+
+def trust_study(params: dict[str, Any], images: Path, labels: Path,
+                models: Path) -> dict[str, Any]:
+    """The trust stage's study: each model of ``trust.models`` analysed at its first seed, and
+    the reduced networks trained as ``trust.reduction_reference`` (when it is analysed), in
+    ``train.workers`` processes. The reduced networks train for as long as their reference:
+    they are scheduled first."""
+    settings = params["trust"]
+    feature_names = layout_from_params(params["dataset"]["features"]).block_names
+    first_seed: dict[str, RunSpec] = {}
+    for spec in run_specs(params):
+        first_seed.setdefault(spec.model, spec)
+    analysed = list(settings["models"])
+    reference = settings["reduction_reference"]
+    reduced = list(settings["reduced"]) if reference in analysed else []
+    jobs = [(_reduce_one, (first_seed[reference], images, labels, name, feature_names))
+            for name in reduced]
+    jobs += [(_analyse_one, (first_seed[key], images, labels, models, settings, feature_names))
+             for key in analysed]
+    results = parallel_map(_call, jobs, int(params["train"]["workers"]))
+    networks, studies = results[: len(reduced)], results[len(reduced):]
+    return {"settings": settings, "models": dict(zip(analysed, studies, strict=True)),
+            "reduction": {"reference": reference, "networks": networks} if reduced else {}}

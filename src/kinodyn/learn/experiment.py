@@ -106,6 +106,12 @@ def run_specs(params: dict[str, Any]) -> list[RunSpec]:
     ]
 
 
+def longest_first(specs: list[RunSpec]) -> list[RunSpec]:
+    """``specs`` with the slow ConvLSTM runs first (stable otherwise), so that with two workers
+    the CNN runs fill the other one meanwhile."""
+    return sorted(specs, key=lambda spec: spec.architecture != "eventnet_clstm")
+
+
 @dataclass(frozen=True)
 class SideInputs:
     """Network inputs of one side of a split for one architecture.

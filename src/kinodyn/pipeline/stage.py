@@ -1,11 +1,20 @@
-"""Running a stage: logging set up once, a :class:`KinodynError` as one line and exit code 1."""
+"""Running a stage: its paths from the command line (as dvc.yaml spells them), its params
+from params.yaml, logging set up once, a :class:`KinodynError` as one line and exit code 1.
+
+Every stage module is ``main(params, **paths)`` (callable in-process, e.g. from a test) and
+``run_stage(main, "path", ...)`` under ``__main__``.
+"""
 
 from __future__ import annotations
 
+import argparse
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
 
 from kinodyn.pipeline.errors import KinodynError
+from kinodyn.pipeline.params import load_params
 
 #: Where the stages run torch: its default device. The report and its provenance name it.
 DEVICE = "cpu"
@@ -19,11 +28,23 @@ def setup_logging() -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
 
 
-def run_stage(main: Callable[[], None]) -> None:
-    """Run a stage's ``main``; a :class:`KinodynError` becomes one error line and exit code 1."""
+def stage_paths(description: str | None, names: Sequence[str],
+                argv: Sequence[str] | None = None) -> dict[str, Path]:
+    """``--<name> PATH`` for each name (all required), parsed from ``argv`` (the command line)."""
+    parser = argparse.ArgumentParser(description=description)
+    for name in names:
+        parser.add_argument(f"--{name}", required=True, type=Path)
+    return vars(parser.parse_args(argv))
+
+
+def run_stage(main: Callable[..., None], *names: str, argv: Sequence[str] | None = None) -> None:
+    """``main(params, **paths)`` with the paths ``--<name>`` of the command line and the checked
+    params.yaml; a :class:`KinodynError` becomes one error line and exit code 1."""
     setup_logging()
     try:
-        main()
+        paths = stage_paths(main.__doc__, names, argv)
+        params: dict[str, Any] = load_params()
+        main(params, **paths)
     except KinodynError as error:
         logging.getLogger("kinodyn").error("%s", error)
         raise SystemExit(1) from None

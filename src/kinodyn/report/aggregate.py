@@ -15,9 +15,9 @@ import pandas as pd
 
 from kinodyn.data.features import PAPER_FEATURES, FeatureLayout, layout_from_params
 from kinodyn.explain.maps import display_maps
-from kinodyn.learn.experiment import RunSpec
+from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.learn.registry import model_title
-from kinodyn.pipeline.artifacts import write_text
+from kinodyn.pipeline.artifacts import read_npz, write_text
 from kinodyn.pipeline.provenance import compact_provenance
 from kinodyn.report.evaluation import (
     OUTCOME_CONVENTION,
@@ -76,6 +76,23 @@ def load_run(
             trial=explanations[f"{side}_trial"], block=explanations[f"{side}_block"],
             image_index=explanations[f"{side}_image_index"])
     return RunResult(spec, sides)
+
+
+def load_inputs(
+    params: dict[str, Any], images: Path, explanations: Path, curves: Path,
+) -> tuple[list[RunResult], dict[str, np.ndarray], dict[str, list[dict[str, Any]]]]:
+    """What the report reads: every run (:func:`load_run`), each split's test visual images and
+    each run's per-epoch curve records (keyed by run name)."""
+    specs = run_specs(params)
+    size = (len(layout_from_params(params["dataset"]["features"])),
+            int(params["encode"]["block_size"]))
+    runs = [load_run(spec, read_npz(spec.run.explanation(explanations)), size)
+            for spec in specs]
+    visual = {split: read_npz(images / f"{split}.npz")["test_visual"]
+              for split in sorted({spec.split for spec in specs})}
+    histories = {spec.run_id: pd.read_csv(spec.run.curve(curves), sep="\t")
+                 .to_dict(orient="records") for spec in specs}
+    return runs, visual, histories
 
 
 def by_model(runs: list[RunResult]) -> dict[str, list[RunResult]]:
