@@ -305,6 +305,7 @@ stages:
       - src/kinodyn/report/evaluation.py
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/markdown.py
+      - src/kinodyn/report/metrics.py
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json

@@ -8,7 +8,8 @@ from typing import Any
 from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
-from kinodyn.report.aggregate import load_inputs, write_report
+from kinodyn.report.aggregate import write_report
+from kinodyn.report.metrics import load_inputs
 
 
 def main(params: dict[str, Any], images: Path, explanations: Path, trust: Path, curves: Path,

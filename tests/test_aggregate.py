@@ -9,13 +9,13 @@ import pytest
 
 from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.learn.experiment import RunSpec
-from kinodyn.report.aggregate import (
+from kinodyn.report.aggregate import write_report
+from kinodyn.report.metrics import (
     RunResult,
     SideResult,
     choose_transition,
     score_table,
     utilisation_of,
-    write_report,
 )
 
 

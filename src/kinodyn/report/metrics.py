@@ -1,0 +1,376 @@
+"""The report's numbers: every run's results, Table I, feature utilisation, transition, model
+comparison and the trust study's metrics, computed without writing anything
+(:func:`report_metrics`); :mod:`kinodyn.report.aggregate` draws and writes them.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from kinodyn.data.features import PAPER_FEATURES, FeatureLayout, layout_from_params
+from kinodyn.explain.maps import display_maps
+from kinodyn.learn.experiment import RunSpec, run_specs
+from kinodyn.learn.registry import model_title
+from kinodyn.pipeline.artifacts import read_npz
+from kinodyn.pipeline.provenance import compact_provenance
+from kinodyn.report.evaluation import (
+    OUTCOMES,
+    above_threshold_counts,
+    confusion_counts,
+    empty_map_counts,
+    f1_per_class,
+    feature_utilisation,
+    format_mean_std,
+    main_feature,
+    model_agreement,
+    seed_summary,
+    utilisation_distance,
+)
+from kinodyn.report.figures import (
+    TransitionRow,
+)
+
+SIDES = ("train", "test")
+
+
+@dataclass(frozen=True)
+class SideResult:
+    """One side of one run: labels, predictions ``(N,)``, display maps ``(N, L, M)``."""
+
+    label: np.ndarray
+    predicted: np.ndarray
+    maps: np.ndarray
+    trial: np.ndarray
+    block: np.ndarray
+    image_index: np.ndarray
+
+
+@dataclass(frozen=True)
+class RunResult:
+    spec: RunSpec
+    sides: dict[str, SideResult]
+
+
+def load_run(
+    spec: RunSpec, explanations: dict[str, np.ndarray], size: tuple[int, int]
+) -> RunResult:
+    """Display maps and predictions of a run from its gradcam arrays."""
+    sides = {}
+    for side in SIDES:
+        sides[side] = SideResult(
+            label=explanations[f"{side}_label"], predicted=explanations[f"{side}_predicted"],
+            maps=display_maps(explanations[f"{side}_raw_map"], size),
+            trial=explanations[f"{side}_trial"], block=explanations[f"{side}_block"],
+            image_index=explanations[f"{side}_image_index"])
+    return RunResult(spec, sides)
+
+
+def load_inputs(
+    params: dict[str, Any], images: Path, explanations: Path, curves: Path,
+) -> tuple[list[RunResult], dict[str, np.ndarray], dict[str, list[dict[str, Any]]]]:
+    """What the report reads: every run (:func:`load_run`), each split's test visual images and
+    each run's per-epoch curve records (keyed by run name)."""
+    specs = run_specs(params)
+    size = (len(layout_from_params(params["dataset"]["features"])),
+            int(params["encode"]["block_size"]))
+    runs = [load_run(spec, read_npz(spec.run.explanation(explanations)), size)
+            for spec in specs]
+    visual = {split: read_npz(images / f"{split}.npz")["test_visual"]
+              for split in sorted({spec.split for spec in specs})}
+    histories = {spec.run_id: pd.read_csv(spec.run.curve(curves), sep="\t")
+                 .to_dict(orient="records") for spec in specs}
+    return runs, visual, histories
+
+
+def by_model(runs: list[RunResult]) -> dict[str, list[RunResult]]:
+    grouped: dict[str, list[RunResult]] = {}
+    for run in runs:
+        grouped.setdefault(run.spec.model, []).append(run)
+    return grouped
+
+
+def score_table(runs: list[RunResult], paper_f1: dict[str, Any]) -> tuple[pd.DataFrame, dict]:
+    """Table I: per model, train and test F1 per class, seed mean ± std, the paper's beside.
+
+    Returns the Markdown-ready frame and the metrics (per model: mean, std and per-seed values).
+    """
+    rows, metrics = [], {}
+    for model, model_runs in by_model(runs).items():
+        entry: dict[str, Any] = {"seeds": [r.spec.seed for r in model_runs]}
+        row: dict[str, Any] = {"model": model_title(model), "split": model_runs[0].spec.split,
+                               "seeds": len(model_runs)}
+        for side in SIDES:
+            per_seed = [f1_per_class(r.sides[side].label, r.sides[side].predicted)
+                        for r in model_runs]
+            for klass in (0, 1):
+                values = [scores[klass] for scores in per_seed]
+                mean, std = seed_summary(values)
+                entry[f"{side}_f1_{klass}"] = {"mean": mean, "std": std, "per_seed": values}
+                paper = paper_f1.get(model, {}).get(side)
+                cell = format_mean_std(mean, std)
+                row[f"{side} F1 C={klass}"] = cell + (f" ({paper[klass]:.2f})" if paper else "")
+        counts = [confusion_counts(r.sides["test"].label, r.sides["test"].predicted)
+                  for r in model_runs]
+        entry["test_confusion_per_seed"] = counts
+        row["test TP/TN/FP/FN (seed mean)"] = " / ".join(
+            f"{np.mean([c[o] for c in counts]):.0f}" for o in OUTCOMES)
+        entry["test_samples"] = int(len(model_runs[0].sides["test"].label))
+        row["test samples"] = entry["test_samples"]
+        rows.append(row)
+        metrics[model] = entry
+    return pd.DataFrame(rows), metrics
+
+
+def utilisation_of(
+    runs: list[RunResult], side: str, layout: FeatureLayout = PAPER_FEATURES
+) -> tuple[pd.DataFrame, dict[str, int]]:
+    """Seed-mean share of samples per outcome whose main feature is each row; mean totals."""
+    frames = [feature_utilisation(r.sides[side].maps, r.sides[side].label,
+                                  r.sides[side].predicted, layout.block_names) for r in runs]
+    merged = frames[0][["outcome", "feature"]].copy()
+    merged["share"] = np.mean([f["share"].to_numpy() for f in frames], axis=0)
+    merged["share_std"] = (np.std([f["share"].to_numpy() for f in frames], axis=0, ddof=1)
+                           if len(frames) > 1 else 0.0)
+    merged["count"] = np.mean([f["count"].to_numpy() for f in frames], axis=0)
+    counts = [confusion_counts(r.sides[side].label, r.sides[side].predicted) for r in runs]
+    totals = {o: int(round(float(np.mean([c[o] for c in counts])))) for o in OUTCOMES}
+    return merged, totals
+
+
+def empty_map_table(model_runs: dict[str, list[RunResult]], side: str) -> pd.DataFrame:
+    """Seed-mean percentage of each outcome's samples whose map has no positive cell."""
+    rows = []
+    for model, runs in model_runs.items():
+        row: dict[str, Any] = {"model": model_title(model)}
+        for outcome in OUTCOMES:
+            shares = []
+            for run in runs:
+                result = run.sides[side]
+                total = confusion_counts(result.label, result.predicted)[outcome]
+                empty = empty_map_counts(result.maps, result.label, result.predicted)[outcome]
+                shares.append(100.0 * empty / total if total else 0.0)
+            row[outcome] = float(np.mean(shares))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def main_features_table(
+    utilisations: dict[str, pd.DataFrame], layout: FeatureLayout = PAPER_FEATURES
+) -> pd.DataFrame:
+    """Per model and outcome, the feature row most often the main reason, with its share."""
+    symbols = layout.symbol_of
+    rows = []
+    for model, utilisation in utilisations.items():
+        row: dict[str, Any] = {"model": model}
+        for outcome in OUTCOMES:
+            part = utilisation[utilisation["outcome"] == outcome]
+            best = part.loc[part["share"].idxmax()]
+            row[outcome] = (f"{symbols[best['feature']]} ({best['share']:.0%})"
+                            if best["share"] > 0 else "n/a")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def utilisation_metrics(utilisation: pd.DataFrame) -> dict[str, dict[str, float]]:
+    return {o: {f: float(s) for f, s in zip(g["feature"], g["share"], strict=True)}
+            for o, g in utilisation.groupby("outcome", sort=False)}
+
+
+def above_threshold_table(
+    runs: list[RunResult], threshold: float, layout: FeatureLayout = PAPER_FEATURES
+) -> pd.DataFrame:
+    """Seed-mean count per outcome of samples with a cell above ``threshold`` in each row."""
+    frames = [above_threshold_counts(r.sides["test"].maps, r.sides["test"].label,
+                                     r.sides["test"].predicted, threshold, layout.block_names)
+              for r in runs]
+    merged = frames[0][["outcome", "feature"]].copy()
+    merged["count"] = np.mean([f["count"].to_numpy() for f in frames], axis=0)
+    table = merged.pivot(index="outcome", columns="feature", values="count")
+    return table.loc[list(OUTCOMES), list(layout.block_names)].reset_index()
+
+
+def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndarray]:
+    """Row positions of the (trial, block) samples that every run has, in a common order."""
+    keys = {name: pd.MultiIndex.from_arrays([r.sides[side].trial, r.sides[side].block])
+            for name, r in runs.items()}
+    common = None
+    for index in keys.values():
+        common = index if common is None else common.intersection(index)
+    assert common is not None
+    common = common.sort_values()
+    return {name: index.get_indexer(common) for name, index in keys.items()}
+
+
+def comparison(model_runs: dict[str, list[RunResult]], compared: list[str],
+               layout: FeatureLayout = PAPER_FEATURES) -> dict[str, Any]:
+    """Agreement of predictions and main features, and utilisation distances, between models.
+
+    Uses each model's first seed on the test samples all compared models have; the agreement
+    between two seeds of the same model is given as the baseline of what "agree" means.
+    """
+    first = {m: model_runs[m][0] for m in compared}
+    rows = aligned(first)
+    predictions = {model_title(m): first[m].sides["test"].predicted[rows[m]] for m in compared}
+    features = {model_title(m): main_feature(first[m].sides["test"].maps[rows[m]])
+                for m in compared}
+    agreement = model_agreement(predictions, features)
+    baseline = []
+    for m in compared:
+        if len(model_runs[m]) > 1:
+            pair = {"a": model_runs[m][0], "b": model_runs[m][1]}
+            seed_rows = aligned(pair)
+            baseline.append({
+                "model": model_title(m),
+                "seeds": f"{pair['a'].spec.seed} vs {pair['b'].spec.seed}",
+                "prediction_agreement": float(np.mean(
+                    pair["a"].sides["test"].predicted[seed_rows["a"]]
+                    == pair["b"].sides["test"].predicted[seed_rows["b"]])),
+                "main_feature_agreement": float(np.mean(
+                    main_feature(pair["a"].sides["test"].maps[seed_rows["a"]])
+                    == main_feature(pair["b"].sides["test"].maps[seed_rows["b"]]))),
+            })
+    distances = []
+    utilisations = {m: utilisation_of(model_runs[m], "test", layout)[0] for m in compared}
+    for a, b in itertools.combinations(compared, 2):
+        frame = utilisation_distance(utilisations[a], utilisations[b])
+        frame.insert(0, "models", f"{model_title(a)} vs {model_title(b)}")
+        distances.append(frame)
+    distance = pd.concat(distances, ignore_index=True).pivot(
+        index="models", columns="outcome", values="js_distance")[list(OUTCOMES)].reset_index()
+    return {"n_samples": int(len(next(iter(rows.values())))), "agreement": agreement,
+            "seed_baseline": pd.DataFrame(baseline), "distance": distance}
+
+
+def choose_transition(runs: dict[str, RunResult], offsets: list[int], trial: str | int,
+                      block: str | int) -> tuple[str, int]:
+    """The test trial and block b of the transition figure.
+
+    ``auto`` picks, in trial order, the first block b whose label differs from b - 1's (0 -> 1)
+    such that every run has a sample at each block b + offset.
+    """
+    available = None
+    for run in runs.values():
+        keys = set(zip(run.sides["test"].trial.tolist(), run.sides["test"].block.tolist(),
+                       strict=True))
+        available = keys if available is None else available & keys
+    assert available is not None
+    reference = next(iter(runs.values())).sides["test"]
+    labels = dict(zip(zip(reference.trial.tolist(), reference.block.tolist(), strict=True),
+                      reference.label.tolist(), strict=True))
+    candidates = sorted(available) if trial == "auto" else sorted(
+        k for k in available if k[0] == trial)
+    for t, b in candidates:
+        if block != "auto" and b != int(block):
+            continue
+        if all((t, b + o) in available for o in offsets) and (t, b - 1) in labels and (
+                block != "auto" or (labels[(t, b - 1)] == 0 and labels[(t, b)] == 1)):
+            return t, b
+    raise ValueError(f"no transition at trial={trial} block={block} that every model covers")
+
+
+def transition_rows(runs: dict[str, RunResult], visual: np.ndarray, trial: str, block: int,
+                    offsets: list[int]) -> list[TransitionRow]:
+    """Figure rows: for each model, its visual images, maps, predictions at b + offsets.
+
+    ``visual`` ``(B, 3, L, M)`` is the test side's visual images of the split (by image index).
+    """
+    rows = []
+    for model, run in runs.items():
+        side = run.sides["test"]
+        position = {(t, b): i for i, (t, b) in enumerate(
+            zip(side.trial.tolist(), side.block.tolist(), strict=True))}
+        picks = [position[(trial, block + o)] for o in offsets]
+        rows.append(TransitionRow(model=model_title(model),
+                                  visual=visual[side.image_index[picks]],
+                                  maps=side.maps[picks], predictions=side.predicted[picks],
+                                  labels=side.label[picks]))
+    return rows
+
+
+def trust_metrics(trust: dict[str, Any]) -> dict[str, Any]:
+    """The trust study's headline numbers, for ``dvc metrics diff``."""
+    out: dict[str, Any] = {}
+    for key, study in trust["models"].items():
+        entry: dict[str, Any] = {
+            "cascade_final_spearman": study["cascading_randomisation"][-1]["judged_spearman"],
+            "cascade_passes": study["cascade_passes"],
+            "label_randomisation_spearman": study["label_randomisation"]["judged_spearman"],
+            "label_randomisation_passes": study["label_randomisation"]["passes"]}
+        for row in study["method_agreement"]:
+            name = row["methods"].lower().replace(" vs ", "_vs_").replace(" ", "_")
+            entry[f"{name}_top_feature_agreement"] = row["top_feature_agreement"]
+            entry[f"{name}_spearman"] = row["mean_spearman"]
+        for row in study["deletion"]:
+            name = row["method"].lower().replace(" ", "_")
+            entry[f"deletion_{name}_top_drop"] = row["top_row_drop"]
+            entry[f"deletion_{name}_random_drop"] = row["random_row_drop"]
+        out[key] = entry
+    for net in (trust.get("reduction") or {}).get("networks", []):
+        out[net["model"]] = {"test_f1_0": net["test_f1_0"], "test_f1_1": net["test_f1_1"]}
+    return out
+
+
+@dataclass(frozen=True)
+class ReportNumbers:
+    """What the report shows, computed once: the metrics JSON (``metrics``) and the tables and
+    choices the Markdown and figures are drawn from. ``utilisation[model][side]`` is
+    :func:`utilisation_of` (frame, totals)."""
+
+    model_runs: dict[str, list[RunResult]]
+    layout: FeatureLayout
+    table: pd.DataFrame
+    utilisation: dict[str, dict[str, tuple[pd.DataFrame, dict[str, int]]]]
+    compared: list[str]
+    heldout: list[str]
+    empty: pd.DataFrame | None
+    transition: tuple[Any, Any] | None
+    comparison: dict[str, Any] | None
+    metrics: dict[str, Any]
+
+
+def report_metrics(
+    runs: list[RunResult], params: dict[str, Any], trust: dict[str, Any] | None = None,
+    provenance: dict[str, Any] | None = None,
+) -> ReportNumbers:
+    """Every number of the report (and its metrics JSON), without writing a file."""
+    settings = params["aggregate"]
+    model_runs = by_model(runs)
+    layout = layout_from_params(params["dataset"]["features"])
+    table, score_metrics = score_table(runs, settings.get("paper_f1", {}))
+    metrics: dict[str, Any] = {"scores": score_metrics}
+    utilisation = {m: {side: utilisation_of(model_runs[m], side, layout) for side in SIDES}
+                   for m in model_runs}
+    metrics["utilisation"] = {m: {"test": utilisation_metrics(utilisation[m]["test"][0]),
+                                  "train": utilisation_metrics(utilisation[m]["train"][0]),
+                                  "test_totals": utilisation[m]["test"][1]}
+                              for m in model_runs}
+    compared = [m for m in settings["compared"] if m in model_runs]
+    empty = transition = result = None
+    if compared:
+        empty = empty_map_table(model_runs, "test")
+        metrics["empty_maps_percent"] = {r["model"]: {o: r[o] for o in OUTCOMES}
+                                         for r in empty.to_dict(orient="records")}
+        chosen = settings["transition"]
+        transition = choose_transition({m: model_runs[m][0] for m in compared},
+                                       list(chosen["offsets"]), chosen["trial"],
+                                       chosen["block"])
+        metrics["transition"] = {"trial": transition[0], "block": int(transition[1])}
+    if len(compared) >= 2:
+        result = comparison(model_runs, compared, layout)
+        metrics["comparison"] = {
+            "agreement": result["agreement"].to_dict(orient="records"),
+            "seed_baseline": result["seed_baseline"].to_dict(orient="records"),
+            "distance": result["distance"].to_dict(orient="records")}
+    if trust is not None and trust.get("models"):
+        metrics["trust"] = trust_metrics(trust)
+    if provenance is not None:
+        metrics["provenance"] = compact_provenance(provenance)
+    heldout = [m for m in settings["heldout"] if m in model_runs]
+    return ReportNumbers(model_runs, layout, table, utilisation, compared, heldout, empty,
+                         transition, result, metrics)
