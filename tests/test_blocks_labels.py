@@ -1,4 +1,4 @@
-"""Relative blocks and labels on a tiny hand-made trial (REFERENCE.md items 2-6)."""
+"""Relative blocks and labels on a tiny hand-made trial (docs/pipeline.md items 2-6)."""
 
 from __future__ import annotations
 

@@ -23,7 +23,7 @@ from kinodyn.report.evaluation import (
     utilisation_distance,
 )
 
-# 8 samples covering all four outcomes (class 0 is positive, REFERENCE.md item 15):
+# 8 samples covering all four outcomes (class 0 is positive, docs/pipeline.md item 15):
 #   (pred, true): (0,0) TP, (0,0) TP, (1,0) FN, (1,1) TN, (1,1) TN, (0,1) FP, (1,0) FN, (1,1) TN
 Y_TRUE = np.array([0, 0, 0, 1, 1, 1, 0, 1])
 Y_PRED = np.array([0, 0, 1, 1, 1, 0, 1, 1])

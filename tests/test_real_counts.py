@@ -1,4 +1,4 @@
-"""Exact sample counts on the authors' real data (REFERENCE.md, M = 10)."""
+"""Exact sample counts on the authors' real data (docs/pipeline.md, M = 10)."""
 
 from __future__ import annotations
 

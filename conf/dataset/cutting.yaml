@@ -1,4 +1,4 @@
-# The authors' real cutting data (REFERENCE.md; ../shared/data/README.md for how to get it).
+# The authors' real cutting data (docs/pipeline.md; ../shared/data/README.md for how to get it).
 # the features, one image row each (conf/features/); a dataset of your own lists its own
 defaults:
   - /features@features: paper

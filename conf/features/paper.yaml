@@ -1,4 +1,4 @@
-# The paper's nine features, one image row each, top row first (REFERENCE.md item 1).
+# The paper's nine features, one image row each, top row first (docs/pipeline.md item 1).
 # name: the rows table's column; file and column: where each trial folder holds it;
 # group: the visual scaler gives a group one common range; relative: made relative to the
 # previous block's last row (a position); symbol: how figures and reports write it.

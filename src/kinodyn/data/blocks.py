@@ -1,4 +1,4 @@
-"""Cutting trials into blocks and making the displacement relative (REFERENCE.md items 1-3)."""
+"""Cutting trials into blocks and making the displacement relative (docs/pipeline.md items 1-3)."""
 
 from __future__ import annotations
 

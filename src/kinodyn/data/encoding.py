@@ -1,4 +1,4 @@
-"""Kinodynamic images: scaled blocks drawn through a matplotlib colormap (REFERENCE.md item 9).
+"""Kinodynamic images: scaled blocks drawn through a matplotlib colormap (docs/pipeline.md item 9).
 
 The colour lookup is done for all blocks at once with the colormap's own table and the same
 index arithmetic as :meth:`matplotlib.colors.Colormap.__call__`, so every pixel equals what

@@ -130,7 +130,7 @@ class FeatureLayout:
 def layout_from_params(entries: Sequence[Mapping[str, Any]]) -> FeatureLayout:
     """The layout of ``dataset.features``: a list of mappings with the keys of :class:`Feature`.
 
-    Every problem is a :class:`~kinodyn.errors.ConfigError` naming the entry and the key.
+    Every problem is a :class:`~kinodyn.pipeline.errors.ConfigError` naming the entry and the key.
     """
     if not isinstance(entries, Sequence) or isinstance(entries, str):
         raise ConfigError("dataset.features must be a list of features")
@@ -162,7 +162,7 @@ def _paper_feature(name: str, file: str, column: str, group: str, symbol: str) -
     return Feature(name, file, column, group, group == "displacement", symbol)
 
 
-#: The paper's nine features (REFERENCE.md item 1): end-effector position (made relative),
+#: The paper's nine features (docs/pipeline.md item 1): end-effector position (made relative),
 #: sensed force, control input; rows p_x, p_y, p_z, F_x, F_y, F_z, u_x, u_y, u_z.
 PAPER_FEATURES = FeatureLayout(tuple(
     _paper_feature(f"{kind}_{axis}", file, f"{prefix}.{axis}", group, f"{symbol}_{axis}")

@@ -1,11 +1,12 @@
 """Reading the authors' raw trial files (``rostopic echo -p`` CSV exports) into tables.
 
 A trial is a folder ``<day>/<trial>`` holding one topic file per source of its features
-(:mod:`kinodyn.data.features`; the paper's are ``positions.txt``, ``forces.txt`` and ``f_ref.txt``),
-whose rows are the same timesteps (same ``field.header.seq`` on every row). The paper's nine
-features, in image-row order, are p_x, p_y, p_z, F_x, F_y, F_z, u_x, u_y, u_z (REFERENCE.md 1).
-Every defect stops reading with a :class:`~kinodyn.errors.RawDataError` naming the trial, the
-file, the 1-based line and, where it applies, the column.
+(:mod:`kinodyn.data.features`; the paper's are ``positions.txt``, ``forces.txt`` and
+``f_ref.txt``), whose rows are the same timesteps (same ``field.header.seq`` on every row). The
+paper's nine features, in image-row order, are p_x, p_y, p_z, F_x, F_y, F_z, u_x, u_y, u_z
+(docs/pipeline.md item 1). Every defect stops reading with a
+:class:`~kinodyn.pipeline.errors.RawDataError` naming the trial, the file, the 1-based line and,
+where it applies, the column.
 """
 
 from __future__ import annotations

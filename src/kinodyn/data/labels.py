@@ -1,4 +1,4 @@
-"""Outcome labels of the relative blocks (REFERENCE.md items 4-6).
+"""Outcome labels of the relative blocks (docs/pipeline.md items 4-6).
 
 C = 1 ("motion inhibited", the negative class) when the label feature (the relative
 displacement on the task's axis, ``label.feature``) at the last row of the block H ahead is at

@@ -1,4 +1,4 @@
-"""The two scalers of the paper: one for the network, one for people (REFERENCE.md 7-8).
+"""The two scalers of the paper: one for the network, one for people (docs/pipeline.md items 7-8).
 
 Both are fitted on the relative rows of the training trials only and stored as JSON.
 """

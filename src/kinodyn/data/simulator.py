@@ -4,7 +4,7 @@ The paper's pushing data (Sec. IV, "Dataset Collection") was never published. Th
 simulates it: a Franka-like end effector (the *pusher*) under the paper's admittance controller
 pushes a box along y inside a track, on five surfaces with Coulomb stick-slip friction, and the
 trials are written exactly like the authors' ``rostopic echo -p`` exports, so
-:func:`kinodyn.ingest.ingest` reads them unchanged.
+:func:`kinodyn.data.ingest.ingest` reads them unchanged.
 
 Units: SI throughout -- metres, seconds, kilograms, newtons; timestamps in the files are integer
 nanoseconds. Sign convention: +y is the pushing direction.
@@ -101,7 +101,7 @@ Splits (folders): ``train``/``test`` is a random 75/25 split by trial (``round(n
 trials from ``default_rng([seed, n_trials, 1]).permutation``); ``generalization_train``/
 ``generalization_test`` hold one surface out (``held_out``, default ``felt``, the middle of
 the roughness range). ``pushing_descriptions.csv`` keeps the cutting columns that
-:func:`kinodyn.ingest.read_descriptions` requires (Ka; Duration (s) = one pushing phase, 5;
+:func:`kinodyn.data.ingest.read_descriptions` requires (Ka; Duration (s) = one pushing phase, 5;
 sawing range, repetitions, z step = 0; Object = the surface name, so leave-one-object-out is
 leave-one-surface-out) and adds Surface, Added mass (g) and Mass (g).
 """
@@ -571,7 +571,7 @@ def _decimal(value: float) -> str:
 def descriptions_text(layout: Sequence[DatasetTrial], ka: float) -> bytes:
     """``pushing_descriptions.csv``: ``;``-separated, decimal commas, CRLF, one row per trial.
 
-    The cutting columns are kept so :func:`kinodyn.ingest.read_descriptions` reads it: Ka,
+    The cutting columns are kept so :func:`kinodyn.data.ingest.read_descriptions` reads it: Ka,
     Duration (s) = the length of one pushing phase, sawing range / repetitions / z step = 0,
     Object = the surface name; then Surface (readable name), Added mass (g), Mass (g).
     """

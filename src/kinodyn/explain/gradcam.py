@@ -197,7 +197,7 @@ def grad_cam_sequence(
     """Signed Grad-CAM of a recurrent model's last-layer hidden state at every timestep.
 
     ``model`` must have ``forward_with_hidden(x) -> (logits (B, C), [h_t (B, K, L, M)] * T)``
-    (as :class:`kinodyn.models.EventNetCLSTM`); ``sequences`` ``(N, T, 3, L, M)``. For each
+    (as :class:`kinodyn.learn.models.EventNetCLSTM`); ``sequences`` ``(N, T, 3, L, M)``. For each
     timestep t the weights are the spatial mean of d score / d h_t (through every later
     timestep), so ``signed`` is ``(N, T, L, M)``; the paper displays its mean over T.
     Mode, inputs and parameter gradients are handled as in :func:`grad_cam`.

@@ -46,11 +46,12 @@ class MapComparison:
     the fraction of samples with the same main feature; ``reference_shares``, ``changed_shares``
     ``(L,)`` the share of samples whose main feature is each row (utilisation over all
     samples; an all-zero map's main feature is row 0, by
-    :func:`kinodyn.evaluation.main_feature`'s tie rule), ``share_distance`` their
+    :func:`kinodyn.report.evaluation.main_feature`'s tie rule), ``share_distance`` their
     total-variation distance ``0.5 * sum |p - q|`` in [0, 1]; ``prediction_agreement`` the
     fraction of samples predicted the same class;
     ``changed_maps`` ``(N, L, M)`` the changed model's display maps and ``changed_predicted``
-    ``(N,)`` its predictions (for :func:`kinodyn.evaluation.feature_utilisation` per outcome).
+    ``(N,)`` its predictions (for :func:`kinodyn.report.evaluation.feature_utilisation` per
+    outcome).
 
     ``judged_spearman`` decides ``passes``: the mean rank correlation over the samples whose
     reference map ranks the rows (non-constant row scores), a sample whose changed map is
@@ -173,7 +174,7 @@ def cascading_randomisation(
     """Cascading model-parameter randomisation (Adebayo et al., 2018), cumulative, top down.
 
     ``images`` ``(N, 3, L, M)`` (``(N, T, 3, L, M)`` for a sequence model, explained through
-    :func:`kinodyn.gradcam.grad_cam_sequence` with the frames averaged). On a deep copy of
+    :func:`kinodyn.explain.gradcam.grad_cam_sequence` with the frames averaged). On a deep copy of
     ``model`` (the caller's is untouched), step k re-initialises layer
     ``layer_names_top_down[k]`` with its own ``reset_parameters()`` (the layer's default
     initialisation) drawn from a torch seed derived from ``(seed, k)`` by
@@ -269,11 +270,11 @@ def label_randomisation_check(
 ) -> LabelRandomisationResult:
     """Data-randomisation test (Adebayo et al., 2018): retrain on permuted labels, compare maps.
 
-    ``model``: an architecture name for :func:`kinodyn.training.seeded_model` (initialised from
-    ``seed``) or a factory of fresh models (called once under ``torch.manual_seed(seed)``).
+    ``model``: an architecture name for :func:`kinodyn.learn.training.seeded_model` (initialised
+    from ``seed``) or a factory of fresh models (called once under ``torch.manual_seed(seed)``).
     ``train_x`` ``(N_train, 3, L, M)`` (or sequences) and ``train_y`` ``(N_train,)`` int64.
     Two copies of the same initial model are trained with
-    :func:`kinodyn.training.train_classifier`, ``selection="last"`` (``config``'s selection is
+    :func:`kinodyn.learn.training.train_classifier`, ``selection="last"`` (``config``'s selection is
     overridden; nothing is validated), one on ``train_y`` and one on ``train_y`` permuted by
     ``numpy.random.default_rng(seed)``. ``reference``, if given, replaces the true-label model
     (it is not retrained nor modified). Both explain their own predicted class on ``images``

@@ -31,7 +31,7 @@ from kinodyn.learn.training import (
 
 logger = logging.getLogger(__name__)
 
-SEQUENCE_LENGTH = 3  # EventNetCLSTM sees blocks k-2, k-1, k (REFERENCE.md item 11)
+SEQUENCE_LENGTH = 3  # EventNetCLSTM sees blocks k-2, k-1, k (docs/pipeline.md item 11)
 
 
 @dataclass(frozen=True)

@@ -213,7 +213,7 @@ class EventNetCLSTM(nn.Module):
 def build_model(name: str, n_features: int, block_size: int, n_classes: int = 2) -> nn.Module:
     """A fresh, randomly initialised network by name (``eventnet_c`` or ``eventnet_clstm``).
 
-    Initialisation uses the global torch RNG; see :func:`kinodyn.training.seeded_model` for a
+    Initialisation uses the global torch RNG; see :func:`kinodyn.learn.training.seeded_model` for a
     seeded one.
     """
     return architecture(name, "model").model_class()(n_features, block_size, n_classes)

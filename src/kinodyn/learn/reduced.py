@@ -2,7 +2,7 @@
 
 All three take images ``(B, 3, L, M)`` (``L = n_features`` rows, ``M = block_size`` columns),
 use stride 1 and no padding, and return raw logits ``(B, n_classes)``. Each exposes its last
-convolution as ``target_layer`` so :func:`kinodyn.gradcam.grad_cam` works unchanged:
+convolution as ``target_layer`` so :func:`kinodyn.explain.gradcam.grad_cam` works unchanged:
 
 * ``reduced_net1`` (:class:`ReducedNet1`): EventNetC with half the channels,
   Conv(3->16, (1,5)) -> Conv(16->32, (1,3)) -> LeakyReLU -> Conv(32->64, (1,1)) -> Linear;
@@ -140,6 +140,6 @@ def build_reduced(name: str, n_features: int, block_size: int, n_classes: int = 
     """A fresh reduced network by name (``reduced_net1``, ``reduced_net2``, ``reduced_net3``).
 
     Initialisation uses the global torch RNG (wrap in ``torch.random.fork_rng`` and seed it for
-    a reproducible one, as :func:`kinodyn.training.seeded_model` does).
+    a reproducible one, as :func:`kinodyn.learn.training.seeded_model` does).
     """
     return architecture(name, "reduced").model_class()(n_features, block_size, n_classes)

@@ -148,7 +148,7 @@ def deterministic_algorithms() -> Iterator[None]:
 def seeded_model(
     name: str, n_features: int, block_size: int, n_classes: int = 2, seed: int = 0
 ) -> nn.Module:
-    """:func:`kinodyn.models.build_model` with its initialisation drawn from ``seed``.
+    """:func:`kinodyn.learn.models.build_model` with its initialisation drawn from ``seed``.
 
     The global torch RNG is left as it was.
     """

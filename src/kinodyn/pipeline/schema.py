@@ -1,7 +1,7 @@
 """Typed checks of the composed parameters, run before any stage computes anything.
 
-Each violation is one :class:`~kinodyn.errors.ConfigError` line naming the key, the value and
-what is allowed.
+Each violation is one :class:`~kinodyn.pipeline.errors.ConfigError` line naming the key, the
+value and what is allowed.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
-"""Outcomes, F1 scores and Grad-CAM feature utilisation (REFERENCE.md items 15 and 16).
+"""Outcomes, F1 scores and Grad-CAM feature utilisation (docs/pipeline.md items 15 and 16).
 
 All functions are pure: arrays and frames in, arrays, numbers and frames out.
 
-Outcome convention (REFERENCE.md item 15): class 0 ("motion continues") is the positive class,
+Outcome convention (docs/pipeline.md item 15): class 0 ("motion continues") is the positive class,
 so TP = predicted 0 and true 0, TN = predicted 1 and true 1, FP = predicted 0 and true 1,
 FN = predicted 1 and true 0. The paper's figure captions swap the TP/TN names; reports quote
 :data:`OUTCOME_CONVENTION` to say which convention they use.

@@ -76,7 +76,7 @@ def _utilisation_totals(
 ) -> dict[str, int]:
     """Sample count of each outcome: ``totals`` if given, else the per-outcome sum of counts.
 
-    The sum is the outcome's sample count for :func:`kinodyn.evaluation.feature_utilisation`,
+    The sum is the outcome's sample count for :func:`kinodyn.report.evaluation.feature_utilisation`,
     where every sample has exactly one main feature.
     """
     if totals is not None:
@@ -135,10 +135,10 @@ def plot_utilisation(
 ) -> None:
     """Write the feature-utilisation bar chart of one model (paper Fig. 5/7) to ``path``.
 
-    ``utilisation`` is a :func:`kinodyn.evaluation.feature_utilisation` frame (columns outcome,
-    feature, count, share). The legend shows each outcome's sample count: ``totals`` if given,
-    else the per-outcome sum of ``count`` (which is the sample count for that frame). The y axis
-    is 0-100 % so that figures of different models compare directly. PNG of
+    ``utilisation`` is a :func:`kinodyn.report.evaluation.feature_utilisation` frame (columns
+    outcome, feature, count, share). The legend shows each outcome's sample count: ``totals``
+    if given, else the per-outcome sum of ``count`` (which is the sample count for that frame).
+    The y axis is 0-100 % so that figures of different models compare directly. PNG of
     ``UTILISATION_PANEL * DPI`` pixels (900 x 300).
     """
     fig = Figure(figsize=UTILISATION_PANEL, layout="constrained")
