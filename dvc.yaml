@@ -235,7 +235,6 @@ stages:
     deps:
       - stages/trust.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/blocks.py
       - src/kinodyn/data/features.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/attributions.py
@@ -282,7 +281,6 @@ stages:
     deps:
       - stages/aggregate.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/blocks.py
       - src/kinodyn/data/features.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/gradcam.py

@@ -54,7 +54,7 @@ def test_score_table_exact_f1():
 
 def test_utilisation_is_the_seed_mean_share():
     runs = [run("c1", 0, [0, 0, 1, 1, 1, 0, 1, 0]), run("c1", 1, [0, 0, 0, 1, 1, 1, 1, 0])]
-    utilisation, totals = utilisation_of(runs, "test")
+    utilisation, totals = utilisation_of(runs, "test", PAPER_FEATURES)
     share = utilisation.set_index(["outcome", "feature"])["share"]
     # seed 0 TP = samples 0, 1, 7 (rows 2, 2, 2) -> dp_z 1.0; seed 1 TP = 0, 1, 2, 7 -> rows
     # 2, 2, 8, 2 -> dp_z 0.75, u_z 0.25. Mean: dp_z 0.875, u_z 0.125.

@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from kinodyn.data.blocks import relative_blocks, trial_blocks
+from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import RAW_FEATURES
 from kinodyn.data.labels import binary_labels, inhibited_blocks, multiclass_labels
 from kinodyn.data.splits import label_blocks
@@ -69,10 +70,11 @@ def test_label_blocks_counts_and_image_index_across_two_trials():
         frame.insert(0, "trial", trial)
         frames.append(frame)
     rows = pd.concat(frames, ignore_index=True)
-    blocks = trial_blocks(rows, ["a/01", "b/02"], block_size=2)
+    blocks = trial_blocks(rows, ["a/01", "b/02"], block_size=2, layout=PAPER_FEATURES)
     # floor(11/2) - 1 = 4 and floor(8/2) - 1 = 3 relative blocks
     np.testing.assert_array_equal(blocks.block, [0, 1, 2, 3, 0, 1, 2])
-    labelled = label_blocks(blocks, horizon=1, feature="p_z", threshold=0.5)
+    labelled = label_blocks(blocks, horizon=1, feature="p_z", threshold=0.5,
+                             layout=PAPER_FEATURES)
     # floor(R/M) - 1 - H samples per trial: 3 + 2
     assert labelled["trial"].tolist() == ["a/01"] * 3 + ["b/02"] * 2
     assert labelled["block"].tolist() == [0, 1, 2, 0, 1]

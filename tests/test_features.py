@@ -199,7 +199,7 @@ def test_scalers_refuse_names_or_groups_that_do_not_fit_the_rows() -> None:
 
     rows = np.arange(12.0).reshape(3, 4)
     with pytest.raises(ValueError, match=r"rows must be \(n, 9\) for the features dp_x"):
-        fit_minmax(rows)  # the paper's nine names for four columns
+        fit_minmax(rows, PAPER_FEATURES.block_names)  # the paper's nine names, four columns
     with pytest.raises(ValueError, match=r"groups \[\[0, 1\], \[3\]\] must cover each of the "
                                          "4 features exactly once"):
         fit_visual(rows, [[0, 1], [3]], ["a", "b", "c", "d"])

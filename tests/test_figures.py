@@ -65,7 +65,8 @@ CASES: list[tuple[str, Callable[[Path], None], tuple[int, int]]] = [
         (600, 900),
     ),
     # 2 models x 3 blocks: (3 * 3 + 1.5) x (2.5 * 2 + 0.5) inches
-    ("transition", lambda p: plot_transition(_transition_rows(), ["b-1", "b", "b+1"], p),
+    ("transition", lambda p: plot_transition(_transition_rows(), ["b-1", "b", "b+1"], p,
+                                                    FEATURES),
      (550, 1050)),
     ("curves", lambda p: plot_training_curves(_histories(), p), (400, 1200)),
 ]
@@ -95,7 +96,7 @@ def test_transition_row_checks_shapes() -> None:
 
 def test_transition_needs_one_label_per_block(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="2 block labels"):
-        plot_transition(_transition_rows(), ["b", "b+1"], tmp_path / "t.png")
+        plot_transition(_transition_rows(), ["b", "b+1"], tmp_path / "t.png", FEATURES)
 
 
 def test_training_curves_refuse_unknown_selected_epoch(tmp_path: Path) -> None:

@@ -14,6 +14,7 @@ from rawfactory import HEADERS
 
 from kinodyn.data import simulator as sim
 from kinodyn.data.blocks import relative_blocks, trial_blocks
+from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import IngestResult, ingest, read_topic
 from kinodyn.data.labels import inhibited_blocks
 
@@ -236,6 +237,6 @@ def test_ingested_rows_obey_the_controller_law_and_label_well(ingested: IngestRe
     expected = (2.0 * (frame["p_y"].to_numpy() - p_d) - v_d) / 0.005
     np.testing.assert_allclose(frame["u_y"].to_numpy(), expected, rtol=0, atol=1e-8)
     # about a third to a half of all blocks are inhibited (rests and stalls)
-    blocks = trial_blocks(rows, ingested.trials["trial"].tolist(), 10)
+    blocks = trial_blocks(rows, ingested.trials["trial"].tolist(), 10, PAPER_FEATURES)
     fraction = float(np.mean(np.abs(blocks.values[:, -1, Y]) <= THRESHOLD_M))
     assert 0.2 <= fraction <= 0.6

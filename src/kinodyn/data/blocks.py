@@ -56,7 +56,7 @@ class BlockSet:
 
 def trial_blocks(
     rows: pd.DataFrame, trials: list[str], block_size: int,
-    layout: FeatureLayout = PAPER_FEATURES,
+    layout: FeatureLayout,
 ) -> BlockSet:
     """Relative blocks of ``trials`` (in the given order) from the ingest rows table."""
     grouped = dict(tuple(rows.groupby("trial", sort=False)))

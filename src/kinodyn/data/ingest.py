@@ -194,6 +194,8 @@ def _is_special_float(cell: str) -> bool:
         return False
 
 
+# The readers of the authors' raw format default to the paper's layout, the one that format was
+# written with; the pipeline always passes its layout (stage ingest, the notebook loader).
 def read_trial(folder: Path, trial_id: str, layout: FeatureLayout = PAPER_FEATURES) -> Trial:
     """Read and align the topic files of one trial folder that ``layout``'s features name."""
     topics = [(file, read_topic(folder / file, trial_id, columns))

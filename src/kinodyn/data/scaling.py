@@ -11,8 +11,6 @@ from typing import Any
 
 import numpy as np
 
-from kinodyn.data.blocks import FEATURES, GROUPS
-
 
 @dataclass(frozen=True)
 class MinMaxScaler:
@@ -24,7 +22,7 @@ class MinMaxScaler:
 
     data_min: np.ndarray
     data_max: np.ndarray
-    features: tuple[str, ...] = FEATURES
+    features: tuple[str, ...]
 
     @property
     def scale(self) -> np.ndarray:
@@ -58,8 +56,8 @@ class VisualScaler:
 
     group_min: np.ndarray
     group_max: np.ndarray
-    groups: tuple[tuple[int, ...], ...] = GROUPS
-    features: tuple[str, ...] = FEATURES
+    groups: tuple[tuple[int, ...], ...]
+    features: tuple[str, ...]
 
     def transform(self, values: np.ndarray) -> np.ndarray:
         """Scale ``(..., L)`` values group-wise; returns float64 of the same shape."""
@@ -80,7 +78,7 @@ def _check_names(rows: np.ndarray, features: Sequence[str]) -> tuple[str, ...]:
     return tuple(features)
 
 
-def fit_minmax(rows: np.ndarray, features: Sequence[str] = FEATURES) -> MinMaxScaler:
+def fit_minmax(rows: np.ndarray, features: Sequence[str]) -> MinMaxScaler:
     """Fit on ``(n, L)`` rows (all relative rows of the training trials), L named features."""
     names = _check_names(rows, features)
     if rows.shape[0] == 0:
@@ -90,8 +88,8 @@ def fit_minmax(rows: np.ndarray, features: Sequence[str] = FEATURES) -> MinMaxSc
 
 
 def fit_visual(
-    rows: np.ndarray, groups: Sequence[Sequence[int]] = GROUPS,
-    features: Sequence[str] = FEATURES,
+    rows: np.ndarray, groups: Sequence[Sequence[int]],
+    features: Sequence[str],
 ) -> VisualScaler:
     """Fit the group scaler on ``(n, L)`` rows; ``groups`` partition the L row indices."""
     names = _check_names(rows, features)

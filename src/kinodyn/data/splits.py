@@ -12,7 +12,7 @@ import pandas as pd
 
 from kinodyn.data.blocks import BlockSet, trial_blocks
 from kinodyn.data.encoding import ColorTable, encode_images
-from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.features import FeatureLayout
 from kinodyn.data.labels import binary_labels, inhibited_blocks, multiclass_labels
 from kinodyn.data.scaling import MinMaxScaler, VisualScaler, fit_minmax, fit_visual
 
@@ -28,7 +28,7 @@ def side_blocks(rows: pd.DataFrame, members: dict[str, list[str]], block_size: i
 
 def fit_split_scalers(
     rows: pd.DataFrame, train_trials: list[str], block_size: int,
-    layout: FeatureLayout = PAPER_FEATURES,
+    layout: FeatureLayout,
 ) -> tuple[MinMaxScaler, VisualScaler]:
     """Training and visual scaler fitted on all relative rows of the training trials."""
     blocks = trial_blocks(rows, train_trials, block_size, layout)
@@ -56,7 +56,7 @@ def encode_blocks(
 
 def label_blocks(
     blocks: BlockSet, horizon: int, feature: str, threshold: float,
-    layout: FeatureLayout = PAPER_FEATURES,
+    layout: FeatureLayout,
 ) -> pd.DataFrame:
     """One row per labelled sample, in block order: trial, block, image_index, label, multiclass.
 

@@ -18,7 +18,6 @@ import numpy as np
 import pandas as pd
 import torch
 
-from kinodyn.data.blocks import FEATURES
 from kinodyn.data.features import layout_from_params
 from kinodyn.explain.attributions import (
     gradcam_rows,
@@ -74,7 +73,7 @@ def _subset(n: int, limit: int, seed: int) -> np.ndarray:
 
 def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray],
                   labels: pd.DataFrame, settings: dict[str, Any],
-                  feature_names: Sequence[str] = FEATURES) -> dict[str, Any]:
+                  feature_names: Sequence[str]) -> dict[str, Any]:
     """Sanity checks, second opinion and deletion test of one trained CNN run.
 
     ``encoded`` holds the split's ``train_images`` / ``test_images`` ``(B, 3, L, M)``. The
@@ -142,7 +141,7 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
 
 def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
                            labels: pd.DataFrame, name: str,
-                           feature_names: Sequence[str] = FEATURES) -> dict[str, Any]:
+                           feature_names: Sequence[str]) -> dict[str, Any]:
     """Train the reduced network ``name`` as ``reference`` was trained (same split, validation
     trials, learning rate, epochs, selection); its test F1 and Grad-CAM utilisation per outcome.
 

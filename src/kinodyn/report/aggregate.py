@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.features import FeatureLayout
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.report.evaluation import (
@@ -247,7 +247,7 @@ def _provenance(provenance: dict[str, Any]) -> list[str]:
 
 
 def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]],
-                   figures: Path, layout: FeatureLayout = PAPER_FEATURES) -> list[str]:
+                   figures: Path, layout: FeatureLayout) -> list[str]:
     """Report sections of the trust study: sanity checks, second opinion, deletion, reduction."""
     symbols = layout.symbol_of
     lines = ["\n## Can the explanations be trusted?\n"]

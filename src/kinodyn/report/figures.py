@@ -21,7 +21,6 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from kinodyn.data.blocks import FEATURES
 from kinodyn.pipeline.artifacts import atomic_path
 from kinodyn.report.evaluation import OUTCOMES, outcomes
 
@@ -243,7 +242,7 @@ def plot_transition(
     rows: Sequence[TransitionRow],
     block_labels: Sequence[str],
     path: str | os.PathLike[str],
-    feature_names: Sequence[str] = FEATURES,
+    feature_names: Sequence[str],
 ) -> None:
     """Write a transition figure (paper Fig. 4): one row per model, one column per block.
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import PAPER_FEATURES, FeatureLayout, layout_from_params
+from kinodyn.data.features import FeatureLayout, layout_from_params
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.learn.registry import model_title
@@ -128,7 +128,7 @@ def score_table(runs: list[RunResult], paper_f1: dict[str, Any]) -> tuple[pd.Dat
 
 
 def utilisation_of(
-    runs: list[RunResult], side: str, layout: FeatureLayout = PAPER_FEATURES
+    runs: list[RunResult], side: str, layout: FeatureLayout
 ) -> tuple[pd.DataFrame, dict[str, int]]:
     """Seed-mean share of samples per outcome whose main feature is each row; mean totals."""
     frames = [feature_utilisation(r.sides[side].maps, r.sides[side].label,
@@ -161,7 +161,7 @@ def empty_map_table(model_runs: dict[str, list[RunResult]], side: str) -> pd.Dat
 
 
 def main_features_table(
-    utilisations: dict[str, pd.DataFrame], layout: FeatureLayout = PAPER_FEATURES
+    utilisations: dict[str, pd.DataFrame], layout: FeatureLayout
 ) -> pd.DataFrame:
     """Per model and outcome, the feature row most often the main reason, with its share."""
     symbols = layout.symbol_of
@@ -183,7 +183,7 @@ def utilisation_metrics(utilisation: pd.DataFrame) -> dict[str, dict[str, float]
 
 
 def above_threshold_table(
-    runs: list[RunResult], threshold: float, layout: FeatureLayout = PAPER_FEATURES
+    runs: list[RunResult], threshold: float, layout: FeatureLayout
 ) -> pd.DataFrame:
     """Seed-mean count per outcome of samples with a cell above ``threshold`` in each row."""
     frames = [above_threshold_counts(r.sides["test"].maps, r.sides["test"].label,
@@ -208,7 +208,7 @@ def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndar
 
 
 def comparison(model_runs: dict[str, list[RunResult]], compared: list[str],
-               layout: FeatureLayout = PAPER_FEATURES) -> dict[str, Any]:
+               layout: FeatureLayout) -> dict[str, Any]:
     """Agreement of predictions and main features, and utilisation distances, between models.
 
     Uses each model's first seed on the test samples all compared models have; the agreement

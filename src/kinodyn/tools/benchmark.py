@@ -29,6 +29,7 @@ from torch.nn import functional
 from kinodyn.config import compose_params
 from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.encoding import color_table
+from kinodyn.data.features import layout_from_params
 from kinodyn.data.ingest import ingest
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks
 from kinodyn.explain.gradcam import grad_cam
@@ -89,20 +90,23 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
                         "met": met, "note": note})
         logger.info("%s: %.3g %s (%s %.3g; ratio %.2f)", name, value, unit, kind, reference, ratio)
 
+    layout = layout_from_params(params["dataset"]["features"])
     seconds = median_seconds(lambda: ingest(raw_dir, descriptions, objects, "zucchini",
-                                            block_size, 3), repeats)
+                                            block_size, 3, layout=layout), repeats)
     record("ingest, 44 trials", seconds, "s", 3.0, "at most")
-    data = ingest(raw_dir, descriptions, objects, "zucchini", block_size, 3)
+    data = ingest(raw_dir, descriptions, objects, "zucchini", block_size, 3, layout=layout)
     members = data.splits["random"]
-    training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size)
-    blocks = trial_blocks(data.rows, members["train"], block_size)
+    training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size,
+                                                       layout)
+    blocks = trial_blocks(data.rows, members["train"], block_size, layout)
     table = color_table(params["encode"]["colormap"])
     seconds = median_seconds(lambda: encode_blocks(blocks, training_scaler, visual_scaler, table),
                              repeats)
     record("encode (network + visual images)", 2 * len(blocks) / seconds, "images/s", 200_000,
            "at least", f"{len(blocks)} blocks, two images each")
 
-    labelled = label_blocks(blocks, 3, params["label"]["feature"], params["label"]["threshold"])
+    labelled = label_blocks(blocks, 3, params["label"]["feature"], params["label"]["threshold"],
+                            layout)
     images = encode_blocks(blocks, training_scaler, visual_scaler, table)["images"]
     x = torch.from_numpy(images[labelled["image_index"].to_numpy()]).to(device)
     y = torch.tensor(labelled["label"].to_numpy(), dtype=torch.int64, device=device)
