@@ -14,6 +14,7 @@ stages:
       - stages/simulate.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
+      - src/kinodyn/data/rawformat.py
       - src/kinodyn/data/simulator.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/registry.py
@@ -38,6 +39,7 @@ stages:
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/ingest.py
+      - src/kinodyn/data/rawformat.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py

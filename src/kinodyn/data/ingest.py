@@ -25,6 +25,14 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.rawformat import (
+    DESCRIPTION_COLUMNS,
+    DESCRIPTION_SEPARATOR,
+    SEQ_COLUMN,
+    SPLIT_FOLDERS,
+    STAMP_COLUMN,
+    TIME_COLUMN,
+)
 from kinodyn.pipeline.errors import RawDataError
 
 logger = logging.getLogger(__name__)
@@ -33,10 +41,6 @@ logger = logging.getLogger(__name__)
 RAW_FEATURES: tuple[str, ...] = PAPER_FEATURES.names
 #: File and value columns of the paper's features.
 SOURCES: tuple[tuple[str, tuple[str, ...]], ...] = PAPER_FEATURES.sources
-TIME_COLUMN = "%time"
-SEQ_COLUMN = "field.header.seq"
-STAMP_COLUMN = "field.header.stamp"
-SPLIT_FOLDERS: tuple[str, ...] = ("train", "test", "generalization_train", "generalization_test")
 GET_DATA_HINT = (
     "get the authors' data with `dvc get https://github.com/imitsioni/interpretable_manipulation "
     "data/cutting_datasets -o data/raw/cutting_datasets` (and data/dataset_descriptions.csv "
@@ -44,15 +48,6 @@ GET_DATA_HINT = (
 )
 _DECIMAL_COMMA_NUMBER = re.compile(r"[+-]?[0-9]+(?:[.,][0-9]+)?(?:[eE][+-]?[0-9]+)?")
 _INTEGER = re.compile(r"[+-]?[0-9]+")
-DESCRIPTION_COLUMNS: dict[str, str] = {
-    "Folder name": "trial",
-    "Ka": "Ka",
-    "Duration (s)": "duration_s",
-    "Sawing range (m)": "sawing_range_m",
-    "Repetitions": "repetitions",
-    "Z decrements (m)": "z_step_m",
-    "Object": "object",
-}
 
 
 @dataclass(frozen=True)
@@ -253,14 +248,14 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
     if not numbered:
         raise RawDataError(None, name, "file is empty")
     header_line, header = numbered[0]
-    columns = [cell.strip() for cell in header.split(";")]
+    columns = [cell.strip() for cell in header.split(DESCRIPTION_SEPARATOR)]
     for column in DESCRIPTION_COLUMNS:
         if column not in columns:
             raise RawDataError(None, name, "column is missing from the header",
                                line=header_line, column=column)
     records = []
     for number, line in numbered[1:]:
-        cells = [cell.strip() for cell in line.split(";")]
+        cells = [cell.strip() for cell in line.split(DESCRIPTION_SEPARATOR)]
         if len(cells) != len(columns):
             raise RawDataError(None, name, f"row has {len(cells)} fields, the header "
                                f"{len(columns)}", line=number)

@@ -118,6 +118,14 @@ from pathlib import Path
 
 import numpy as np
 
+from kinodyn.data.rawformat import (
+    DESCRIPTION_HEADER,
+    DESCRIPTION_SEPARATOR,
+    JOINT_HEADER,
+    VECTOR_HEADER,
+    WRENCH_HEADER,
+)
+
 logger = logging.getLogger(__name__)
 
 GRAVITY = 9.81  # m/s^2
@@ -174,25 +182,6 @@ ARM_LINKS_M: tuple[float, float] = (0.45, 0.40)
 JOINT_VELOCITY_NOISE = 2e-4
 #: ``%time`` = stamp + a latency drawn uniformly from this range (ns).
 LATENCY_NS: tuple[int, int] = (40_000, 400_000)
-
-VECTOR_HEADER = (
-    "%time,field.header.seq,field.header.stamp,field.header.frame_id,"
-    "field.vector.x,field.vector.y,field.vector.z"
-)
-JOINT_HEADER = (
-    "%time,field.header.seq,field.header.stamp,field.header.frame_id,"
-    "field.position0,field.position1,field.velocity0,field.velocity1"
-)
-WRENCH_HEADER = (
-    "%time,field.header.seq,field.header.stamp,field.header.frame_id,"
-    "field.wrench.force.x,field.wrench.force.y,field.wrench.force.z,"
-    "field.wrench.torque.x,field.wrench.torque.y,field.wrench.torque.z"
-)
-DESCRIPTION_HEADER = (
-    "Folder name;Ka;Duration (s);Sawing range (m);Repetitions;Z decrements (m);Object;"
-    "Surface;Added mass (g);Mass (g)"
-)
-
 
 @dataclass(frozen=True)
 class PushParams:
@@ -580,7 +569,7 @@ def descriptions_text(layout: Sequence[DatasetTrial], ka: float) -> bytes:
         cells = [trial.trial_id, _decimal(ka), _decimal(PHASE_DURATION_S), "0", "0", "0",
                  trial.surface, SURFACE_LABELS[trial.surface], str(trial.added_mass_g),
                  str(round(BOX_MASS_KG * 1000) + trial.added_mass_g)]
-        lines.append(";".join(cells))
+        lines.append(DESCRIPTION_SEPARATOR.join(cells))
     return ("\r\n".join(lines) + "\r\n").encode("utf-8")
 
 
