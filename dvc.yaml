@@ -24,6 +24,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
     params:
       - simulation
     outs:
@@ -49,6 +50,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - ${dataset.raw_dir}
       - ${dataset.descriptions}
     params:
@@ -88,6 +90,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
@@ -118,6 +121,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
       - ${processed}/scalers.json
@@ -150,6 +154,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
@@ -183,6 +188,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - ${processed}/images
       - ${processed}/labels.parquet
     params:
@@ -220,6 +226,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - ${processed}/images
       - ${processed}/labels.parquet
       - models
@@ -260,6 +267,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/evaluation.py
       - ${processed}/images
@@ -300,6 +308,7 @@ stages:
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/aggregate.py
       - src/kinodyn/report/evaluation.py

@@ -3,24 +3,25 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
+from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.metrics import load_inputs
 
 
-def main(params: dict[str, Any], images: Path, explanations: Path, trust: Path, curves: Path,
+def main(params: Params, images: Path, explanations: Path, trust: Path, curves: Path,
          report: Path, metrics: Path, provenance: Path) -> None:
     """Write the report folder, the metrics and the provenance (with the git revision)."""
-    runs, visual, histories = load_inputs(params, images, explanations, curves)
+    raw = params.raw  # the report records the composition as such (its digest, its settings)
+    runs, visual, histories = load_inputs(raw, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
-    written = write_report(runs, params, visual, histories, report, trust=read_json(trust),
-                           provenance=stable_provenance(params, lock, DEVICE, upstream))
+    written = write_report(runs, raw, visual, histories, report, trust=read_json(trust),
+                           provenance=stable_provenance(raw, lock, DEVICE, upstream))
     write_json(metrics, written)
-    write_json(provenance, run_provenance(params, lock, DEVICE, Path.cwd(), upstream))
+    write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 
 
 if __name__ == "__main__":

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 from kinodyn.explain.maps import explain_run
 from kinodyn.learn.experiment import RunSpec, longest_first, run_specs
 from kinodyn.pipeline.artifacts import read_parquet
 from kinodyn.pipeline.parallel import parallel_map
 from kinodyn.pipeline.stage import run_stage
+from kinodyn.pipeline.vocabulary import Params
 
 
 def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,
@@ -18,13 +18,13 @@ def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Pa
                 spec.run.explanation(out), variant=variant, batch_size=batch_size)
 
 
-def main(params: dict[str, Any], images: Path, labels: Path, models: Path, out: Path) -> None:
+def main(params: Params, images: Path, labels: Path, models: Path, out: Path) -> None:
     """Write ``out``/<run>.npz for every run."""
-    settings = params["gradcam"]
-    parallel_map(explain_one, [(s, images, labels, models, out, settings["variant"],
-                                int(settings["batch_size"]))
-                               for s in longest_first(run_specs(params))],
-                 int(params["train"]["workers"]))
+    settings, train = params.gradcam, params.train
+    assert settings is not None and train is not None  # the stage's params (dvc.yaml)
+    parallel_map(explain_one, [(s, images, labels, models, out, settings.variant,
+                                settings.batch_size)
+                               for s in longest_first(run_specs(params.raw))], train.workers)
 
 
 if __name__ == "__main__":

@@ -3,26 +3,25 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
-from kinodyn.data.features import layout_from_params
 from kinodyn.data.ingest import ingest
 from kinodyn.pipeline.artifacts import write_json, write_parquet
 from kinodyn.pipeline.stage import run_stage
+from kinodyn.pipeline.vocabulary import Params
 
 
-def main(params: dict[str, Any], rows: Path, trials: Path, splits: Path) -> None:
+def main(params: Params, rows: Path, trials: Path, splits: Path) -> None:
     """Read ``dataset.raw_dir`` and write the rows, trials and splits tables."""
-    dataset, label = params["dataset"], params["label"]
+    dataset = params.dataset
     result = ingest(
-        raw_dir=Path(dataset["raw_dir"]),
-        descriptions_path=Path(dataset["descriptions"]),
-        objects=dataset["objects"],
-        unknown_object_fold=dataset["unknown_object_fold"],
-        block_size=params["encode"]["block_size"],
-        max_horizon=max(label["horizon"], label["heldout_horizon"]),
-        generalization_split=dataset["generalization_split"],
-        layout=layout_from_params(dataset["features"]),
+        raw_dir=Path(dataset.raw_dir),
+        descriptions_path=Path(dataset.descriptions),
+        objects=list(dataset.objects),
+        unknown_object_fold=dataset.unknown_object_fold,
+        block_size=params.encode.block_size,
+        max_horizon=params.label.max_horizon,
+        generalization_split=dataset.generalization_split,
+        layout=dataset.layout,
     )
     write_parquet(rows, result.rows)
     write_parquet(trials, result.trials)

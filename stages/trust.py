@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 from kinodyn.explain.study import json_ready, trust_study
 from kinodyn.pipeline.artifacts import write_json
 from kinodyn.pipeline.stage import run_stage
+from kinodyn.pipeline.vocabulary import Params
 
 
-def main(params: dict[str, Any], images: Path, labels: Path, models: Path, out: Path) -> None:
+def main(params: Params, images: Path, labels: Path, models: Path, out: Path) -> None:
     """Write ``out`` (trust.json): the study of every model of ``trust.models``."""
-    write_json(out, json_ready(trust_study(params, images, labels, models)))
+    write_json(out, json_ready(trust_study(params.raw, images, labels, models)))
 
 
 if __name__ == "__main__":

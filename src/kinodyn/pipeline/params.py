@@ -20,8 +20,3 @@ def load_params(path: str | Path = "params.yaml", validate: bool = True) -> dict
     if validate:
         validate_params(params)
     return params
-
-
-def split_horizon(split: str, label: dict[str, Any]) -> int:
-    """H of a split: ``label.horizon`` for the random split, else ``label.heldout_horizon``."""
-    return int(label["horizon"] if split == "random" else label["heldout_horizon"])

@@ -11,10 +11,10 @@ import argparse
 import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.vocabulary import Params, read_params
 
 #: Where the stages run torch: its default device. The report and its provenance name it.
 DEVICE = "cpu"
@@ -38,12 +38,13 @@ def stage_paths(description: str | None, names: Sequence[str],
 
 
 def run_stage(main: Callable[..., None], *names: str, argv: Sequence[str] | None = None) -> None:
-    """``main(params, **paths)`` with the paths ``--<name>`` of the command line and the checked
-    params.yaml; a :class:`KinodynError` becomes one error line and exit code 1."""
+    """``main(params, **paths)`` with the paths ``--<name>`` of the command line and params.yaml
+    checked and read into :class:`~kinodyn.pipeline.vocabulary.Params`; a :class:`KinodynError`
+    becomes one error line and exit code 1."""
     setup_logging()
     try:
         paths = stage_paths(main.__doc__, names, argv)
-        params: dict[str, Any] = load_params()
+        params: Params = read_params(load_params(validate=False))
         main(params, **paths)
     except KinodynError as error:
         logging.getLogger("kinodyn").error("%s", error)

@@ -1,0 +1,137 @@
+"""The typed params vocabulary: the composed params read once into frozen dataclasses.
+
+:func:`read_params` checks the whole composition (:func:`kinodyn.pipeline.schema.
+validate_params`, where every check and its message live) and then reads each section into
+its dataclass, so a stage gets ``params.encode.block_size`` as an int and
+``params.dataset.layout`` as a :class:`~kinodyn.data.features.FeatureLayout`, never a key to
+look up. ``raw`` keeps the composed mapping for what is recorded as such (the params digest of
+the provenance, the report's settings).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from kinodyn.data.features import FeatureLayout, layout_from_params
+from kinodyn.pipeline.schema import validate_params
+
+
+@dataclass(frozen=True)
+class DatasetParams:
+    name: str
+    simulated: bool
+    raw_dir: str
+    descriptions: str
+    objects: tuple[str, ...]
+    unknown_object_fold: str
+    generalization_split: str
+    layout: FeatureLayout
+
+
+@dataclass(frozen=True)
+class EncodeParams:
+    colormap: str
+    block_size: int
+
+
+@dataclass(frozen=True)
+class LabelParams:
+    feature: str
+    threshold: float
+    horizon: int
+    heldout_horizon: int
+
+    def horizon_of(self, split: str) -> int:
+        """H of a split: ``horizon`` for the random split, ``heldout_horizon`` otherwise."""
+        return self.horizon if split == "random" else self.heldout_horizon
+
+    @property
+    def max_horizon(self) -> int:
+        return max(self.horizon, self.heldout_horizon)
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    architecture: str
+    split: str
+    learning_rate: float
+    epochs: int
+    precision: str
+
+
+@dataclass(frozen=True)
+class TrainParams:
+    seeds: tuple[int, ...]
+    batch_size: int
+    selection: str
+    validation_fraction: float
+    workers: int
+
+
+@dataclass(frozen=True)
+class GradcamParams:
+    variant: str
+    batch_size: int
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    seed: int
+    n_trials: int
+    held_out: str
+
+
+@dataclass(frozen=True)
+class Params:
+    """Every section a stage reads; a section absent from the composition is None."""
+
+    dataset: DatasetParams
+    encode: EncodeParams
+    label: LabelParams
+    models: dict[str, ModelParams] | None
+    train: TrainParams | None
+    gradcam: GradcamParams | None
+    simulation: SimulationParams | None
+    raw: dict[str, Any]
+
+
+def _dataset(section: dict[str, Any]) -> DatasetParams:
+    return DatasetParams(
+        name=section["name"], simulated=bool(section.get("simulated", False)),
+        raw_dir=section["raw_dir"], descriptions=section["descriptions"],
+        objects=tuple(section["objects"]), unknown_object_fold=section["unknown_object_fold"],
+        generalization_split=section["generalization_split"],
+        layout=layout_from_params(section["features"]))
+
+
+def read_params(raw: dict[str, Any]) -> Params:
+    """Check ``raw`` (the composed params) and read it into :class:`Params`."""
+    validate_params(raw)
+    encode, label = raw["encode"], raw["label"]
+    models = {key: ModelParams(architecture=m["architecture"], split=m["split"],
+                               learning_rate=float(m["learning_rate"]), epochs=int(m["epochs"]),
+                               precision=m["precision"])
+              for key, m in raw["models"].items()} if "models" in raw else None
+    train = raw.get("train")
+    gradcam = raw.get("gradcam")
+    simulation = raw.get("simulation")
+    return Params(
+        dataset=_dataset(raw["dataset"]),
+        encode=EncodeParams(colormap=encode["colormap"], block_size=int(encode["block_size"])),
+        label=LabelParams(feature=label["feature"], threshold=float(label["threshold"]),
+                          horizon=int(label["horizon"]),
+                          heldout_horizon=int(label["heldout_horizon"])),
+        models=models,
+        train=None if train is None else TrainParams(
+            seeds=tuple(int(s) for s in train["seeds"]), batch_size=int(train["batch_size"]),
+            selection=train["selection"],
+            validation_fraction=float(train["validation_fraction"]),
+            workers=int(train["workers"])),
+        gradcam=None if gradcam is None else GradcamParams(
+            variant=gradcam["variant"], batch_size=int(gradcam["batch_size"])),
+        simulation=None if simulation is None else SimulationParams(
+            seed=int(simulation["seed"]), n_trials=int(simulation["n_trials"]),
+            held_out=simulation["held_out"]),
+        raw=raw,
+    )

@@ -1,0 +1,75 @@
+"""The typed params vocabulary: the composed params read once, with exact values."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+from conftest import PROJECT_ROOT
+
+from kinodyn.config import compose_params
+from kinodyn.pipeline.errors import ConfigError
+from kinodyn.pipeline.vocabulary import (
+    EncodeParams,
+    GradcamParams,
+    LabelParams,
+    ModelParams,
+    SimulationParams,
+    TrainParams,
+    read_params,
+)
+
+CUTTING = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
+
+
+def test_cutting_params_read_into_the_vocabulary() -> None:
+    params = read_params(CUTTING)
+    assert params.encode == EncodeParams(colormap="seismic", block_size=10)
+    assert params.label == LabelParams(feature="p_z", threshold=5e-5, horizon=3,
+                                       heldout_horizon=2)
+    assert params.train == TrainParams(seeds=(0, 1, 2), batch_size=32, selection="validation",
+                                       validation_fraction=0.2, workers=2)
+    assert params.gradcam == GradcamParams(variant="paper", batch_size=256)
+    assert params.simulation == SimulationParams(seed=0, n_trials=48, held_out="felt")
+    assert list(params.models or {}) == ["c1", "c2", "clstm", "gen_zucchini", "gen_potato",
+                                         "gen_carrot"]
+    assert (params.models or {})["c1"] == ModelParams(architecture="eventnet_c", split="random",
+                                                      learning_rate=1e-3, epochs=25,
+                                                      precision="float32")
+    dataset = params.dataset
+    assert (dataset.name, dataset.simulated, dataset.objects) == (
+        "cutting", False, ("zucchini", "potato", "carrot"))
+    assert (dataset.unknown_object_fold, dataset.generalization_split) == ("zucchini",
+                                                                           "zucchini_out")
+    assert dataset.layout.names == ("p_x", "p_y", "p_z", "F_x", "F_y", "F_z", "u_x", "u_y",
+                                    "u_z")
+    assert params.raw is CUTTING
+
+
+def test_horizon_of_a_split() -> None:
+    label = read_params(CUTTING).label
+    assert label.horizon_of("random") == 3
+    assert label.horizon_of("zucchini_out") == 2
+    assert label.horizon_of("loo_potato") == 2
+    assert label.max_horizon == 3
+
+
+def test_values_are_frozen() -> None:
+    params = read_params(CUTTING)
+    with pytest.raises(AttributeError):
+        params.encode.block_size = 7  # type: ignore[misc]
+
+
+def test_reading_checks_first() -> None:
+    bad = copy.deepcopy(CUTTING)
+    bad["encode"]["block_size"] = 6
+    with pytest.raises(ConfigError, match="encode.block_size must be an integer >= 7"):
+        read_params(bad)
+
+
+def test_pushing_is_simulated_with_its_own_horizons() -> None:
+    params = read_params(compose_params(PROJECT_ROOT / "conf", ["dataset=pushing"]))
+    assert params.dataset.simulated is True
+    assert params.label == LabelParams(feature="p_y", threshold=8e-5, horizon=5,
+                                       heldout_horizon=5)
+    assert params.simulation == SimulationParams(seed=0, n_trials=48, held_out="felt")
