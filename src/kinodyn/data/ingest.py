@@ -72,6 +72,7 @@ class Trial:
     digest: str
 
 
+# One pass over the file, on purpose: each check names the line and column it failed on.
 def read_topic(path: Path, trial: str, value_columns: Sequence[str]) -> Topic:
     """Parse one ``rostopic echo -p`` CSV file.
 

@@ -251,6 +251,8 @@ def desired_trajectory(
     return p_d, v_d
 
 
+# One function, on purpose: the integration loop reads its random draws in a fixed order; the
+# committed simulated datasets (and every report from them) depend on that order.
 def simulate_batch(
     mass_kg: np.ndarray,
     mu_static: np.ndarray,

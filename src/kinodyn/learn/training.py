@@ -195,6 +195,8 @@ def _detached_copy(model: nn.Module) -> dict[str, torch.Tensor]:
     return {name: value.detach().clone() for name, value in model.state_dict().items()}
 
 
+# One function, on purpose: the epoch loop, the validation pass and the checkpointing share the
+# generator and the autocast context, and their order fixes every byte of the checkpoints.
 def train_classifier(
     model: nn.Module,
     train_x: torch.Tensor,
