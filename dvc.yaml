@@ -176,9 +176,11 @@ stages:
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/registry.py
+      - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -214,9 +216,11 @@ stages:
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/maps.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/registry.py
+      - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -254,10 +258,12 @@ stages:
       - src/kinodyn/explain/sanity.py
       - src/kinodyn/explain/study.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/reduced.py
       - src/kinodyn/learn/registry.py
+      - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -296,9 +302,11 @@ stages:
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/maps.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/registry.py
+      - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py

@@ -11,14 +11,13 @@ import numpy as np
 import pytest
 import torch
 
+from kinodyn.learn.checkpoints import load_checkpoint, save_checkpoint
+from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import (
     TrainConfig,
-    load_checkpoint,
     per_class_f1,
     predict_logits,
-    save_checkpoint,
     seeded_model,
-    sequence_inputs,
     split_validation_trials,
     train_classifier,
 )

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kinodyn.learn.training import load_checkpoint
+from kinodyn.learn.checkpoints import load_checkpoint
 from kinodyn.pipeline.artifacts import read_json, read_npz
 from kinodyn.pipeline.errors import ArtifactError
 

@@ -20,9 +20,10 @@ from kinodyn.explain.gradcam import (
     relu,
     upsample_width,
 )
+from kinodyn.learn.checkpoints import load_checkpoint
 from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
 from kinodyn.learn.models import model_input_kind
-from kinodyn.learn.training import load_checkpoint, seeded_model
+from kinodyn.learn.training import seeded_model
 from kinodyn.pipeline.artifacts import read_npz, write_npz
 from kinodyn.pipeline.errors import ConfigError
 

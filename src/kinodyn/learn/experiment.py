@@ -19,12 +19,12 @@ import numpy as np
 import pandas as pd
 import torch
 
+from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.models import model_input_kind
+from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import (
     TrainConfig,
-    save_checkpoint,
     seeded_model,
-    sequence_inputs,
     split_validation_trials,
     train_classifier,
 )

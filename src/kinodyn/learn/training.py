@@ -1,4 +1,7 @@
-"""Training, validation-based model selection, inference and safetensors checkpoints.
+"""Training, validation-based model selection and inference.
+
+Checkpoints are :mod:`kinodyn.learn.checkpoints`; the ConvLSTM's image sequences
+:mod:`kinodyn.learn.sequences`.
 
 The test set has no way in: :func:`train_classifier` sees training and validation tensors only,
 and the kept epoch is chosen on validation macro-F1 (or is simply the last epoch). The released
@@ -8,66 +11,25 @@ code chose the epoch with the best *test* F1, which lets the test set pick the m
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import math
-import os
-import struct
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors import SafetensorError
-from safetensors.torch import load_file, save_file
 from torch import nn
 from torch.nn import functional
 
 from kinodyn.learn.models import build_model, eval_mode
-from kinodyn.pipeline.artifacts import atomic_path
 
 logger = logging.getLogger(__name__)
 
 SELECTIONS: tuple[str, ...] = ("validation", "last")
 #: Arithmetic of the training steps: plain float32, or bfloat16 autocast (mixed precision).
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
-MetadataValue = str | int | float
-METADATA_KEY = "kinodyn"
 EpochRecord = dict[str, float | int | None]
-
-
-def sequence_inputs(
-    frames: np.ndarray, image_index: np.ndarray, block: np.ndarray, length: int = 3
-) -> tuple[np.ndarray, np.ndarray]:
-    """Image sequences ending at each sample's own image, never crossing two trials.
-
-    ``frames`` ``(B, 3, L, M)`` holds every relative block of a set of trials, contiguous per
-    trial in block order; sample ``i`` is frame ``image_index[i]`` with relative block number
-    ``block[i]`` (0 for a trial's first block). Returns ``(sequences, keep)``: ``keep`` ``(N,)``
-    bool is ``block >= length - 1`` and ``sequences`` ``(N', length, 3, L, M)`` float32 holds,
-    for each kept sample, frames ``image_index - length + 1 .. image_index``, oldest first.
-    """
-    if length < 1:
-        raise ValueError(f"sequence length must be >= 1, got {length}")
-    image_index = np.asarray(image_index, dtype=np.int64)
-    block = np.asarray(block, dtype=np.int64)
-    if image_index.shape != block.shape or image_index.ndim != 1:
-        raise ValueError(
-            f"image_index and block must be equal-length 1-D arrays, got shapes "
-            f"{image_index.shape} and {block.shape}"
-        )
-    keep = block >= length - 1
-    last = image_index[keep]
-    offsets = np.arange(-(length - 1), 1, dtype=np.int64)
-    rows = last[:, None] + offsets[None, :]
-    if rows.size and (rows.min() < 0 or rows.max() >= len(frames)):
-        raise ValueError(
-            f"image_index refers to frames outside 0 .. {len(frames) - 1}: frames must hold every "
-            f"relative block of the samples' trials"
-        )
-    return np.asarray(frames[rows], dtype=np.float32), keep
 
 
 def split_validation_trials(
@@ -296,73 +258,3 @@ def train_classifier(
         model.train(was_training)
     logger.info("kept epoch %d (selection=%s)", selected_epoch, config.selection)
     return TrainResult(best_state, history, selected_epoch)
-
-
-def save_checkpoint(
-    path: str | os.PathLike[str],
-    state_dict: dict[str, torch.Tensor],
-    metadata: dict[str, MetadataValue],
-) -> None:
-    """Write ``state_dict`` as safetensors, atomically and byte-reproducibly.
-
-    ``metadata`` is stored as one key-sorted JSON string under the safetensors metadata key
-    :data:`METADATA_KEY`: safetensors keeps its string metadata in a hash map whose order
-    changes from process to process, so several keys would give different bytes each time.
-    """
-    for key, value in metadata.items():
-        if not isinstance(value, str | int | float):
-            raise TypeError(f"metadata {key!r} must be str, int or float, got {type(value)}")
-    encoded = {METADATA_KEY: json.dumps(metadata, allow_nan=False, sort_keys=True)}
-    tensors = {name: tensor.detach().cpu().contiguous().clone() for name, tensor in
-               state_dict.items()}
-    with atomic_path(path) as tmp:
-        save_file(tensors, str(tmp), metadata=encoded)
-
-
-def _read_safetensors_header(path: Path) -> dict[str, object]:
-    """The JSON header of a safetensors file; ValueError for anything else (never unpickled)."""
-    size = path.stat().st_size
-    with open(path, "rb") as handle:
-        prefix = handle.read(8)
-        if len(prefix) < 8:
-            raise ValueError(f"{path}: not a safetensors file (shorter than its 8-byte header)")
-        (header_length,) = struct.unpack("<Q", prefix)
-        if header_length < 2 or header_length > size - 8:
-            raise ValueError(
-                f"{path}: not a safetensors file (header length {header_length} does not fit "
-                f"a {size}-byte file; a pickle or torch.save file cannot be read here)"
-            )
-        raw = handle.read(header_length)
-    try:
-        header = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path}: not a safetensors file (header is not JSON)") from error
-    if not isinstance(header, dict):
-        raise ValueError(f"{path}: not a safetensors file (header is not a JSON object)")
-    return header
-
-
-def load_checkpoint(
-    path: str | os.PathLike[str],
-) -> tuple[dict[str, torch.Tensor], dict[str, MetadataValue]]:
-    """``(state_dict, metadata)`` of a checkpoint written by :func:`save_checkpoint`.
-
-    Only safetensors is read; any other file (a pickle, a ``torch.save`` zip) is refused with a
-    ValueError before a byte of it is interpreted as anything but a header.
-    """
-    path = Path(path)
-    header = _read_safetensors_header(path)
-    raw_metadata = header.get("__metadata__", {}) or {}
-    if not isinstance(raw_metadata, dict):
-        raise ValueError(f"{path}: safetensors metadata is not a JSON object")
-    try:
-        metadata = json.loads(raw_metadata.get(METADATA_KEY, "{}"))
-    except (TypeError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path}: checkpoint metadata is not JSON-encoded") from error
-    if not isinstance(metadata, dict):
-        raise ValueError(f"{path}: checkpoint metadata is not a JSON object")
-    try:
-        state_dict = load_file(str(path))
-    except SafetensorError as error:
-        raise ValueError(f"{path}: invalid safetensors file: {error}") from error
-    return state_dict, metadata
