@@ -15,6 +15,7 @@ stages:
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/rawformat.py
+      - src/kinodyn/data/simulated_files.py
       - src/kinodyn/data/simulator.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/registry.py

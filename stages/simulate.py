@@ -5,7 +5,11 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from kinodyn.data.simulator import DATASET_FOLDER, DESCRIPTIONS_FILE, write_pushing_dataset
+from kinodyn.data.simulated_files import (
+    DATASET_FOLDER,
+    DESCRIPTIONS_FILE,
+    write_pushing_dataset,
+)
 from kinodyn.pipeline.stage import run_stage
 from kinodyn.pipeline.vocabulary import Params
 

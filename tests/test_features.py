@@ -15,14 +15,14 @@ from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.features import PAPER_FEATURES, layout_from_params
 from kinodyn.data.ingest import ingest, read_topic
 from kinodyn.data.loader import load_split
-from kinodyn.data.simulator import (
+from kinodyn.data.rawformat import JOINT_HEADER
+from kinodyn.data.simulated_files import (
     ARM_LINKS_M,
-    JOINT_HEADER,
-    N_ROWS,
     joint_states,
     planar_arm_joints,
     write_pushing_dataset,
 )
+from kinodyn.data.simulator import N_ROWS
 from kinodyn.data.splits import fit_split_scalers, label_blocks
 from kinodyn.explain.gradcam import grad_cam
 from kinodyn.learn.training import seeded_model

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from rawfactory import HEADERS
 
+from kinodyn.data import simulated_files as files
 from kinodyn.data import simulator as sim
 from kinodyn.data.blocks import relative_blocks, trial_blocks
 from kinodyn.data.features import PAPER_FEATURES
@@ -41,13 +42,13 @@ def inhibited_count(p: np.ndarray, f_s: np.ndarray, f_r: np.ndarray) -> int:
 def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The default dataset (seed 0, 48 trials); returns the root holding it."""
     root = tmp_path_factory.mktemp("pushing")
-    sim.write_pushing_dataset(root, seed=0)
+    files.write_pushing_dataset(root, seed=0)
     return root
 
 
 @pytest.fixture(scope="module")
 def ingested(dataset: Path) -> IngestResult:
-    return ingest(dataset / sim.DATASET_FOLDER, dataset / sim.DESCRIPTIONS_FILE,
+    return ingest(dataset / files.DATASET_FOLDER, dataset / files.DESCRIPTIONS_FILE,
                   objects=sim.SURFACE_NAMES, unknown_object_fold="felt", block_size=10,
                   max_horizon=5)
 
@@ -132,9 +133,9 @@ def test_stick_slip_emerges_only_when_static_exceeds_kinetic_friction() -> None:
 
 
 def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> None:
-    trial = dataset / sim.DATASET_FOLDER / "train" / "05_10" / "04"
+    trial = dataset / files.DATASET_FOLDER / "train" / "05_10" / "04"
     if not trial.is_dir():
-        trial = dataset / sim.DATASET_FOLDER / "test" / "05_10" / "04"
+        trial = dataset / files.DATASET_FOLDER / "test" / "05_10" / "04"
     for name, header in HEADERS.items():
         lines = (trial / name).read_text(encoding="utf-8").split("\n")
         assert lines[0] == header and lines[-1] == "" and len(lines) == 4002
@@ -167,7 +168,7 @@ def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> No
 
 def test_real_headers_match(dataset: Path, real_data: Path) -> None:
     real = real_data / "cutting_datasets" / "train" / "06_05" / "02"
-    ours = dataset / sim.DATASET_FOLDER / "generalization_train" / "05_10" / "01"
+    ours = dataset / files.DATASET_FOLDER / "generalization_train" / "05_10" / "01"
     for name in HEADERS:
         real_header = (real / name).read_text(encoding="utf-8").split("\n", 1)[0]
         assert (ours / name).read_text(encoding="utf-8").split("\n", 1)[0] == real_header
@@ -177,30 +178,30 @@ def test_same_seed_gives_identical_bytes_and_another_seed_differs(
     dataset: Path, tmp_path: Path
 ) -> None:
     again = tmp_path / "again"
-    sim.write_pushing_dataset(again, seed=0)
+    files.write_pushing_dataset(again, seed=0)
     ours = sorted(p.relative_to(dataset) for p in dataset.rglob("*") if p.is_file())
     theirs = sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
     assert ours == theirs and len(ours) == 48 * 2 * 4 + 1  # 4 topic files, 2 folders each
     for path in ours:
         assert (dataset / path).read_bytes() == (again / path).read_bytes(), path
     with pytest.raises(FileExistsError):
-        sim.write_pushing_dataset(again, seed=0)
+        files.write_pushing_dataset(again, seed=0)
     # a trial's physics depends only on (seed, index), not on the batch around it
     few = tmp_path / "few"
-    sim.write_pushing_dataset(few, seed=0, n_trials=4)
+    files.write_pushing_dataset(few, seed=0, n_trials=4)
     other = tmp_path / "other"
-    sim.write_pushing_dataset(other, seed=1, n_trials=4)
+    files.write_pushing_dataset(other, seed=1, n_trials=4)
     for trial in ("05_10/01", "05_10/04"):
         for name in HEADERS:
-            [mine] = (dataset / sim.DATASET_FOLDER).glob(f"generalization_*/{trial}/{name}")
-            [same] = (few / sim.DATASET_FOLDER).glob(f"generalization_*/{trial}/{name}")
-            [diff] = (other / sim.DATASET_FOLDER).glob(f"generalization_*/{trial}/{name}")
+            [mine] = (dataset / files.DATASET_FOLDER).glob(f"generalization_*/{trial}/{name}")
+            [same] = (few / files.DATASET_FOLDER).glob(f"generalization_*/{trial}/{name}")
+            [diff] = (other / files.DATASET_FOLDER).glob(f"generalization_*/{trial}/{name}")
             assert mine.read_bytes() == same.read_bytes()
             assert mine.read_bytes() != diff.read_bytes()
 
 
 def test_descriptions_file_is_read_and_has_the_extra_columns(dataset: Path) -> None:
-    data = (dataset / sim.DESCRIPTIONS_FILE).read_bytes()
+    data = (dataset / files.DESCRIPTIONS_FILE).read_bytes()
     lines = data.decode("utf-8").split("\r\n")
     assert lines[0] == ("Folder name;Ka;Duration (s);Sawing range (m);Repetitions;"
                         "Z decrements (m);Object;Surface;Added mass (g);Mass (g)")
