@@ -90,12 +90,13 @@ material, chosen as plausible literature-like values, not measured on the author
     sandpaper                               mu_s 0.80  mu_k 0.55
 
 Dataset (:func:`kinodyn.data.simulated_files.write_pushing_dataset`): 48 trials, like the paper.
-Trial ``i`` (0-based) takes combination ``c = i mod 20`` with added mass ``ADDED_MASSES_G[c mod
-4]`` and surface ``SURFACE_NAMES[c mod 5]`` (4 and 5 are coprime, so ``c = 0..19`` is every
-combination once), repetition ``r = i div 20``; its physics uses the generator
-``default_rng([seed, i])`` (new amplitudes and noise for every repetition). With 48 trials each
-mass has 12 trials and each surface 9 or 10. The trial id is ``<day>/<trial>``: day ``dd_mm`` =
-5 October 2020 plus ``r`` days, trial ``c + 1`` as two digits (``05_10/01`` .. ``07_10/08``).
+Trial ``i`` (0-based) takes combination ``c = i mod 20`` with added mass
+``ADDED_MASSES_G[c mod 4]`` and surface ``SURFACE_NAMES[c mod 5]`` (4 and 5 are coprime, so
+``c = 0..19`` is every combination once), repetition ``r = i div 20``; its physics uses the
+generator ``default_rng([seed, i])`` (new amplitudes and noise for every repetition). With 48
+trials each mass has 12 trials and each surface 9 or 10. The trial id is ``<day>/<trial>``: day
+``dd_mm`` = 5 October 2020 plus ``r`` days, trial ``c + 1`` as two digits (``05_10/01`` ..
+``07_10/08``).
 
 Splits (folders): ``train``/``test`` is a random 75/25 split by trial (``round(n/4)`` test
 trials from ``default_rng([seed, n_trials, 1]).permutation``); ``generalization_train``/
