@@ -2,48 +2,28 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-import pandas as pd
-
-from kinodyn.aggregate import load_run, write_report
-from kinodyn.artifacts import read_json, read_npz, write_json
-from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import run_specs
-from kinodyn.features import layout_from_params
-from kinodyn.provenance import run_provenance, stable_provenance
+from kinodyn.pipeline.artifacts import read_json, write_json
+from kinodyn.pipeline.provenance import run_provenance, stable_provenance
+from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
+from kinodyn.pipeline.vocabulary import Params
+from kinodyn.report.aggregate import write_report
+from kinodyn.report.metrics import load_inputs
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--images", required=True, type=Path)
-    parser.add_argument("--explanations", required=True, type=Path)
-    parser.add_argument("--trust", required=True, type=Path, help="the trust stage's JSON")
-    parser.add_argument("--curves", required=True, type=Path, help="folder of <run>.tsv")
-    parser.add_argument("--report", required=True, type=Path, help="report folder")
-    parser.add_argument("--metrics", required=True, type=Path)
-    parser.add_argument("--provenance", required=True, type=Path,
-                        help="JSON with the git revision that produced the report")
-    args = parser.parse_args()
-    params = load_params()
-    specs = run_specs(params)
-    size = (len(layout_from_params(params["dataset"]["features"])),
-            int(params["encode"]["block_size"]))
-    runs = [load_run(spec, read_npz(args.explanations / f"{spec.run_id}.npz"), size)
-            for spec in specs]
-    visual = {split: read_npz(args.images / f"{split}.npz")["test_visual"]
-              for split in sorted({spec.split for spec in specs})}
-    curves = {spec.run_id: pd.read_csv(args.curves / f"{spec.run_id}.tsv", sep="\t")
-              .to_dict(orient="records") for spec in specs}
-    upstream = ["simulate", "ingest", "scale", "encode", "label", "train", "gradcam", "trust"]
-    lock = Path("dvc.lock")
-    metrics = write_report(runs, params, visual, curves, args.report,
-                           trust=read_json(args.trust),
-                           provenance=stable_provenance(params, lock, "cpu", upstream))
-    write_json(args.metrics, metrics)
-    write_json(args.provenance, run_provenance(params, lock, "cpu", Path.cwd(), upstream))
+def main(params: Params, images: Path, explanations: Path, trust: Path, curves: Path,
+         report: Path, metrics: Path, provenance: Path) -> None:
+    """Write the report folder, the metrics and the provenance (with the git revision)."""
+    raw = params.raw  # the report records the composition as such (its digest, its settings)
+    runs, visual, histories = load_inputs(raw, images, explanations, curves)
+    lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
+    written = write_report(runs, raw, visual, histories, report, trust=read_json(trust),
+                           provenance=stable_provenance(raw, lock, DEVICE, upstream))
+    write_json(metrics, written)
+    write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 
 
 if __name__ == "__main__":
-    run_stage(main)
+    run_stage(main, "images", "explanations", "trust", "curves", "report", "metrics",
+              "provenance")

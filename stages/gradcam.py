@@ -2,36 +2,30 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from kinodyn.artifacts import read_parquet
-from kinodyn.config import load_params, run_stage
-from kinodyn.experiment import RunSpec, run_specs
-from kinodyn.explain import explain_run
-from kinodyn.parallel import parallel_map
+from kinodyn.explain.maps import explain_run
+from kinodyn.learn.experiment import RunSpec, longest_first, run_specs
+from kinodyn.pipeline.artifacts import read_parquet
+from kinodyn.pipeline.parallel import parallel_map
+from kinodyn.pipeline.stage import run_stage
+from kinodyn.pipeline.vocabulary import Params
 
 
 def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,
                 variant: str, batch_size: int) -> None:
-    explain_run(spec, images, read_parquet(labels), models / f"{spec.run_id}.safetensors",
-                out / f"{spec.run_id}.npz", variant=variant, batch_size=batch_size)
+    explain_run(spec, images, read_parquet(labels), spec.run.checkpoint(models),
+                spec.run.explanation(out), variant=variant, batch_size=batch_size)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--images", required=True, type=Path)
-    parser.add_argument("--labels", required=True, type=Path)
-    parser.add_argument("--models", required=True, type=Path)
-    parser.add_argument("--out", required=True, type=Path, help="folder of <run>.npz")
-    args = parser.parse_args()
-    params = load_params()
-    settings = params["gradcam"]
-    specs = sorted(run_specs(params), key=lambda spec: spec.architecture != "eventnet_clstm")
-    parallel_map(explain_one, [(s, args.images, args.labels, args.models, args.out,
-                                settings["variant"], int(settings["batch_size"]))
-                               for s in specs], int(params["train"]["workers"]))
+def main(params: Params, images: Path, labels: Path, models: Path, out: Path) -> None:
+    """Write ``out``/<run>.npz for every run."""
+    settings, train = params.gradcam, params.train
+    assert settings is not None and train is not None  # the stage's params (dvc.yaml)
+    parallel_map(explain_one, [(s, images, labels, models, out, settings.variant,
+                                settings.batch_size)
+                               for s in longest_first(run_specs(params.raw))], train.workers)
 
 
 if __name__ == "__main__":
-    run_stage(main)
+    run_stage(main, "images", "labels", "models", "out")

@@ -2,35 +2,29 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from kinodyn.artifacts import write_json, write_parquet
-from kinodyn.config import load_params, run_stage
-from kinodyn.features import layout_from_params
-from kinodyn.ingest import ingest
+from kinodyn.data.ingest import ingest
+from kinodyn.pipeline.artifacts import write_json, write_parquet
+from kinodyn.pipeline.stage import run_stage
+from kinodyn.pipeline.vocabulary import Params
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--rows", required=True, type=Path)
-    parser.add_argument("--trials", required=True, type=Path)
-    parser.add_argument("--splits", required=True, type=Path)
-    args = parser.parse_args()
-    params = load_params()
-    dataset = params["dataset"]
+def main(params: Params, rows: Path, trials: Path, splits: Path) -> None:
+    """Read ``dataset.raw_dir`` and write the rows, trials and splits tables."""
+    dataset = params.dataset
     result = ingest(
-        raw_dir=Path(dataset["raw_dir"]),
-        descriptions_path=Path(dataset["descriptions"]),
-        objects=dataset["objects"],
-        unknown_object_fold=dataset["unknown_object_fold"],
-        generalization_split=dataset["generalization_split"],
-        layout=layout_from_params(dataset["features"]),
+        raw_dir=Path(dataset.raw_dir),
+        descriptions_path=Path(dataset.descriptions),
+        objects=list(dataset.objects),
+        unknown_object_fold=dataset.unknown_object_fold,
+        generalization_split=dataset.generalization_split,
+        layout=dataset.layout,
     )
-    write_parquet(args.rows, result.rows)
-    write_parquet(args.trials, result.trials)
-    write_json(args.splits, result.splits)
+    write_parquet(rows, result.rows)
+    write_parquet(trials, result.trials)
+    write_json(splits, result.splits)
 
 
 if __name__ == "__main__":
-    run_stage(main)
+    run_stage(main, "rows", "trials", "splits")

@@ -2,31 +2,24 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from kinodyn.artifacts import read_json, read_parquet, write_json
-from kinodyn.config import check_block_size, load_params, run_stage
-from kinodyn.dataset import fit_split_scalers
-from kinodyn.features import layout_from_params
+from kinodyn.data.splits import fit_split_scalers
+from kinodyn.pipeline.artifacts import read_json, read_parquet, write_json
+from kinodyn.pipeline.stage import run_stage
+from kinodyn.pipeline.vocabulary import Params
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--rows", required=True, type=Path)
-    parser.add_argument("--splits", required=True, type=Path)
-    parser.add_argument("--out", required=True, type=Path)
-    args = parser.parse_args()
-    params = load_params()
-    block_size = check_block_size(params["encode"]["block_size"])
-    layout = layout_from_params(params["dataset"]["features"])
-    rows = read_parquet(args.rows)
+def main(params: Params, rows: Path, splits: Path, out: Path) -> None:
+    """Write ``out`` (scalers.json): per split, both scalers fitted on its training trials."""
+    table = read_parquet(rows)
     scalers = {}
-    for name, members in read_json(args.splits).items():
-        training, visual = fit_split_scalers(rows, members["train"], block_size, layout)
+    for name, members in read_json(splits).items():
+        training, visual = fit_split_scalers(table, members["train"], params.encode.block_size,
+                                             params.dataset.layout)
         scalers[name] = {"training": training.to_json(), "visual": visual.to_json()}
-    write_json(args.out, scalers)
+    write_json(out, scalers)
 
 
 if __name__ == "__main__":
-    run_stage(main)
+    run_stage(main, "rows", "splits", "out")

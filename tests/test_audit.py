@@ -12,9 +12,9 @@ import pytest
 import yaml
 from conftest import PROJECT_ROOT
 
-from kinodyn.audit import AuditError, audit, main
 from kinodyn.config import write_params
-from kinodyn.provenance import run_provenance
+from kinodyn.pipeline.provenance import run_provenance
+from kinodyn.tools.audit import AuditError, audit, main
 
 OVERRIDES = ["dataset=smoke", "dataset.raw_dir=data/raw/mine",
              "dataset.descriptions=data/raw/mine.csv"]

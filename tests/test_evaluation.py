@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.evaluation import (
+from kinodyn.report.evaluation import (
     OUTCOME_CONVENTION,
     OUTCOMES,
     above_threshold_counts,
@@ -23,7 +23,7 @@ from kinodyn.evaluation import (
     utilisation_distance,
 )
 
-# 8 samples covering all four outcomes (class 0 is positive, REFERENCE.md item 15):
+# 8 samples covering all four outcomes (class 0 is positive, docs/pipeline.md item 15):
 #   (pred, true): (0,0) TP, (0,0) TP, (1,0) FN, (1,1) TN, (1,1) TN, (0,1) FP, (1,0) FN, (1,1) TN
 Y_TRUE = np.array([0, 0, 0, 1, 1, 1, 0, 1])
 Y_PRED = np.array([0, 0, 1, 1, 1, 0, 1, 1])
@@ -199,7 +199,7 @@ def test_seed_summary_and_format() -> None:
 
 
 def test_an_all_zero_map_has_no_main_feature_and_is_not_counted():
-    from kinodyn.evaluation import NO_FEATURE, empty_map_counts
+    from kinodyn.report.evaluation import NO_FEATURE, empty_map_counts
 
     maps = np.zeros((3, 2, 2))
     maps[0, 1, 0] = 0.5  # row 1

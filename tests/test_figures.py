@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.blocks import FEATURES
-from kinodyn.evaluation import feature_utilisation
-from kinodyn.figures import (
+from kinodyn.data.blocks import FEATURES
+from kinodyn.report.evaluation import feature_utilisation
+from kinodyn.report.figures import (
     TransitionRow,
     feature_label,
     plot_training_curves,
@@ -21,7 +21,7 @@ from kinodyn.figures import (
     plot_utilisation,
     plot_utilisation_grid,
 )
-from kinodyn.report import figure_link, markdown_table
+from kinodyn.report.markdown import figure_link, markdown_table
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -65,7 +65,8 @@ CASES: list[tuple[str, Callable[[Path], None], tuple[int, int]]] = [
         (600, 900),
     ),
     # 2 models x 3 blocks: (3 * 3 + 1.5) x (2.5 * 2 + 0.5) inches
-    ("transition", lambda p: plot_transition(_transition_rows(), ["b-1", "b", "b+1"], p),
+    ("transition", lambda p: plot_transition(_transition_rows(), ["b-1", "b", "b+1"], p,
+                                                    FEATURES),
      (550, 1050)),
     ("curves", lambda p: plot_training_curves(_histories(), p), (400, 1200)),
 ]
@@ -95,7 +96,7 @@ def test_transition_row_checks_shapes() -> None:
 
 def test_transition_needs_one_label_per_block(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="2 block labels"):
-        plot_transition(_transition_rows(), ["b", "b+1"], tmp_path / "t.png")
+        plot_transition(_transition_rows(), ["b", "b+1"], tmp_path / "t.png", FEATURES)
 
 
 def test_training_curves_refuse_unknown_selected_epoch(tmp_path: Path) -> None:

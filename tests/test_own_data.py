@@ -19,7 +19,7 @@ import pytest
 from conftest import PROJECT_ROOT
 from pipeline_copy import copy_project
 
-from kinodyn.simulator import DATASET_FOLDER, write_pushing_dataset
+from kinodyn.data.simulated_files import DATASET_FOLDER, write_pushing_dataset
 
 
 def readme_section(title: str) -> str:

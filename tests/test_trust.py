@@ -24,37 +24,45 @@ import torch
 from scipy.stats import spearmanr
 from torch import nn
 
-from kinodyn.evaluation import main_feature
-from kinodyn.gradcam import grad_cam, grad_cam_sequence, normalise_per_sample, upsample_width
-from kinodyn.models import EventNetC, EventNetCLSTM
-from kinodyn.reduced import (
+from kinodyn.explain.attributions import (
+    gradcam_maps,
+    gradcam_rows,
+    integrated_gradients_rows,
+    neutral_image,
+    occlusion_rows,
+)
+from kinodyn.explain.deletion import delete_rows, deletion_test
+from kinodyn.explain.gradcam import (
+    grad_cam,
+    grad_cam_sequence,
+    normalise_per_sample,
+    upsample_width,
+)
+from kinodyn.explain.rows import (
+    compare_methods,
+    nan_mean,
+    rank_correlation,
+    row_scores,
+    top_feature_agreement,
+    top_feature_shares,
+)
+from kinodyn.explain.sanity import (
+    EVENTNET_C_LAYERS_TOP_DOWN,
+    cascading_randomisation,
+    label_randomisation_check,
+    layers_top_down,
+    randomisation_frame,
+)
+from kinodyn.learn.models import EventNetC, EventNetCLSTM
+from kinodyn.learn.reduced import (
     REDUCED_MODELS,
     ReducedNet1,
     ReducedNet2,
     ReducedNet3,
     build_reduced,
 )
-from kinodyn.training import TrainConfig, seeded_model, train_classifier
-from kinodyn.trust import (
-    EVENTNET_C_LAYERS_TOP_DOWN,
-    cascading_randomisation,
-    compare_methods,
-    delete_rows,
-    deletion_test,
-    gradcam_maps,
-    gradcam_rows,
-    integrated_gradients_rows,
-    label_randomisation_check,
-    layers_top_down,
-    nan_mean,
-    neutral_image,
-    occlusion_rows,
-    randomisation_frame,
-    rank_correlation,
-    row_scores,
-    top_feature_agreement,
-    top_feature_shares,
-)
+from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
+from kinodyn.report.evaluation import main_feature
 
 torch.set_num_threads(1)
 

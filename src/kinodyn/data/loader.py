@@ -1,0 +1,102 @@
+"""The one-call loader for notebooks: ``kinodyn.load_split`` (raw trials -> images, labels).
+
+It runs the stages' own functions (:mod:`kinodyn.data.splits`) in memory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from kinodyn.data.encoding import color_table
+from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.ingest import ingest
+from kinodyn.data.scaling import MinMaxScaler, VisualScaler
+from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks, side_blocks
+from kinodyn.pipeline.errors import ConfigError
+
+DEFAULT_OBJECTS: tuple[str, ...] = ("zucchini", "potato", "carrot")
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Labelled samples of one side of a split.
+
+    ``images`` ``(N, 3, L, M)`` float32 network input, ``visual`` the same drawn with the visual
+    scaler; ``labels``/``multiclass`` ``(N,)`` int64; ``trial`` ``(N,)`` str; ``block`` ``(N,)``.
+    ``frames`` ``(B, 3, L, M)`` holds every relative block of the side's trials and
+    ``image_index`` maps each sample to its row there (to build image sequences).
+    """
+
+    images: np.ndarray
+    visual: np.ndarray
+    labels: np.ndarray
+    multiclass: np.ndarray
+    trial: np.ndarray
+    block: np.ndarray
+    frames: np.ndarray
+    image_index: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.labels.shape[0])
+
+
+def make_samples(encoded: dict[str, np.ndarray], labelled: pd.DataFrame) -> Samples:
+    index = labelled["image_index"].to_numpy(np.int64)
+    return Samples(
+        images=encoded["images"][index], visual=encoded["visual"][index],
+        labels=labelled["label"].to_numpy(np.int64),
+        multiclass=labelled["multiclass"].to_numpy(np.int64),
+        trial=labelled["trial"].to_numpy(str), block=labelled["block"].to_numpy(np.int64),
+        frames=encoded["images"], image_index=index)
+
+
+@dataclass(frozen=True)
+class SplitData:
+    name: str
+    train: Samples
+    test: Samples
+    training_scaler: MinMaxScaler
+    visual_scaler: VisualScaler
+
+
+def load_split(
+    raw_dir: str | Path,
+    split: str = "random",
+    horizon: int = 3,
+    block_size: int = 10,
+    colormap: str = "seismic",
+    feature: str = "p_z",
+    threshold: float = 5e-5,
+    descriptions: str | Path | None = None,
+    objects: tuple[str, ...] = DEFAULT_OBJECTS,
+    unknown_object_fold: str = "zucchini",
+    layout: FeatureLayout = PAPER_FEATURES,
+) -> SplitData:
+    """Read the raw trials and return one split's images and labels, as the pipeline makes them.
+
+    ``raw_dir`` is the ``cutting_datasets`` folder; ``descriptions`` defaults to
+    ``dataset_descriptions.csv`` beside it. ``split`` is ``random``, ``zucchini_out`` or
+    ``loo_<object>``. ``feature`` is the label's feature (``label.feature``); ``layout`` the
+    dataset's features (``layout_from_params(params["dataset"]["features"])``).
+    """
+    raw_dir = Path(raw_dir)
+    if descriptions is None:
+        descriptions = raw_dir.parent / "dataset_descriptions.csv"
+    data = ingest(raw_dir, Path(descriptions), objects, unknown_object_fold, block_size, horizon,
+                  layout=layout)
+    if split not in data.splits:
+        raise ConfigError(f"unknown split {split!r}: one of {', '.join(data.splits)}")
+    members = data.splits[split]
+    training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size,
+                                                       layout)
+    table = color_table(colormap)
+    sides = {}
+    for side, blocks in side_blocks(data.rows, members, block_size, layout).items():
+        encoded = encode_blocks(blocks, training_scaler, visual_scaler, table)
+        sides[side] = make_samples(encoded, label_blocks(blocks, horizon, feature, threshold,
+                                                         layout))
+    return SplitData(split, sides["train"], sides["test"], training_scaler, visual_scaler)

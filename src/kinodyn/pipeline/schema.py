@@ -1,0 +1,137 @@
+"""Typed checks of the composed parameters, run before any stage computes anything.
+
+Each violation is one :class:`~kinodyn.pipeline.errors.ConfigError` line naming the key, the
+value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from typing import Any
+
+from kinodyn.data.features import layout_from_params
+from kinodyn.learn.registry import names
+from kinodyn.pipeline.errors import ConfigError
+from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
+
+_DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+SELECTIONS: tuple[str, ...] = ("validation", "last")
+GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
+PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
+
+
+def _get(params: dict[str, Any], dotted: str) -> Any:
+    node: Any = params
+    for key in dotted.split("."):
+        if not isinstance(node, dict) or key not in node:
+            raise ConfigError(f"{dotted}: missing from params.yaml (compose it from conf/)")
+        node = node[key]
+    return node
+
+
+def _integer(params: dict[str, Any], key: str, minimum: int) -> int:
+    return integer_at_least(key, _get(params, key), minimum)
+
+
+def _number(params: dict[str, Any], key: str, check: Callable[[float], bool], rule: str) -> float:
+    value = _get(params, key)
+    if not isinstance(value, int | float) or isinstance(value, bool) or not check(float(value)):
+        raise ConfigError(f"{key} must be {rule}, got {value!r}")
+    return float(value)
+
+
+def _choice(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[str]) -> str:
+    value = _get(params, key)
+    if value not in allowed:
+        raise ConfigError(f"{key} must be one of {', '.join(allowed)}, got {value!r}")
+    return value
+
+
+def validate_params(params: dict[str, Any]) -> None:
+    """Check every section that is present; raise ConfigError on the first violation."""
+    name = _get(params, "dataset.name")
+    if not isinstance(name, str) or not _DATASET_NAME.fullmatch(name):
+        raise ConfigError(f"dataset.name must be a letter or digit followed by letters, digits, "
+                          f"_ or - (it names reports/<name>/), got {name!r}")
+    layout = layout_from_params(_get(params, "dataset.features"))
+    objects = _get(params, "dataset.objects")
+    if not isinstance(objects, list) or len(set(objects)) != len(objects) or not all(
+            isinstance(o, str) and o for o in objects):
+        raise ConfigError(f"dataset.objects must be a list of distinct names ([] for a dataset "
+                          f"without leave-one-object-out folds), got {objects!r}")
+    fold = _get(params, "dataset.unknown_object_fold")
+    if objects and fold not in objects:
+        raise ConfigError(f"dataset.unknown_object_fold must be one of dataset.objects "
+                          f"({', '.join(objects)}), got {fold!r}")
+    generalization = _get(params, "dataset.generalization_split")
+    if generalization is not None and (not isinstance(generalization, str) or generalization in (
+            "random", *(f"loo_{o}" for o in objects))):
+        raise ConfigError(f"dataset.generalization_split must be null (no generalization_train/ "
+                          f"and generalization_test/ folders) or a split name other than random "
+                          f"and loo_<object>, got {generalization!r}")
+    colormap(_get(params, "encode.colormap"))
+    check_block_size(_get(params, "encode.block_size"))
+    label_feature = _get(params, "label.feature")
+    if label_feature not in layout.names:
+        raise ConfigError(f"label.feature must be one of dataset.features' names "
+                          f"({', '.join(layout.names)}), got {label_feature!r}")
+    _number(params, "label.threshold", lambda v: v >= 0, "a number >= 0")
+    _integer(params, "label.horizon", 1)
+    _integer(params, "label.heldout_horizon", 1)
+    if "models" in params:
+        splits = ["random", *([generalization] if generalization else []),
+                  *(f"loo_{o}" for o in objects)]
+        models = params["models"]
+        if not isinstance(models, dict) or not models:
+            raise ConfigError("models must map at least one model key to its settings")
+        for key in models:
+            _choice(params, f"models.{key}.architecture", names("model"))
+            _choice(params, f"models.{key}.split", splits)
+            _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
+            _integer(params, f"models.{key}.epochs", 1)
+            _choice(params, f"models.{key}.precision", PRECISIONS)
+    if "trust" in params:
+        _check_trust(params)
+    if "train" in params:
+        seeds = _get(params, "train.seeds")
+        if not isinstance(seeds, list) or not seeds or not all(
+                isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+            raise ConfigError(f"train.seeds must be a non-empty list of integers >= 0, "
+                              f"got {seeds!r}")
+        _integer(params, "train.batch_size", 1)
+        _integer(params, "train.workers", 1)
+        _choice(params, "train.selection", SELECTIONS)
+        _number(params, "train.validation_fraction", lambda v: 0 < v < 1, "in (0, 1)")
+    if "gradcam" in params:
+        _choice(params, "gradcam.variant", GRADCAM_VARIANTS)
+        _integer(params, "gradcam.batch_size", 1)
+    if "aggregate" in params:
+        _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")
+    if "diff" in params:
+        _number(params, "diff.tolerance", lambda v: v >= 0, "a number >= 0")
+    if "simulation" in params:
+        _integer(params, "simulation.seed", 0)
+        _integer(params, "simulation.n_trials", 3)
+
+
+def _names(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[str]) -> list[str]:
+    value = _get(params, key)
+    if not isinstance(value, list) or any(item not in allowed for item in value):
+        raise ConfigError(f"{key} must be a list of names from {', '.join(allowed)}, "
+                          f"got {value!r}")
+    return value
+
+
+def _check_trust(params: dict[str, Any]) -> None:
+    """trust.models and trust.reduction_reference name configured models (keys of
+    ``models``), trust.reduced registered reduced networks."""
+    models = list(_get(params, "models")) if "models" in params else []
+    analysed = _names(params, "trust.models", models)
+    reduced = _names(params, "trust.reduced", names("reduced"))
+    if reduced and _get(params, "trust.reduction_reference") in analysed:
+        _choice(params, "trust.reduction_reference", models)
+    _integer(params, "trust.max_samples", 1)
+    _number(params, "trust.max_rank_correlation", lambda v: -1 <= v <= 1, "in [-1, 1]")
+    _integer(params, "trust.label_randomisation_epochs", 1)
+    _integer(params, "trust.label_randomisation_samples", 1)

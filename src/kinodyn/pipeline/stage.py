@@ -1,0 +1,50 @@
+"""Running a stage: its paths from the command line (as dvc.yaml spells them), its params
+from params.yaml, logging set up once, a :class:`KinodynError` as one line and exit code 1.
+
+Every stage module is ``main(params, **paths)`` (callable in-process, e.g. from a test) and
+``run_stage(main, "path", ...)`` under ``__main__``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from kinodyn.pipeline.errors import KinodynError
+from kinodyn.pipeline.params import load_params
+from kinodyn.pipeline.vocabulary import Params, read_params
+
+#: Where the stages run torch: its default device. The report and its provenance name it.
+DEVICE = "cpu"
+#: The stages upstream of the report, whose dvc.lock entries the report's provenance records.
+REPORTED_STAGES: tuple[str, ...] = ("simulate", "ingest", "scale", "encode", "label", "train",
+                                    "gradcam", "trust")
+
+
+def setup_logging() -> None:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+
+
+def stage_paths(description: str | None, names: Sequence[str],
+                argv: Sequence[str] | None = None) -> dict[str, Path]:
+    """``--<name> PATH`` for each name (all required), parsed from ``argv`` (the command line)."""
+    parser = argparse.ArgumentParser(description=description)
+    for name in names:
+        parser.add_argument(f"--{name}", required=True, type=Path)
+    return vars(parser.parse_args(argv))
+
+
+def run_stage(main: Callable[..., None], *names: str, argv: Sequence[str] | None = None) -> None:
+    """``main(params, **paths)`` with the paths ``--<name>`` of the command line and params.yaml
+    checked and read into :class:`~kinodyn.pipeline.vocabulary.Params`; a :class:`KinodynError`
+    becomes one error line and exit code 1."""
+    setup_logging()
+    try:
+        paths = stage_paths(main.__doc__, names, argv)
+        params: Params = read_params(load_params(validate=False))
+        main(params, **paths)
+    except KinodynError as error:
+        logging.getLogger("kinodyn").error("%s", error)
+        raise SystemExit(1) from None
