@@ -93,5 +93,8 @@ def test_schema_reads_the_registry_and_checks_trust(changes: dict, message: str)
 
 def test_trust_study_switched_off_is_valid() -> None:
     validate_params(_with({"trust.models": [], "trust.reduced": []}))
-    # the reference only matters when it is analysed and there are reduced networks
-    validate_params(_with({"trust.models": ["c2"], "trust.reduction_reference": "nope"}))
+    # the reference only matters when there are reduced networks; then it must be analysed
+    validate_params(_with({"trust.reduced": [], "trust.reduction_reference": "nope"}))
+    with pytest.raises(ConfigError) as error:
+        validate_params(_with({"trust.models": ["c2"], "trust.reduction_reference": "c1"}))
+    assert str(error.value) == "trust.reduction_reference must be one of c2, got 'c1'"

@@ -5,3 +5,4 @@ defaults:
   - override /label: cutting
   - override /models: generalisation
   - override /aggregate: cutting
+  - override /trust: generalisation

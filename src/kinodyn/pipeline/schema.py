@@ -128,9 +128,9 @@ def _check_trust(params: dict[str, Any]) -> None:
     ``models``), trust.reduced registered reduced networks."""
     models = list(_get(params, "models")) if "models" in params else []
     analysed = _names(params, "trust.models", models)
-    reduced = _names(params, "trust.reduced", names("reduced"))
-    if reduced and _get(params, "trust.reduction_reference") in analysed:
-        _choice(params, "trust.reduction_reference", models)
+    if _names(params, "trust.reduced", names("reduced")):
+        # the reduced networks repeat the training of an analysed model, compared with it
+        _choice(params, "trust.reduction_reference", analysed)
     _integer(params, "trust.max_samples", 1)
     _number(params, "trust.max_rank_correlation", lambda v: -1 <= v <= 1, "in [-1, 1]")
     _integer(params, "trust.label_randomisation_epochs", 1)
