@@ -38,7 +38,7 @@ def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(tmp_path):
     assert "data/raw/pushing_descriptions.csv: 1 file as the run read it" in audited.stderr
 
     # later work moves code and params on; the record still leads back to the run
-    model_code = project / "src" / "kinodyn" / "models.py"
+    model_code = project / "src" / "kinodyn" / "learn" / "models.py"
     model_code.write_text(model_code.read_text() + "\n# a later change\n")
     assert kinodyn(project, "kinodyn.config", "encode.colormap=viridis").returncode == 0
     commit(project, "later work")
