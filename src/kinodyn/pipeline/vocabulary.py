@@ -23,9 +23,9 @@ class DatasetParams:
     simulated: bool
     raw_dir: str
     descriptions: str
-    objects: tuple[str, ...]
-    unknown_object_fold: str
-    generalization_split: str
+    objects: tuple[str, ...]  # () for a dataset without leave-one-object-out folds
+    unknown_object_fold: str | None
+    generalization_split: str | None  # None: no generalization folders
     layout: FeatureLayout
 
 
