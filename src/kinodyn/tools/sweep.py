@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import re
 import subprocess
+import time
 from pathlib import Path
 
 import hydra
@@ -25,6 +26,11 @@ from omegaconf import DictConfig
 
 logger = logging.getLogger("kinodyn.sweep")
 PROJECT_ROOT = Path.cwd()
+#: Parallel jobs start their ``dvc exp run --temp`` at once; DVC's repository lock lets one in
+#: and refuses the others with this message: they wait and try again.
+LOCK_BUSY = "Unable to acquire lock"
+LOCK_ATTEMPTS = 5
+LOCK_WAIT_S = 3.0
 
 
 def experiment_name(overrides: list[str]) -> str:
@@ -51,7 +57,14 @@ def job(config: DictConfig) -> str:
     overrides = [o for o in HydraConfig.get().overrides.task if not o.startswith("hydra")]
     command = dvc_exp_command(overrides)
     logger.info("%s", " ".join(command))
-    result = subprocess.run(command, cwd=PROJECT_ROOT, capture_output=True, text=True)
+    for attempt in range(LOCK_ATTEMPTS):
+        result = subprocess.run(command, cwd=PROJECT_ROOT, capture_output=True, text=True)
+        if result.returncode == 0 or LOCK_BUSY not in result.stdout + result.stderr:
+            break
+        # another job holds the repository's lock while it starts its temp experiment
+        logger.warning("%s: DVC lock busy, retrying (%d)", experiment_name(overrides),
+                       attempt + 1)
+        time.sleep(LOCK_WAIT_S * (attempt + 1))
     if result.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed:\n{result.stdout[-2000:]}"
                            f"{result.stderr[-2000:]}")
