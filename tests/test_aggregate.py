@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
 from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.learn.experiment import RunSpec
+from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.metrics import (
     RunResult,
@@ -70,27 +69,49 @@ def test_transition_is_the_first_covered_zero_to_one_switch():
         choose_transition({"c1": first}, [-4, 0], "auto", "auto")  # b - 4 < 0 not covered
 
 
-def test_report_is_byte_stable(tmp_path):
-    runs = [run(m, s, [0, 0, 1, 1, 1, 0, 1, 0] if s == 0 else [0, 0, 0, 1, 1, 1, 1, 0])
-            for m in ("c1", "c2") for s in (0, 1)]
-    params = {"dataset": {"name": "toy", "features": PAPER_FEATURES.to_params()},
+PARAMS = {"dataset": {"name": "toy", "features": PAPER_FEATURES.to_params()},
               "encode": {"block_size": 10, "colormap": "seismic"},
               "label": {"feature": "p_z", "threshold": 5e-5, "horizon": 3, "heldout_horizon": 2},
               "train": {"seeds": [0, 1], "selection": "validation", "validation_fraction": 0.2},
               "aggregate": {"threshold": 0.7, "compared": ["c1", "c2"], "heldout": [],
                             "transition": {"trial": "auto", "block": "auto",
                                            "offsets": [-1, 0, 1]}, "paper_f1": {}}}
+
+
+def test_report_is_byte_stable(tmp_path):
+    runs = [run(m, s, [0, 0, 1, 1, 1, 0, 1, 0] if s == 0 else [0, 0, 0, 1, 1, 1, 1, 0])
+            for m in ("c1", "c2") for s in (0, 1)]
+    params = PARAMS
     visual = {"random": np.full((8, 3, 9, 10), 0.5, dtype=np.float32)}
     curves = {f"{m}-s{s}": [{"epoch": 1, "train_loss": 0.5, "val_loss": 0.4, "val_macro_f1": 0.8,
                              "selected": 1}] for m in ("c1", "c2") for s in (0, 1)}
     outputs = []
     for name in ("a", "b"):
         metrics = write_report(runs, params, visual, curves, tmp_path / name)
+        # the stage's own writer (allow_nan=False), not json.dumps, which lets NaN through
+        write_json(tmp_path / f"metrics_{name}.json", metrics)
         files = sorted(p for p in (tmp_path / name).rglob("*") if p.is_file())
         outputs.append({p.relative_to(tmp_path / name).as_posix(): p.read_bytes()
-                        for p in files} | {"metrics": json.dumps(metrics, sort_keys=True)})
+                        for p in files}
+                       | {"metrics": (tmp_path / f"metrics_{name}.json").read_bytes()})
     assert outputs[0] == outputs[1]
     assert set(outputs[0]) >= {"report.md", "figures/transition.png",
                                "figures/utilisation_test.png", "figures/training_c1.png"}
     report = outputs[0]["report.md"].decode()
     assert "| EventNetC1 | random | 2 | 1.00 ± 0.00 | 1.00 ± 0.00 | 0.88 ± 0.18 |" in report
+
+
+def test_perfect_models_have_undefined_distances_not_nan(tmp_path):
+    # both models predict every test sample right in every seed: no FP and no FN sample, so
+    # the Jensen-Shannon distance of those outcomes is undefined -> null in the metrics JSON
+    # (write_json refuses NaN), "n/a" in the report. TP (samples 3-6 -> rows 8, 8, 8, 5) and
+    # TN (samples 0-2, 7 -> rows 2, 2, 8, 2) are equal for both models: distance 0.
+    labels = [0, 0, 0, 1, 1, 1, 1, 0]
+    runs = [run(m, s, labels) for m in ("c1", "c2") for s in (0, 1)]
+    visual = {"random": np.full((8, 3, 9, 10), 0.5, dtype=np.float32)}
+    metrics = write_report(runs, PARAMS, visual, {}, tmp_path / "report")
+    write_json(tmp_path / "metrics.json", metrics)
+    assert read_json(tmp_path / "metrics.json")["comparison"]["distance"] == [
+        {"models": "EventNetC1 vs EventNetC2", "TP": 0.0, "TN": 0.0, "FP": None, "FN": None}]
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "| EventNetC1 vs EventNetC2 | 0.00 | 0.00 | n/a | n/a |" in report

@@ -6,6 +6,7 @@ comparison and the trust study's metrics, computed without writing anything
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -247,6 +248,17 @@ def comparison(model_runs: dict[str, list[RunResult]], compared: list[str],
             "seed_baseline": pd.DataFrame(baseline), "distance": distance}
 
 
+def _defined_records(frame: pd.DataFrame) -> list[dict[str, Any]]:
+    """``frame``'s rows as records, an undefined (NaN) value as ``None`` (JSON ``null``).
+
+    A Jensen-Shannon distance is undefined for an outcome that one of the models never
+    produces (no FP in any seed, say); JSON has no NaN, so the metrics say ``null`` there.
+    """
+    return [{key: None if isinstance(value, float) and math.isnan(value) else value
+             for key, value in record.items()}
+            for record in frame.to_dict(orient="records")]
+
+
 def choose_transition(runs: dict[str, RunResult], offsets: list[int], trial: str | int,
                       block: str | int) -> tuple[str, int]:
     """The test trial and block b of the transition figure.
@@ -366,7 +378,7 @@ def report_metrics(
         metrics["comparison"] = {
             "agreement": result["agreement"].to_dict(orient="records"),
             "seed_baseline": result["seed_baseline"].to_dict(orient="records"),
-            "distance": result["distance"].to_dict(orient="records")}
+            "distance": _defined_records(result["distance"])}
     if trust is not None and trust.get("models"):
         metrics["trust"] = trust_metrics(trust)
     if provenance is not None:
