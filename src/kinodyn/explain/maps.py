@@ -25,7 +25,7 @@ from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
 from kinodyn.learn.models import model_input_kind
 from kinodyn.learn.training import seeded_model
 from kinodyn.pipeline.artifacts import read_npz, write_npz
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.pipeline.errors import ArtifactError, ConfigError
 
 logger = logging.getLogger(__name__)
 
@@ -33,11 +33,25 @@ GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
 
 
 def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any]]:
-    """The trained model of a checkpoint (eval mode) and its metadata."""
+    """The trained model of a checkpoint (eval mode) and its metadata.
+
+    A checkpoint that is not one (:func:`~kinodyn.learn.checkpoints.load_checkpoint`), lacks
+    the model's metadata or holds other tensors than its architecture's is an
+    :class:`ArtifactError` naming the file.
+    """
     state_dict, metadata = load_checkpoint(checkpoint)
+    missing = [k for k in ("architecture", "n_features", "block_size") if k not in metadata]
+    if missing:
+        raise ArtifactError(f"{checkpoint}: checkpoint metadata has no {', '.join(missing)} "
+                            "(not written by the train stage)")
     model = seeded_model(str(metadata["architecture"]), int(metadata["n_features"]),
                          int(metadata["block_size"]))
-    model.load_state_dict(state_dict)
+    try:
+        model.load_state_dict(state_dict)
+    except RuntimeError as error:
+        reason = " ".join(str(error).split())
+        raise ArtifactError(f"{checkpoint}: the tensors do not fit a {metadata['architecture']} "
+                            f"model ({reason})") from None
     model.eval()
     return model, metadata
 

@@ -16,6 +16,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from kinodyn.pipeline.artifacts import atomic_path
+from kinodyn.pipeline.errors import ArtifactError
 
 MetadataValue = str | int | float
 METADATA_KEY = "kinodyn"
@@ -43,25 +44,33 @@ def save_checkpoint(
 
 
 def _read_safetensors_header(path: Path) -> dict[str, object]:
-    """The JSON header of a safetensors file; ValueError for anything else (never unpickled)."""
+    """The JSON header of a safetensors file; :class:`ArtifactError` for anything else (never
+    unpickled)."""
+    try:
+        return _parse_header(path)
+    except OSError as error:
+        raise ArtifactError(f"{path}: cannot be read ({error.strerror or error})") from None
+
+
+def _parse_header(path: Path) -> dict[str, object]:
     size = path.stat().st_size
     with open(path, "rb") as handle:
         prefix = handle.read(8)
         if len(prefix) < 8:
-            raise ValueError(f"{path}: not a safetensors file (shorter than its 8-byte header)")
+            raise ArtifactError(f"{path}: not a safetensors file (shorter than its 8-byte header)")
         (header_length,) = struct.unpack("<Q", prefix)
         if header_length < 2 or header_length > size - 8:
-            raise ValueError(
+            raise ArtifactError(
                 f"{path}: not a safetensors file (header length {header_length} does not fit "
                 f"a {size}-byte file; a pickle or torch.save file cannot be read here)"
             )
         raw = handle.read(header_length)
     try:
         header = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path}: not a safetensors file (header is not JSON)") from error
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise ArtifactError(f"{path}: not a safetensors file (header is not JSON)") from None
     if not isinstance(header, dict):
-        raise ValueError(f"{path}: not a safetensors file (header is not a JSON object)")
+        raise ArtifactError(f"{path}: not a safetensors file (header is not a JSON object)")
     return header
 
 
@@ -70,22 +79,23 @@ def load_checkpoint(
 ) -> tuple[dict[str, torch.Tensor], dict[str, MetadataValue]]:
     """``(state_dict, metadata)`` of a checkpoint written by :func:`save_checkpoint`.
 
-    Only safetensors is read; any other file (a pickle, a ``torch.save`` zip) is refused with a
-    ValueError before a byte of it is interpreted as anything but a header.
+    Only safetensors is read; any other file (a pickle, a ``torch.save`` zip) is refused with an
+    :class:`ArtifactError` (a ValueError, one line naming the file) before a byte of it is
+    interpreted as anything but a header.
     """
     path = Path(path)
     header = _read_safetensors_header(path)
     raw_metadata = header.get("__metadata__", {}) or {}
     if not isinstance(raw_metadata, dict):
-        raise ValueError(f"{path}: safetensors metadata is not a JSON object")
+        raise ArtifactError(f"{path}: safetensors metadata is not a JSON object")
     try:
         metadata = json.loads(raw_metadata.get(METADATA_KEY, "{}"))
-    except (TypeError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path}: checkpoint metadata is not JSON-encoded") from error
+    except (TypeError, json.JSONDecodeError):
+        raise ArtifactError(f"{path}: checkpoint metadata is not JSON-encoded") from None
     if not isinstance(metadata, dict):
-        raise ValueError(f"{path}: checkpoint metadata is not a JSON object")
+        raise ArtifactError(f"{path}: checkpoint metadata is not a JSON object")
     try:
         state_dict = load_file(str(path))
-    except SafetensorError as error:
-        raise ValueError(f"{path}: invalid safetensors file: {error}") from error
+    except (SafetensorError, OSError) as error:
+        raise ArtifactError(f"{path}: not a complete safetensors file ({error})") from None
     return state_dict, metadata

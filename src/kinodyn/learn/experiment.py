@@ -28,6 +28,7 @@ from kinodyn.learn.training import (
     split_validation_trials,
     train_classifier,
 )
+from kinodyn.pipeline.artifacts import read_npz
 
 logger = logging.getLogger(__name__)
 
@@ -162,8 +163,8 @@ def train_run(
     sample counts. The curve has one record per epoch (losses, validation F1, ``selected``).
     """
     torch.set_num_threads(1)
-    with np.load(images_dir / f"{spec.split}.npz", allow_pickle=False) as encoded:
-        frames = encoded["train_images"]  # only the train side is read
+    # only the train side is read
+    frames = read_npz(images_dir / f"{spec.split}.npz", ("train_images",))["train_images"]
     rows = side_labels(labels, spec.split, "train")
     fit_trials, validation_trials = split_validation_trials(
         rows["trial"].unique().tolist(), spec.validation_fraction, spec.seed)

@@ -10,12 +10,14 @@ import contextlib
 import json
 import os
 import tempfile
+import zipfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow
 
 from kinodyn.pipeline.errors import ArtifactError
 
@@ -56,6 +58,8 @@ def read_json(path: str | os.PathLike[str]) -> Any:
         return json.loads(Path(path).read_bytes().decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise ArtifactError(f"{path}: not a JSON file ({error})") from None
+    except OSError as error:
+        raise ArtifactError(f"{path}: cannot be read ({error.strerror or error})") from None
 
 
 def write_parquet(path: str | os.PathLike[str], frame: pd.DataFrame) -> None:
@@ -70,7 +74,28 @@ def write_tsv(path: str | os.PathLike[str], records: list[dict[str, Any]]) -> No
 
 
 def read_parquet(path: str | os.PathLike[str]) -> pd.DataFrame:
-    return pd.read_parquet(path, engine="pyarrow")
+    """A parquet table; a missing, truncated or foreign file is an :class:`ArtifactError`."""
+    try:
+        return pd.read_parquet(path, engine="pyarrow")
+    except pyarrow.ArrowException as error:
+        raise ArtifactError(f"{path}: not a parquet file ({_one_line(error)})") from None
+    except OSError as error:
+        raise ArtifactError(f"{path}: cannot be read ({error.strerror or error})") from None
+
+
+def read_tsv(path: str | os.PathLike[str]) -> pd.DataFrame:
+    """A table of :func:`write_tsv`; a missing or unparsable file is an :class:`ArtifactError`."""
+    try:
+        return pd.read_csv(path, sep="\t")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
+        raise ArtifactError(f"{path}: not a tab-separated table ({_one_line(error)})") from None
+    except OSError as error:
+        raise ArtifactError(f"{path}: cannot be read ({error.strerror or error})") from None
+
+
+def _one_line(error: BaseException) -> str:
+    """``error``'s message on one line (some libraries spread theirs over several)."""
+    return " ".join(str(error).split())
 
 
 def write_npz(path: str | os.PathLike[str], arrays: Mapping[str, np.ndarray]) -> None:
@@ -83,10 +108,25 @@ def write_npz(path: str | os.PathLike[str], arrays: Mapping[str, np.ndarray]) ->
             np.savez(handle, **arrays)
 
 
-def read_npz(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """Read every array of an npz file; a pickled (object) array is refused, never executed."""
+def read_npz(path: str | os.PathLike[str],
+             names: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """Read the arrays ``names`` (default: every one) of an npz file.
+
+    A pickled (object) array is refused, never executed; a missing, truncated or foreign file,
+    or one without an array of ``names``, is an :class:`ArtifactError` naming the file.
+    """
     try:
         with np.load(path, allow_pickle=False) as data:
-            return {name: data[name] for name in data.files}
-    except ValueError as error:
-        raise ArtifactError(f"{path}: not a plain-array npz file ({error})") from None
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise ArtifactError(f"{path}: not an npz file (a single .npy array)")
+            missing = [name for name in names or () if name not in data.files]
+            if missing:
+                raise ArtifactError(f"{path}: no array {', '.join(missing)} in this npz file "
+                                    f"(it has {', '.join(data.files) or 'none'})")
+            return {name: data[name] for name in (names or data.files)}
+    except ArtifactError:
+        raise
+    except (ValueError, zipfile.BadZipFile, EOFError) as error:
+        raise ArtifactError(f"{path}: not a plain-array npz file ({_one_line(error)})") from None
+    except OSError as error:
+        raise ArtifactError(f"{path}: cannot be read ({error.strerror or error})") from None

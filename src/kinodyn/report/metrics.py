@@ -18,7 +18,8 @@ from kinodyn.data.features import FeatureLayout, layout_from_params
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.learn.registry import model_title
-from kinodyn.pipeline.artifacts import read_npz
+from kinodyn.pipeline.artifacts import read_npz, read_tsv
+from kinodyn.pipeline.errors import ArtifactError, ConfigError
 from kinodyn.pipeline.provenance import compact_provenance
 from kinodyn.report.evaluation import (
     OUTCOMES,
@@ -72,6 +73,10 @@ def load_run(
     return RunResult(spec, sides)
 
 
+#: The columns of a training curve that the report reads.
+CURVE_COLUMNS: tuple[str, ...] = ("epoch", "train_loss", "val_macro_f1", "selected")
+
+
 def load_inputs(
     params: dict[str, Any], images: Path, explanations: Path, curves: Path,
 ) -> tuple[list[RunResult], dict[str, np.ndarray], dict[str, list[dict[str, Any]]]]:
@@ -84,9 +89,17 @@ def load_inputs(
             for spec in specs]
     visual = {split: read_npz(images / f"{split}.npz")["test_visual"]
               for split in sorted({spec.split for spec in specs})}
-    histories = {spec.run_id: pd.read_csv(spec.run.curve(curves), sep="\t")
-                 .to_dict(orient="records") for spec in specs}
+    histories = {spec.run_id: _curve(spec.run.curve(curves)) for spec in specs}
     return runs, visual, histories
+
+
+def _curve(path: Path) -> list[dict[str, Any]]:
+    """The per-epoch records of one run's training curve (the train stage's TSV)."""
+    table = read_tsv(path)
+    missing = [c for c in CURVE_COLUMNS if c not in table.columns]
+    if missing:
+        raise ArtifactError(f"{path}: not a training curve (no column {', '.join(missing)})")
+    return table.to_dict(orient="records")
 
 
 def by_model(runs: list[RunResult]) -> dict[str, list[RunResult]]:
@@ -283,7 +296,8 @@ def choose_transition(runs: dict[str, RunResult], offsets: list[int], trial: str
         if all((t, b + o) in available for o in offsets) and (t, b - 1) in labels and (
                 block != "auto" or (labels[(t, b - 1)] == 0 and labels[(t, b)] == 1)):
             return t, b
-    raise ValueError(f"no transition at trial={trial} block={block} that every model covers")
+    raise ConfigError(f"aggregate.transition: no transition at trial={trial} block={block} "
+                      f"that every compared model covers at offsets {offsets}")
 
 
 def transition_rows(runs: dict[str, RunResult], visual: np.ndarray, trial: str, block: int,
