@@ -13,6 +13,8 @@ import time
 import pytest
 from pipeline_copy import compose, copy_project, dvc, ran_stages
 
+from kinodyn.tools.sweep import experiment_name
+
 SMOKE = "dataset=smoke"
 
 
@@ -57,7 +59,8 @@ def test_hydra_multirun_two_jobs_land_in_dvc_exp_show(smoke_project, launcher, s
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     names = dvc(project, "exp", "list", "--name-only").split()
     for seed in seeds:
-        assert f"sweep-dataset-smoke-train.seeds-{seed}" in names
+        name = experiment_name([SMOKE, f"train.seeds=[{seed}]"])
+        assert name.startswith(f"sweep-dataset-smoke-train.seeds-{seed}-") and name in names
     shown = json.loads(dvc(project, "exp", "show", "--json"))
     params = [rev["data"]["params"]["params.yaml"]["data"]["train"]["seeds"]
               for entry in shown for experiment in entry.get("experiments") or []

@@ -14,6 +14,8 @@ works: ``basic`` (sequential), ``joblib`` (processes here), ``submitit_local``, 
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import re
 import subprocess
@@ -27,10 +29,25 @@ logger = logging.getLogger("kinodyn.sweep")
 PROJECT_ROOT = Path.cwd()
 
 
+#: Characters of the readable part of an experiment name (the overrides, sanitised).
+READABLE_LENGTH = 80
+
+
 def experiment_name(overrides: list[str]) -> str:
-    """A DVC-safe experiment name made of the overrides, e.g. ``sweep-train.seeds-0``."""
+    """A DVC-safe experiment name made of the overrides, e.g. ``sweep-train.seeds-0-8c2f…``.
+
+    The readable part (the overrides with every run of other characters than ``A-Za-z0-9._-``
+    replaced by ``-``, runs of dots by one dot, cut to :data:`READABLE_LENGTH` characters) can
+    be equal for different overrides (``1e-5`` and ``1e+5``; a difference past the cut), so the
+    name ends in the first 10 hex digits of the SHA-256 of the exact override list (as JSON):
+    different overrides give different names. The name is a valid git ref component (no
+    ``..``, no leading ``-`` or ``.``, no trailing ``.lock`` or ``.``), as DVC needs.
+    """
     text = "-".join(overrides) or "defaults"
-    return "sweep-" + re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip("-")[:80]
+    readable = re.sub(r"\.{2,}", ".", re.sub(r"[^A-Za-z0-9._-]+", "-", text))
+    readable = readable.strip("-.")[:READABLE_LENGTH].rstrip("-.")
+    digest = hashlib.sha256(json.dumps(overrides).encode()).hexdigest()[:10]
+    return f"sweep-{readable}-{digest}" if readable else f"sweep-{digest}"
 
 
 def dvc_exp_command(overrides: list[str]) -> list[str]:
