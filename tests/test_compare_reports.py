@@ -1,0 +1,101 @@
+"""CI's report comparison: versions masked, everything else byte for byte."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from kinodyn.tools.compare_reports import differing_files, main, mask_metrics, mask_report
+
+LINE = ("Params SHA-256 `e23584f060fce6ec…` (of the composed params), seeds [0, 1, 2], device "
+        "`cpu`, Python 3.11.7; packages: kinodyn 0.1.0, torch 2.13.0+cpu, captum not installed, "
+        "dvc 3.67.1.")
+MASKED = ("Params SHA-256 `e23584f060fce6ec…` (of the composed params), seeds [0, 1, 2], device "
+          "`cpu`, Python <version>; packages: kinodyn <version>, torch <version>, "
+          "captum <version>, dvc <version>.")
+REPORT = f"# Report\n\n## Provenance\n\n{LINE}\n\nThe table: torch 2.13.0 is text.\n"
+METRICS = """{
+  "provenance": {
+    "device": "cpu",
+    "kinodyn": "0.1.0",
+    "seeds": "0,1,2",
+    "torch": "2.13.0+cpu"
+  },
+  "scores": {
+    "torch": "2.13.0+cpu"
+  }
+}
+"""
+
+
+def test_report_masks_only_the_versions_of_the_provenance_line():
+    assert mask_report(REPORT) == REPORT.replace(LINE, MASKED)
+    assert mask_report("Python 3.11.7; packages: torch 2.0.\n") == (
+        "Python 3.11.7; packages: torch 2.0.\n")  # not the provenance sentence: kept
+
+
+def test_metrics_masks_the_provenance_versions_only():
+    masked = mask_metrics(METRICS)
+    assert masked == METRICS.replace('"kinodyn": "0.1.0"', '"kinodyn": "<version>"').replace(
+        '    "torch": "2.13.0+cpu"\n  },\n  "scores"',
+        '    "torch": "<version>"\n  },\n  "scores"')
+    assert '"torch": "2.13.0+cpu"\n  }\n}' in masked  # the one outside provenance is kept
+
+
+def git(root: Path, *args: str) -> None:
+    subprocess.run(["git", *args], cwd=root, check=True, capture_output=True)
+
+
+@pytest.fixture
+def repo(tmp_path: Path) -> Path:
+    git(tmp_path, "init", "-q")
+    folder = tmp_path / "reports" / "toy"
+    (folder / "figures").mkdir(parents=True)
+    (folder / "report.md").write_text(REPORT)
+    (folder / "metrics.json").write_text(METRICS)
+    (folder / "provenance.json").write_text('{"git": "abc"}\n')
+    (folder / "figures" / "a.png").write_bytes(b"\x89PNG one")
+    git(tmp_path, "add", ".")
+    git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "report")
+    return tmp_path
+
+
+def test_a_new_patch_release_is_no_difference(repo: Path):
+    folder = repo / "reports" / "toy"
+    (folder / "report.md").write_text(REPORT.replace("torch 2.13.0+cpu", "torch 2.13.1+cpu")
+                                      .replace("Python 3.11.7", "Python 3.11.8"))
+    (folder / "metrics.json").write_text(METRICS.replace('"torch": "2.13.0+cpu"\n  },',
+                                                         '"torch": "2.13.1+cpu"\n  },'))
+    (folder / "provenance.json").write_text('{"git": "def"}\n')
+    assert differing_files("reports/toy", repo) == []
+
+
+@pytest.mark.parametrize(("name", "change"), [
+    ("report.md", lambda t: t.replace("seeds [0, 1, 2]", "seeds [0, 1]")),
+    ("report.md", lambda t: t.replace("device `cpu`", "device `cuda`")),
+    ("report.md", lambda t: t.replace("captum not installed, ", "")),  # a package dropped
+    ("report.md", lambda t: t.replace("torch 2.13.0 is text", "torch 2.13.1 is text")),
+    ("metrics.json", lambda t: t.replace('"seeds": "0,1,2"', '"seeds": "0,1"')),
+    ("metrics.json", lambda t: t.replace('"2.13.0+cpu"\n  }\n}', '"2.13.1+cpu"\n  }\n}')),
+    ("figures/a.png", None),
+])
+def test_any_other_change_is_a_difference(repo: Path, name, change,
+                                          monkeypatch: pytest.MonkeyPatch):
+    path = repo / "reports" / "toy" / name
+    if change is None:
+        path.write_bytes(b"\x89PNG two")
+    else:
+        path.write_text(change(path.read_text()))
+    assert differing_files("reports/toy", repo) == [f"reports/toy/{name}"]
+    monkeypatch.chdir(repo)
+    assert main(["reports/toy"]) == 1
+
+
+def test_a_deleted_file_is_a_difference_and_a_match_exits_0(repo: Path,
+                                                           monkeypatch: pytest.MonkeyPatch):
+    monkeypatch.chdir(repo)
+    assert main(["reports/toy"]) == 0
+    (repo / "reports" / "toy" / "figures" / "a.png").unlink()
+    assert differing_files("reports/toy", repo) == ["reports/toy/figures/a.png"]
