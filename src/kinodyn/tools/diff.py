@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import re
 import shutil
 import subprocess
 import sys
@@ -60,6 +61,23 @@ def beyond_tolerance(rows: list[dict[str, Any]], tolerance: float) -> list[dict[
     return moved
 
 
+def metrics_targets(a_rev: str, b_rev: str | None, cwd: Path) -> list[str]:
+    """Every ``reports/*/metrics.json`` of either revision (``None``: the workspace), sorted,
+    so that a metrics file present on one side only is diffed too (its metrics appear or
+    vanish)."""
+    def listing(revision: str | None) -> set[str]:
+        if revision is None:
+            return {p.relative_to(cwd).as_posix() for p in cwd.glob("reports/*/metrics.json")}
+        result = subprocess.run(["git", "ls-tree", "-r", "--name-only", revision, "reports"],
+                                cwd=cwd, capture_output=True, text=True)
+        if result.returncode != 0:
+            raise RuntimeError(f"git ls-tree {revision} failed: {result.stderr.strip()}")
+        return {line for line in result.stdout.splitlines()
+                if re.fullmatch(r"reports/[^/]+/metrics\.json", line)}
+
+    return sorted(listing(a_rev) | listing(b_rev))
+
+
 def git_file(revision: str, path: str, cwd: Path) -> bytes | None:
     result = subprocess.run(["git", "show", f"{revision}:{path}"], cwd=cwd, capture_output=True)
     return result.stdout if result.returncode == 0 else None
@@ -85,6 +103,13 @@ def changed_figures(a_rev: str, b_rev: str | None, cwd: Path) -> list[tuple[str,
     return changed
 
 
+def plots_diff(revs: list[str], out: Path, cwd: Path) -> bool:
+    """``dvc plots diff`` of the training curves into ``out``; whether it wrote its page."""
+    plots = subprocess.run(["dvc", "plots", "diff", *revs, "-o", str(out)],
+                           cwd=cwd, capture_output=True, text=True)
+    return plots.returncode == 0 and (out / "index.html").exists()
+
+
 def _cell(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
@@ -98,7 +123,7 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     b_name = b_rev or "workspace"
     params = dvc_json("params", "diff", *revs, cwd=cwd)
     # every dataset's metrics, whichever dataset params.yaml selects on either side
-    targets = sorted(p.relative_to(cwd).as_posix() for p in cwd.glob("reports/*/metrics.json"))
+    targets = metrics_targets(a_rev, b_rev, cwd)
     rows = metric_rows(dvc_json("metrics", "diff", *revs, "--targets", *targets, cwd=cwd))
     moved = beyond_tolerance(rows, tolerance)
     figures_dir = out.parent / f"{out.stem}_figures"
@@ -141,9 +166,7 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
             lines.append(f"| `{path}` | {cells[0]} | {cells[1]} |")
     else:
         lines.append("No figure changed.")
-    plots = subprocess.run(["dvc", "plots", "diff", *revs, "-o", str(figures_dir / "plots")],
-                           cwd=cwd, capture_output=True, text=True)
-    if plots.returncode == 0 and (figures_dir / "plots" / "index.html").exists():
+    if plots_diff(revs, figures_dir / "plots", cwd):
         lines.append(f"\nTraining curves, both revisions: `dvc plots diff` wrote "
                      f"[{(figures_dir / 'plots' / 'index.html').relative_to(out.parent)}]"
                      f"({(figures_dir / 'plots' / 'index.html').relative_to(out.parent)}).")
@@ -151,12 +174,12 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     return moved
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("a_rev", nargs="?", default="HEAD")
     parser.add_argument("b_rev", nargs="?", default=None, help="default: the workspace")
     parser.add_argument("--out", type=Path, default=Path("reports/diff.md"))
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     setup_logging()
     tolerance = float(load_params()["diff"]["tolerance"])
     moved = diff_report(args.a_rev, args.b_rev, args.out, tolerance, Path.cwd())
