@@ -13,13 +13,15 @@ from conftest import PROJECT_ROOT
 
 
 def copy_project(destination: Path, data: Path | None) -> Path:
-    """Copy the project's files (tracked and untracked-not-ignored) and link the raw data.
+    """Copy the files git tracks (as the working tree has them) and link the raw data.
 
-    ``data`` is the folder holding cutting_datasets/ and dataset_descriptions.csv; ``None``
-    copies the project as a fresh clone has it, with no raw data at all.
+    Untracked files are left out, as a fresh clone lacks them: a module that was never
+    committed fails here as it would in CI. ``data`` is the folder holding cutting_datasets/
+    and dataset_descriptions.csv; ``None`` copies the project as a fresh clone has it, with no
+    raw data at all.
     """
     listed = subprocess.run(
-        ["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
+        ["git", "ls-files", "--cached", "-z"],
         cwd=PROJECT_ROOT, check=True, capture_output=True).stdout.decode().split("\0")
     for name in filter(None, listed):
         source = PROJECT_ROOT / name

@@ -9,7 +9,7 @@ import time
 
 import pytest
 import yaml
-from pipeline_copy import compose, copy_project, dvc
+from pipeline_copy import compose, copy_project, dvc, dvc_executable
 
 
 def reduce_to_one_model(project) -> None:
@@ -26,8 +26,9 @@ def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(tmp_path, real
     compose(project, "dataset=cutting")
     reduce_to_one_model(project)
     dvc(project, "repro", "label", "encode")
-    process = subprocess.Popen(["dvc", "repro", "train"], cwd=project, stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    process = subprocess.Popen([dvc_executable(), "repro", "train"], cwd=project,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               start_new_session=True)
     assert process.stdout is not None
     seen = []
     deadline = time.monotonic() + 120
