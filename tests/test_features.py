@@ -61,7 +61,7 @@ def test_the_config_files_spell_the_layouts() -> None:
     ("p_x", "dataset.features must be a list of features"),
     ([{**PAPER_FEATURES.to_params()[0], "unit": "m"}],
      "dataset.features[0]: missing keys [], unknown keys ['unit'] (a feature has name, file, "
-     "column, group, relative, symbol)"),
+     "column, group, relative, symbol, and may have bounds)"),
     ([{**PAPER_FEATURES.to_params()[0], "relative": "yes"}],
      "dataset.features[0].relative must be true or false, got 'yes'"),
     ([{**PAPER_FEATURES.to_params()[0], "name": "1p"}],

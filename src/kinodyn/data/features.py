@@ -11,6 +11,7 @@ lists its own under ``dataset.features`` (README, "Your own data").
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -20,6 +21,9 @@ from kinodyn.pipeline.errors import ConfigError
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 _FIELDS = ("name", "file", "column", "group", "relative", "symbol")
+#: Keys a feature may have: ``bounds``, ``[low, high]``, the values ingest accepts (see
+#: :func:`kinodyn.data.ingest.check_plausible`; absent: a bound from the data's own spread).
+_OPTIONAL = ("bounds",)
 
 
 @dataclass(frozen=True)
@@ -29,7 +33,8 @@ class Feature:
     ``name``: the rows table's column (``p_x``); ``file`` and ``column``: where it is read
     (``positions.txt``, ``field.vector.x``); ``group``: its visual-scaler group;
     ``relative``: made relative to the previous block's last row; ``symbol``: how figures and
-    reports write it (``Δp_x``).
+    reports write it (``Δp_x``); ``bounds``: the plausible raw values ``(low, high)``, or
+    None for a bound from the data's spread.
     """
 
     name: str
@@ -38,6 +43,7 @@ class Feature:
     group: str
     relative: bool
     symbol: str
+    bounds: tuple[float, float] | None = None
 
     @property
     def block_name(self) -> str:
@@ -124,7 +130,9 @@ class FeatureLayout:
                           f"{', '.join(self.names)}")
 
     def to_params(self) -> list[dict[str, Any]]:
-        return [{key: getattr(f, key) for key in _FIELDS} for f in self.features]
+        return [{key: getattr(f, key) for key in _FIELDS}
+                | ({"bounds": list(f.bounds)} if f.bounds is not None else {})
+                for f in self.features]
 
 
 def layout_from_params(entries: Sequence[Mapping[str, Any]]) -> FeatureLayout:
@@ -140,10 +148,11 @@ def layout_from_params(entries: Sequence[Mapping[str, Any]]) -> FeatureLayout:
         if not isinstance(entry, Mapping):
             raise ConfigError(f"{where} must be a mapping with keys {', '.join(_FIELDS)}")
         missing = [key for key in _FIELDS if key not in entry]
-        unknown = sorted(set(entry) - set(_FIELDS))
+        unknown = sorted(set(entry) - set(_FIELDS) - set(_OPTIONAL))
         if missing or unknown:
             raise ConfigError(f"{where}: missing keys {missing}, unknown keys {unknown} "
-                              f"(a feature has {', '.join(_FIELDS)})")
+                              f"(a feature has {', '.join(_FIELDS)}, and may have "
+                              f"{', '.join(_OPTIONAL)})")
         for key in ("name", "file", "column", "group", "symbol"):
             if not isinstance(entry[key], str) or not entry[key]:
                 raise ConfigError(f"{where}.{key} must be a non-empty string, got "
@@ -154,8 +163,21 @@ def layout_from_params(entries: Sequence[Mapping[str, Any]]) -> FeatureLayout:
         if not isinstance(entry["relative"], bool):
             raise ConfigError(f"{where}.relative must be true or false, got "
                               f"{entry['relative']!r}")
-        features.append(Feature(**{key: entry[key] for key in _FIELDS}))
+        features.append(Feature(**{key: entry[key] for key in _FIELDS},
+                                bounds=_bounds(where, entry.get("bounds"))))
     return FeatureLayout(tuple(features))
+
+
+def _bounds(where: str, value: Any) -> tuple[float, float] | None:
+    """``[low, high]`` of a feature entry as floats; None where the entry has none."""
+    if value is None:
+        return None
+    if (not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                       and math.isfinite(v) for v in value) or not value[0] < value[1]):
+        raise ConfigError(f"{where}.bounds must be [low, high], two finite numbers with "
+                          f"low < high, got {value!r}")
+    return float(value[0]), float(value[1])
 
 
 def _paper_feature(name: str, file: str, column: str, group: str, symbol: str) -> Feature:
