@@ -19,7 +19,7 @@ from kinodyn.config import compose_params
 from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.experiment import run_specs
 from kinodyn.learn.training import seeded_model
-from kinodyn.pipeline.artifacts import write_tsv
+from kinodyn.pipeline.artifacts import read_npz, write_npz, write_tsv
 from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.vocabulary import Params, read_params
 from stages import aggregate, encode, gradcam, label, scale, train, trust
@@ -73,6 +73,17 @@ def truncated(path: Path) -> str:
 def missing(path: Path) -> str:
     path.unlink()
     return "cannot be read"
+
+
+def without(array: str) -> Callable[[Path], str]:
+    """A spoiler that rewrites an npz file without ``array``."""
+    def spoil(path: Path) -> str:
+        arrays = read_npz(path)
+        assert array in arrays
+        write_npz(path, {k: v for k, v in arrays.items() if k != array})
+        return f"no array {array} in this npz file"
+    spoil.__name__ = f"without_{array}"
+    return spoil
 
 
 def foreign_table(path: Path) -> str:
@@ -137,6 +148,10 @@ CASES = [
     ("trust", "labels.parquet", garbage),
     ("aggregate", "explanations/c1-s0.npz", garbage),
     ("aggregate", "explanations/c1-s0.npz", truncated), ("aggregate", IMAGES, garbage),
+    ("aggregate", "explanations/c1-s0.npz", without("test_raw_map")),
+    ("aggregate", IMAGES, without("test_visual")),
+    ("gradcam", IMAGES, without("train_images")), ("trust", IMAGES, without("test_images")),
+    ("train", IMAGES, without("train_images")),
     ("aggregate", "trust.json", garbage), ("aggregate", "trust.json", missing),
     ("aggregate", "curves/c1-s0.tsv", foreign_table), ("aggregate", "curves/c1-s0.tsv", missing),
 ]

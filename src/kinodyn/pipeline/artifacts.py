@@ -108,12 +108,26 @@ def write_npz(path: str | os.PathLike[str], arrays: Mapping[str, np.ndarray]) ->
             np.savez(handle, **arrays)
 
 
+class NpzArrays(dict[str, np.ndarray]):
+    """The arrays of one npz file by name; a name it lacks is an :class:`ArtifactError` naming
+    the file (not a bare KeyError)."""
+
+    def __init__(self, path: str | os.PathLike[str], arrays: Mapping[str, np.ndarray]) -> None:
+        super().__init__(arrays)
+        self.path = path
+
+    def __missing__(self, name: str) -> np.ndarray:
+        raise ArtifactError(f"{self.path}: no array {name} in this npz file (it has "
+                            f"{', '.join(self) or 'none'})")
+
+
 def read_npz(path: str | os.PathLike[str],
-             names: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+             names: tuple[str, ...] | None = None) -> NpzArrays:
     """Read the arrays ``names`` (default: every one) of an npz file.
 
     A pickled (object) array is refused, never executed; a missing, truncated or foreign file,
-    or one without an array of ``names``, is an :class:`ArtifactError` naming the file.
+    or one without an array of ``names``, is an :class:`ArtifactError` naming the file, and so
+    is a later look-up of an array the file lacks (:class:`NpzArrays`).
     """
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -123,7 +137,7 @@ def read_npz(path: str | os.PathLike[str],
             if missing:
                 raise ArtifactError(f"{path}: no array {', '.join(missing)} in this npz file "
                                     f"(it has {', '.join(data.files) or 'none'})")
-            return {name: data[name] for name in (names or data.files)}
+            return NpzArrays(path, {name: data[name] for name in (names or data.files)})
     except ArtifactError:
         raise
     except (ValueError, zipfile.BadZipFile, EOFError) as error:
