@@ -130,3 +130,18 @@ def test_data_on_disk_must_be_what_the_run_read(repo, capsys):
 def test_every_committed_report_leads_back_to_its_run(dataset):
     notes = audit(PROJECT_ROOT / "reports" / dataset)
     assert any(note.startswith("overrides [") for note in notes)
+
+
+def test_the_readme_quotes_what_the_audit_of_the_cutting_report_prints():
+    """README "Auditing a past run" quotes the audit of reports/cutting line for line (the data
+    lines need the real data linked into data/raw, as CI does)."""
+    readme = (PROJECT_ROOT / "README.md").read_text()
+    section = readme[readme.index("## Auditing a past run"):]
+    quoted = section[section.index("```\n") + 4:section.index("```", section.index("```\n") + 4)]
+    notes = audit(PROJECT_ROOT / "reports" / "cutting")
+    notes[0] = notes[0].replace(str(PROJECT_ROOT) + "/", "")
+    if not (PROJECT_ROOT / "data" / "raw" / "cutting_datasets").exists():
+        notes, quoted_lines = notes[:3], quoted.splitlines()[:3]
+    else:
+        quoted_lines = quoted.splitlines()
+    assert notes == quoted_lines
