@@ -24,12 +24,16 @@ def stage_project(tmp_path: Path) -> Path:
     return raw_dir
 
 
-def run_ingest(project: Path) -> subprocess.CompletedProcess[str]:
+def run_stage_module(project: Path, stage: str, *args: str) -> subprocess.CompletedProcess[str]:
+    """``python -m stages.<stage> ARGS`` in ``project``, as dvc.yaml's command line runs it."""
     env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
-    return subprocess.run(
-        [sys.executable, "-m", "stages.ingest", "--rows", "out/rows.parquet",
-         "--trials", "out/trials.parquet", "--splits", "out/splits.json"],
-        cwd=project, env=env, capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", f"stages.{stage}", *args], cwd=project, env=env,
+                          capture_output=True, text=True)
+
+
+def run_ingest(project: Path) -> subprocess.CompletedProcess[str]:
+    return run_stage_module(project, "ingest", "--rows", "out/rows.parquet",
+                            "--trials", "out/trials.parquet", "--splits", "out/splits.json")
 
 
 def test_ingest_stage_writes_its_three_outputs(tmp_path):
@@ -57,11 +61,8 @@ def test_bad_cell_stops_ingest_with_one_located_line_and_keeps_old_outputs(tmp_p
 
 
 def run_label(project: Path) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
-    return subprocess.run(
-        [sys.executable, "-m", "stages.label", "--rows", "out/rows.parquet",
-         "--splits", "out/splits.json", "--out", "out/labels.parquet"],
-        cwd=project, env=env, capture_output=True, text=True)
+    return run_stage_module(project, "label", "--rows", "out/rows.parquet",
+                            "--splits", "out/splits.json", "--out", "out/labels.parquet")
 
 
 def test_short_trial_stops_label_not_ingest(tmp_path):
