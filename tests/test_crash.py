@@ -17,6 +17,8 @@ def reduce_to_one_model(project) -> None:
     params = yaml.safe_load(path.read_text())
     params["models"] = {"c1": {**params["models"]["c1"], "epochs": 3}}
     params["train"].update(seeds=[0], workers=1)
+    # the trust study may only name configured models (the schema checks it before any stage)
+    params["trust"].update(models=["c1"], reduction_reference="c1")
     path.write_text(yaml.safe_dump(params, sort_keys=False))
 
 
