@@ -40,6 +40,7 @@ stages:
       - stages/ingest.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
+      - src/kinodyn/data/descriptions.py
       - src/kinodyn/data/ingest.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/rawformat.py

@@ -42,3 +42,10 @@ REQUIRED_DESCRIPTION_COLUMNS: tuple[str, ...] = ("Folder name", "Object")
 #: ingest, then the pushing ones).
 DESCRIPTION_HEADER = DESCRIPTION_SEPARATOR.join(
     (*DESCRIPTION_COLUMNS, "Surface", "Added mass (g)", "Mass (g)"))
+
+#: What to do when the raw data is absent.
+GET_DATA_HINT = (
+    "get the authors' data with `dvc get https://github.com/imitsioni/interpretable_manipulation "
+    "data/cutting_datasets -o data/raw/cutting_datasets` (and data/dataset_descriptions.csv "
+    "beside it), or point dataset.raw_dir at a copy"
+)

@@ -180,9 +180,9 @@ def _decimal(value: float) -> str:
 def descriptions_text(layout: Sequence[DatasetTrial], ka: float) -> bytes:
     """``pushing_descriptions.csv``: ``;``-separated, decimal commas, CRLF, one row per trial.
 
-    The cutting columns are kept so :func:`kinodyn.data.ingest.read_descriptions` reads it: Ka,
-    Duration (s) = the length of one pushing phase, sawing range / repetitions / z step = 0,
-    Object = the surface name; then Surface (readable name), Added mass (g), Mass (g).
+    The cutting columns are kept so :func:`kinodyn.data.descriptions.read_descriptions` reads
+    it: Ka, Duration (s) = the length of one pushing phase, sawing range / repetitions / z step
+    = 0, Object = the surface name; then Surface (readable name), Added mass (g), Mass (g).
     """
     lines = [DESCRIPTION_HEADER]
     for trial in sorted(layout, key=lambda t: t.trial_id):

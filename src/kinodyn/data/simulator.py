@@ -102,9 +102,9 @@ Splits (folders): ``train``/``test`` is a random 75/25 split by trial (``round(n
 trials from ``default_rng([seed, n_trials, 1]).permutation``); ``generalization_train``/
 ``generalization_test`` hold one surface out (``held_out``, default ``felt``, the middle of
 the roughness range). ``pushing_descriptions.csv`` keeps the cutting columns that
-:func:`kinodyn.data.ingest.read_descriptions` requires (Ka; Duration (s) = one pushing phase, 5;
-sawing range, repetitions, z step = 0; Object = the surface name, so leave-one-object-out is
-leave-one-surface-out) and adds Surface, Added mass (g) and Mass (g).
+:func:`kinodyn.data.descriptions.read_descriptions` requires (Ka; Duration (s) = one pushing
+phase, 5; sawing range, repetitions, z step = 0; Object = the surface name, so
+leave-one-object-out is leave-one-surface-out) and adds Surface, Added mass (g) and Mass (g).
 """
 
 from __future__ import annotations
