@@ -15,10 +15,10 @@ from kinodyn.report.metrics import load_inputs
 def main(params: Params, images: Path, explanations: Path, trust: Path, curves: Path,
          report: Path, metrics: Path, provenance: Path) -> None:
     """Write the report folder, the metrics and the provenance (with the git revision)."""
-    raw = params.raw  # the report records the composition as such (its digest, its settings)
-    runs, visual, histories = load_inputs(raw, images, explanations, curves)
+    raw = params.raw  # the provenance records the composition as such (its text, its digest)
+    runs, visual, histories = load_inputs(params, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
-    written = write_report(runs, raw, visual, histories, report, trust=read_json(trust),
+    written = write_report(runs, params, visual, histories, report, trust=read_json(trust),
                            provenance=stable_provenance(raw, lock, DEVICE, upstream))
     write_json(metrics, written)
     write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))

@@ -24,7 +24,7 @@ def main(params: Params, images: Path, labels: Path, models: Path, out: Path) ->
     assert settings is not None and train is not None  # the stage's params (dvc.yaml)
     parallel_map(explain_one, [(s, images, labels, models, out, settings.variant,
                                 settings.batch_size)
-                               for s in longest_first(run_specs(params.raw))], train.workers)
+                               for s in longest_first(run_specs(params))], train.workers)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ def train_one(spec: RunSpec, images: Path, labels: Path, models: Path) -> list[d
 def main(params: Params, images: Path, labels: Path, models: Path, curves: Path) -> None:
     """Write ``models``/<run>.safetensors and the per-epoch curves ``curves``/<run>.tsv."""
     assert params.train is not None  # the stage's params (dvc.yaml)
-    specs = longest_first(run_specs(params.raw))
+    specs = longest_first(run_specs(params))
     results = parallel_map(train_one, [(s, images, labels, models) for s in specs],
                            params.train.workers)
     for spec, curve in zip(specs, results, strict=True):

@@ -12,7 +12,7 @@ from kinodyn.pipeline.vocabulary import Params
 
 def main(params: Params, images: Path, labels: Path, models: Path, out: Path) -> None:
     """Write ``out`` (trust.json): the study of every model of ``trust.models``."""
-    write_json(out, json_ready(trust_study(params.raw, images, labels, models)))
+    write_json(out, json_ready(trust_study(params, images, labels, models)))
 
 
 if __name__ == "__main__":

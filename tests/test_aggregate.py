@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import PROJECT_ROOT
 
+from kinodyn.config import compose_params
 from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.pipeline.artifacts import read_json, write_json
+from kinodyn.pipeline.vocabulary import read_params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.metrics import (
     RunResult,
@@ -69,13 +72,10 @@ def test_transition_is_the_first_covered_zero_to_one_switch():
         choose_transition({"c1": first}, [-4, 0], "auto", "auto")  # b - 4 < 0 not covered
 
 
-PARAMS = {"dataset": {"name": "toy", "features": PAPER_FEATURES.to_params()},
-              "encode": {"block_size": 10, "colormap": "seismic"},
-              "label": {"feature": "p_z", "threshold": 5e-5, "horizon": 3, "heldout_horizon": 2},
-              "train": {"seeds": [0, 1], "selection": "validation", "validation_fraction": 0.2},
-              "aggregate": {"threshold": 0.7, "compared": ["c1", "c2"], "heldout": [],
-                            "transition": {"trial": "auto", "block": "auto",
-                                           "offsets": [-1, 0, 1]}, "paper_f1": {}}}
+# the cutting composition with the hand-made runs' settings: two seeds, C1 and C2 compared
+PARAMS = read_params(compose_params(PROJECT_ROOT / "conf", [
+    "dataset=cutting", "dataset.name=toy", "train.seeds=[0,1]", "aggregate.compared=[c1,c2]",
+    "aggregate.heldout=[]", "aggregate.transition.offsets=[-1,0,1]", "~aggregate.paper_f1"]))
 
 
 def test_report_is_byte_stable(tmp_path):

@@ -46,7 +46,7 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Params, Path]:
     encode.main(params, out / "rows.parquet", out / "splits.json", out / "scalers.json",
                 out / "images")
     label.main(params, out / "rows.parquet", out / "splits.json", out / "labels.parquet")
-    (spec,) = run_specs(params.raw)
+    (spec,) = run_specs(params)
     model = seeded_model(spec.architecture, 9, 10, seed=0)
     save_checkpoint(spec.run.checkpoint(out / "models"), model.state_dict(),
                     {"run": spec.run_id, "architecture": spec.architecture, "n_features": 9,

@@ -10,12 +10,15 @@ from conftest import PROJECT_ROOT
 from kinodyn.config import compose_params
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.vocabulary import (
+    AggregateParams,
     EncodeParams,
     GradcamParams,
     LabelParams,
     ModelParams,
     SimulationParams,
     TrainParams,
+    TransitionParams,
+    TrustParams,
     read_params,
 )
 
@@ -73,3 +76,35 @@ def test_pushing_is_simulated_with_its_own_horizons() -> None:
     assert params.label == LabelParams(feature="p_y", threshold=8e-5, horizon=5,
                                        heldout_horizon=5)
     assert params.simulation == SimulationParams(seed=0, n_trials=48, held_out="felt")
+
+
+def test_trust_and_aggregate_sections_of_cutting() -> None:
+    params = read_params(CUTTING)
+    assert params.trust == TrustParams(
+        models=("c1", "c2"), reduction_reference="c1",
+        reduced=("reduced_net1", "reduced_net2", "reduced_net3"), max_samples=512,
+        max_rank_correlation=0.5, label_randomisation_epochs=5,
+        label_randomisation_samples=4000)
+    assert params.aggregate == AggregateParams(
+        threshold=0.7, compared=("c1", "c2", "clstm"),
+        heldout=("gen_zucchini", "gen_potato", "gen_carrot"),
+        transition=TransitionParams(trial="auto", block="auto", offsets=(-4, -1, 0, 1)),
+        paper_f1={"c1": {"train": (0.85, 0.82), "test": (0.85, 0.85)},
+                  "c2": {"train": (0.85, 0.82), "test": (0.84, 0.85)},
+                  "clstm": {"train": (0.87, 0.82), "test": (0.83, 0.84)},
+                  "gen_zucchini": {"train": (0.85, 0.82), "test": (0.91, 0.55)}})
+
+
+def test_a_chosen_transition_block_is_an_integer() -> None:
+    chosen = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting",
+                                                    "aggregate.transition.block=12"])
+    transition = read_params(chosen).aggregate.transition  # type: ignore[union-attr]
+    assert transition.block == 12 and transition.trial == "auto"
+
+
+def test_sections_a_stage_does_not_read_may_be_absent() -> None:
+    partial = {key: value for key, value in copy.deepcopy(CUTTING).items()
+               if key not in ("trust", "aggregate", "gradcam", "simulation")}
+    params = read_params(partial)
+    assert (params.trust, params.aggregate, params.gradcam, params.simulation) == (
+        None, None, None, None)

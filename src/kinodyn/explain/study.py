@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +19,6 @@ import numpy as np
 import pandas as pd
 import torch
 
-from kinodyn.data.features import layout_from_params
 from kinodyn.explain.attributions import (
     gradcam_rows,
     integrated_gradients_rows,
@@ -45,6 +45,7 @@ from kinodyn.learn.training import (
 )
 from kinodyn.pipeline.artifacts import read_npz, read_parquet
 from kinodyn.pipeline.parallel import parallel_map
+from kinodyn.pipeline.vocabulary import Params, TrustParams
 from kinodyn.report.evaluation import NO_FEATURE, f1_per_class, feature_utilisation
 
 logger = logging.getLogger(__name__)
@@ -72,12 +73,12 @@ def _subset(n: int, limit: int, seed: int) -> np.ndarray:
 
 
 def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray],
-                  labels: pd.DataFrame, settings: dict[str, Any],
+                  labels: pd.DataFrame, settings: TrustParams,
                   feature_names: Sequence[str]) -> dict[str, Any]:
     """Sanity checks, second opinion and deletion test of one trained CNN run.
 
     ``encoded`` holds the split's ``train_images`` / ``test_images`` ``(B, 3, L, M)``. The
-    explained samples are at most ``settings['max_samples']`` test samples (seeded choice).
+    explained samples are at most ``settings.max_samples`` test samples (seeded choice).
     """
     torch.set_num_threads(1)
     model, _ = load_model(checkpoint)
@@ -85,7 +86,7 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
                        spec.architecture)
     train = side_inputs(encoded["train_images"], side_labels(labels, spec.split, "train"),
                         spec.architecture)
-    chosen = _subset(len(test.y), int(settings["max_samples"]), spec.seed)
+    chosen = _subset(len(test.y), settings.max_samples, spec.seed)
     images = torch.from_numpy(test.x[chosen])
     neutral = neutral_image(torch.from_numpy(train.x))
     target = predict_logits(model, images).argmax(1)
@@ -111,15 +112,15 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
                                            len(feature_names)) for name, r in rows.items()}
     cascade = randomisation_frame(cascading_randomisation(
         model, images, layers_top_down(model), seed=spec.seed,
-        max_rank_correlation=float(settings["max_rank_correlation"])))
-    fit = _subset(len(train.y), int(settings["label_randomisation_samples"]), spec.seed)
+        max_rank_correlation=settings.max_rank_correlation))
+    fit = _subset(len(train.y), settings.label_randomisation_samples, spec.seed)
     label_check = label_randomisation_check(
         spec.architecture, torch.from_numpy(train.x[fit]), torch.from_numpy(train.y[fit]),
         images, TrainConfig(learning_rate=spec.learning_rate,
-                            epochs=int(settings["label_randomisation_epochs"]),
+                            epochs=settings.label_randomisation_epochs,
                             batch_size=spec.batch_size, seed=spec.init_seed, selection="last"),
         seed=spec.init_seed, reference=model,
-        max_rank_correlation=float(settings["max_rank_correlation"]))
+        max_rank_correlation=settings.max_rank_correlation)
     comparison = label_check.comparison
     return {
         "run": spec.run_id, "n_explained": int(len(chosen)),
@@ -182,7 +183,7 @@ def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
 
 
 def _analyse_one(spec: RunSpec, images: Path, labels: Path, models: Path,
-                 settings: dict[str, Any], feature_names: tuple[str, ...]) -> dict[str, Any]:
+                 settings: TrustParams, feature_names: tuple[str, ...]) -> dict[str, Any]:
     return analyse_model(spec, spec.run.checkpoint(models), read_npz(images / f"{spec.split}.npz"),
                          read_parquet(labels), settings, feature_names)
 
@@ -197,25 +198,25 @@ def _call(function: Any, arguments: tuple[Any, ...]) -> dict[str, Any]:
     return function(*arguments)
 
 
-def trust_study(params: dict[str, Any], images: Path, labels: Path,
-                models: Path) -> dict[str, Any]:
+def trust_study(params: Params, images: Path, labels: Path, models: Path) -> dict[str, Any]:
     """The trust stage's study: each model of ``trust.models`` analysed at its first seed, and
     the reduced networks trained as ``trust.reduction_reference`` (when it is analysed), in
     ``train.workers`` processes. The reduced networks train for as long as their reference:
     they are scheduled first."""
-    settings = params["trust"]
-    feature_names = layout_from_params(params["dataset"]["features"]).block_names
+    settings, train = params.trust, params.train
+    assert settings is not None and train is not None  # the stage's params (dvc.yaml)
+    feature_names = params.dataset.layout.block_names
     first_seed: dict[str, RunSpec] = {}
     for spec in run_specs(params):
         first_seed.setdefault(spec.model, spec)
-    analysed = list(settings["models"])
-    reference = settings["reduction_reference"]
-    reduced = list(settings["reduced"]) if reference in analysed else []
+    analysed = list(settings.models)
+    reference = settings.reduction_reference
+    reduced = list(settings.reduced) if reference in analysed else []
     jobs = [(_reduce_one, (first_seed[reference], images, labels, name, feature_names))
             for name in reduced]
     jobs += [(_analyse_one, (first_seed[key], images, labels, models, settings, feature_names))
              for key in analysed]
-    results = parallel_map(_call, jobs, int(params["train"]["workers"]))
+    results = parallel_map(_call, jobs, train.workers)
     networks, studies = results[: len(reduced)], results[len(reduced):]
-    return {"settings": settings, "models": dict(zip(analysed, studies, strict=True)),
+    return {"settings": asdict(settings), "models": dict(zip(analysed, studies, strict=True)),
             "reduction": {"reference": reference, "networks": networks} if reduced else {}}

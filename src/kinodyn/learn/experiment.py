@@ -29,6 +29,7 @@ from kinodyn.learn.training import (
     train_classifier,
 )
 from kinodyn.pipeline.artifacts import read_npz
+from kinodyn.pipeline.vocabulary import Params
 
 logger = logging.getLogger(__name__)
 
@@ -93,17 +94,16 @@ class RunSpec:
         return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
 
 
-def run_specs(params: dict[str, Any]) -> list[RunSpec]:
+def run_specs(params: Params) -> list[RunSpec]:
     """Every (model, seed) of params' ``models`` and ``train.seeds``, in a fixed order."""
-    train = params["train"]
+    train, models = params.train, params.models
+    assert train is not None and models is not None  # a stage that trains reads both
     return [
-        RunSpec(model=key, seed=int(seed), architecture=config["architecture"],
-                split=config["split"], learning_rate=float(config["learning_rate"]),
-                epochs=int(config["epochs"]), batch_size=int(train["batch_size"]),
-                selection=train["selection"],
-                validation_fraction=float(train["validation_fraction"]),
-                precision=config["precision"])
-        for key, config in params["models"].items() for seed in train["seeds"]
+        RunSpec(model=key, seed=seed, architecture=config.architecture, split=config.split,
+                learning_rate=config.learning_rate, epochs=config.epochs,
+                batch_size=train.batch_size, selection=train.selection,
+                validation_fraction=train.validation_fraction, precision=config.precision)
+        for key, config in models.items() for seed in train.seeds
     ]
 
 

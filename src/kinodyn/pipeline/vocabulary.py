@@ -76,6 +76,40 @@ class GradcamParams:
 
 
 @dataclass(frozen=True)
+class TrustParams:
+    """``trust``: the models analysed (at their first seed) and the reduced networks."""
+
+    models: tuple[str, ...]
+    reduction_reference: str
+    reduced: tuple[str, ...]
+    max_samples: int
+    max_rank_correlation: float
+    label_randomisation_epochs: int
+    label_randomisation_samples: int
+
+
+@dataclass(frozen=True)
+class TransitionParams:
+    """``aggregate.transition``: the sample of the transition figure (``"auto"``: chosen)."""
+
+    trial: str
+    block: int | str
+    offsets: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class AggregateParams:
+    """``aggregate``: what the report compares, and the paper's Table I beside it
+    (``paper_f1[model][side]`` = (F1 of C = 0, F1 of C = 1))."""
+
+    threshold: float
+    compared: tuple[str, ...]
+    heldout: tuple[str, ...]
+    transition: TransitionParams
+    paper_f1: dict[str, dict[str, tuple[float, float]]]
+
+
+@dataclass(frozen=True)
 class SimulationParams:
     seed: int
     n_trials: int
@@ -93,6 +127,8 @@ class Params:
     train: TrainParams | None
     gradcam: GradcamParams | None
     simulation: SimulationParams | None
+    trust: TrustParams | None
+    aggregate: AggregateParams | None
     raw: dict[str, Any]
 
 
@@ -103,6 +139,32 @@ def _dataset(section: dict[str, Any]) -> DatasetParams:
         objects=tuple(section["objects"]), unknown_object_fold=section["unknown_object_fold"],
         generalization_split=section["generalization_split"],
         layout=layout_from_params(section["features"]))
+
+
+def _trust(section: dict[str, Any] | None) -> TrustParams | None:
+    if section is None:
+        return None
+    return TrustParams(
+        models=tuple(section["models"]), reduction_reference=section["reduction_reference"],
+        reduced=tuple(section["reduced"]), max_samples=int(section["max_samples"]),
+        max_rank_correlation=float(section["max_rank_correlation"]),
+        label_randomisation_epochs=int(section["label_randomisation_epochs"]),
+        label_randomisation_samples=int(section["label_randomisation_samples"]))
+
+
+def _aggregate(section: dict[str, Any] | None) -> AggregateParams | None:
+    if section is None:
+        return None
+    transition = section["transition"]
+    block = transition["block"]
+    return AggregateParams(
+        threshold=float(section["threshold"]), compared=tuple(section["compared"]),
+        heldout=tuple(section["heldout"]),
+        transition=TransitionParams(trial=str(transition["trial"]),
+                                    block=block if block == "auto" else int(block),
+                                    offsets=tuple(int(o) for o in transition["offsets"])),
+        paper_f1={model: {side: (float(f1[0]), float(f1[1])) for side, f1 in sides.items()}
+                  for model, sides in section.get("paper_f1", {}).items()})
 
 
 def read_params(raw: dict[str, Any]) -> Params:
@@ -133,5 +195,7 @@ def read_params(raw: dict[str, Any]) -> Params:
         simulation=None if simulation is None else SimulationParams(
             seed=int(simulation["seed"]), n_trials=int(simulation["n_trials"]),
             held_out=simulation["held_out"]),
+        trust=_trust(raw.get("trust")),
+        aggregate=_aggregate(raw.get("aggregate")),
         raw=raw,
     )

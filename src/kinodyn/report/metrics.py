@@ -14,13 +14,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout, layout_from_params
+from kinodyn.data.features import FeatureLayout
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import read_npz, read_tsv
 from kinodyn.pipeline.errors import ArtifactError, ConfigError
 from kinodyn.pipeline.provenance import compact_provenance
+from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.evaluation import (
     OUTCOMES,
     above_threshold_counts,
@@ -78,13 +79,12 @@ CURVE_COLUMNS: tuple[str, ...] = ("epoch", "train_loss", "val_macro_f1", "select
 
 
 def load_inputs(
-    params: dict[str, Any], images: Path, explanations: Path, curves: Path,
+    params: Params, images: Path, explanations: Path, curves: Path,
 ) -> tuple[list[RunResult], dict[str, np.ndarray], dict[str, list[dict[str, Any]]]]:
     """What the report reads: every run (:func:`load_run`), each split's test visual images and
     each run's per-epoch curve records (keyed by run name)."""
     specs = run_specs(params)
-    size = (len(layout_from_params(params["dataset"]["features"])),
-            int(params["encode"]["block_size"]))
+    size = (len(params.dataset.layout), params.encode.block_size)
     runs = [load_run(spec, read_npz(spec.run.explanation(explanations)), size)
             for spec in specs]
     visual = {split: read_npz(images / f"{split}.npz")["test_visual"]
@@ -109,7 +109,8 @@ def by_model(runs: list[RunResult]) -> dict[str, list[RunResult]]:
     return grouped
 
 
-def score_table(runs: list[RunResult], paper_f1: dict[str, Any]) -> tuple[pd.DataFrame, dict]:
+def score_table(runs: list[RunResult], paper_f1: dict[str, dict[str, tuple[float, float]]],
+                ) -> tuple[pd.DataFrame, dict]:
     """Table I: per model, train and test F1 per class, seed mean ± std, the paper's beside.
 
     Returns the Markdown-ready frame and the metrics (per model: mean, std and per-seed values).
@@ -361,14 +362,15 @@ class ReportNumbers:
 
 
 def report_metrics(
-    runs: list[RunResult], params: dict[str, Any], trust: dict[str, Any] | None = None,
+    runs: list[RunResult], params: Params, trust: dict[str, Any] | None = None,
     provenance: dict[str, Any] | None = None,
 ) -> ReportNumbers:
     """Every number of the report (and its metrics JSON), without writing a file."""
-    settings = params["aggregate"]
+    settings = params.aggregate
+    assert settings is not None  # the aggregate stage's params (dvc.yaml)
     model_runs = by_model(runs)
-    layout = layout_from_params(params["dataset"]["features"])
-    table, score_metrics = score_table(runs, settings.get("paper_f1", {}))
+    layout = params.dataset.layout
+    table, score_metrics = score_table(runs, settings.paper_f1)
     metrics: dict[str, Any] = {"scores": score_metrics}
     utilisation = {m: {side: utilisation_of(model_runs[m], side, layout) for side in SIDES}
                    for m in model_runs}
@@ -376,16 +378,15 @@ def report_metrics(
                                   "train": utilisation_metrics(utilisation[m]["train"][0]),
                                   "test_totals": utilisation[m]["test"][1]}
                               for m in model_runs}
-    compared = [m for m in settings["compared"] if m in model_runs]
+    compared = [m for m in settings.compared if m in model_runs]
     empty = transition = result = None
     if compared:
         empty = empty_map_table(model_runs, "test")
         metrics["empty_maps_percent"] = {r["model"]: {o: r[o] for o in OUTCOMES}
                                          for r in empty.to_dict(orient="records")}
-        chosen = settings["transition"]
+        chosen = settings.transition
         transition = choose_transition({m: model_runs[m][0] for m in compared},
-                                       list(chosen["offsets"]), chosen["trial"],
-                                       chosen["block"])
+                                       list(chosen.offsets), chosen.trial, chosen.block)
         metrics["transition"] = {"trial": transition[0], "block": int(transition[1])}
     if len(compared) >= 2:
         result = comparison(model_runs, compared, layout)
@@ -397,6 +398,6 @@ def report_metrics(
         metrics["trust"] = trust_metrics(trust)
     if provenance is not None:
         metrics["provenance"] = compact_provenance(provenance)
-    heldout = [m for m in settings["heldout"] if m in model_runs]
+    heldout = [m for m in settings.heldout if m in model_runs]
     return ReportNumbers(model_runs, layout, table, utilisation, compared, heldout, empty,
                          transition, result, metrics)
