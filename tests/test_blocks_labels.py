@@ -8,7 +8,6 @@ import pytest
 
 from kinodyn.data.blocks import relative_blocks, trial_blocks
 from kinodyn.data.features import PAPER_FEATURES
-from kinodyn.data.ingest import RAW_FEATURES
 from kinodyn.data.labels import binary_labels, inhibited_blocks, multiclass_labels
 from kinodyn.data.splits import label_blocks
 
@@ -28,7 +27,7 @@ def tiny_trial() -> np.ndarray:
 
 
 def test_relative_blocks_subtract_the_previous_blocks_last_position():
-    relative = relative_blocks(tiny_trial(), block_size=2)
+    relative = relative_blocks(tiny_trial(), 2, PAPER_FEATURES.relative_rows)
     assert relative.shape == (4, 2, 9)  # blocks 1..4 of 5; block 0 dropped
     # relative block 0 = raw block 1 (rows 2, 3) minus row 1: p_z 98-99, 97-99
     np.testing.assert_array_equal(relative[:, :, 2], [[-1, -2], [0, 0], [-1, -2], [0, 0]])
@@ -40,7 +39,7 @@ def test_relative_blocks_subtract_the_previous_blocks_last_position():
 
 
 def test_binary_labels_take_the_block_h_ahead():
-    relative = relative_blocks(tiny_trial(), block_size=2)
+    relative = relative_blocks(tiny_trial(), 2, PAPER_FEATURES.relative_rows)
     inhibited = inhibited_blocks(relative, row=2, threshold=0.5)
     np.testing.assert_array_equal(inhibited, [False, True, False, True])
     # n_rel = 4, H = 1 -> samples k = 0..2 with the state of blocks 1..3
@@ -66,7 +65,7 @@ def test_multiclass_labels_are_the_first_inhibited_step():
 def test_label_blocks_counts_and_image_index_across_two_trials():
     frames = []
     for trial, n_rows in (("a/01", 11), ("b/02", 8)):
-        frame = pd.DataFrame(tiny_trial()[:n_rows], columns=list(RAW_FEATURES))
+        frame = pd.DataFrame(tiny_trial()[:n_rows], columns=list(PAPER_FEATURES.names))
         frame.insert(0, "trial", trial)
         frames.append(frame)
     rows = pd.concat(frames, ignore_index=True)

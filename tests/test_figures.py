@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.data.blocks import FEATURES
+from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.report.evaluation import feature_utilisation
 from kinodyn.report.figures import (
     TransitionRow,
@@ -22,6 +22,8 @@ from kinodyn.report.figures import (
     plot_utilisation_grid,
 )
 from kinodyn.report.markdown import figure_link, markdown_table
+
+FEATURES = PAPER_FEATURES.block_names
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

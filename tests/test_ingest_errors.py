@@ -35,14 +35,15 @@ from rawfactory import (
     write_trial,
 )
 
-from kinodyn.data.ingest import SOURCES, ingest, read_descriptions, read_topic, read_trial
+from kinodyn.data.features import PAPER_FEATURES
+from kinodyn.data.ingest import ingest, read_descriptions, read_topic, read_trial
 from kinodyn.pipeline.errors import RawDataError
 
 TRIAL = "06_05/02"
 N_ROWS = 5  # data on lines 2..6
-COLUMNS = dict(SOURCES)  # file -> its three value columns
+COLUMNS = dict(PAPER_FEATURES.sources)  # file -> its three value columns
 INGEST_OPTIONS = {"objects": OBJECTS, "unknown_object_fold": "zucchini", "block_size": 2,
-                  "max_horizon": 1}  # (H + 2) * M = 6 rows needed
+                  "max_horizon": 1, "layout": PAPER_FEATURES}  # (H + 2) * M = 6 rows needed
 
 
 def assert_located(
@@ -76,7 +77,7 @@ def trial_dir(tmp_path: Path) -> Path:
 
 def read_error(folder: Path) -> RawDataError:
     with pytest.raises(RawDataError) as caught:
-        read_trial(folder, TRIAL)
+        read_trial(folder, TRIAL, PAPER_FEATURES)
     return caught.value
 
 
@@ -103,7 +104,7 @@ def drop_column(path: Path, column: str) -> None:
 
 
 def test_valid_trial_reads_the_written_values(trial_dir: Path) -> None:
-    trial = read_trial(trial_dir, TRIAL)
+    trial = read_trial(trial_dir, TRIAL, PAPER_FEATURES)
     assert trial.trial_id == TRIAL
     np.testing.assert_array_equal(trial.seq, [799, 800, 801, 802, 803])
     np.testing.assert_array_equal(
@@ -465,7 +466,8 @@ def test_blank_lines_are_skipped(
     np.testing.assert_array_equal(topic.line_numbers, lines)
     np.testing.assert_array_equal(topic.seq, [799, 800, 801, 802, 803])
     np.testing.assert_array_equal(topic.values, default_positions(5))
-    np.testing.assert_array_equal(read_trial(folder, TRIAL).features, expected_features(5))
+    np.testing.assert_array_equal(read_trial(folder, TRIAL, PAPER_FEATURES).features,
+                                  expected_features(5))
 
 
 def test_line_numbers_count_blank_lines(trial_dir: Path) -> None:
@@ -479,7 +481,7 @@ def test_line_numbers_count_blank_lines(trial_dir: Path) -> None:
 def test_crlf_line_ends(tmp_path: Path) -> None:
     folder = write_trial(tmp_path / TRIAL, N_ROWS, line_end="\r\n", trailing_blank_line=True)
     assert (folder / "f_ref.txt").read_bytes().endswith(b",1.4\r\n\r\n")
-    trial = read_trial(folder, TRIAL)
+    trial = read_trial(folder, TRIAL, PAPER_FEATURES)
     np.testing.assert_array_equal(trial.features, expected_features(5))
     np.testing.assert_array_equal(trial.seq, [799, 800, 801, 802, 803])
     set_cell(folder / "positions.txt", 4, "field.vector.z", "0.1.9")
@@ -497,7 +499,7 @@ def test_extra_columns_are_ignored(trial_dir: Path, where: str) -> None:
             cells.insert(len(cells) if where == "end" else 4, extra)
             replace_line(path, number, ",".join(cells))
     assert read_lines(trial_dir / "positions.txt")[1].count(",") == 7
-    trial = read_trial(trial_dir, TRIAL)
+    trial = read_trial(trial_dir, TRIAL, PAPER_FEATURES)
     np.testing.assert_array_equal(trial.features, expected_features(5))
     np.testing.assert_array_equal(trial.seq, [799, 800, 801, 802, 803])
 
@@ -506,7 +508,8 @@ def test_unused_columns_may_hold_anything(trial_dir: Path) -> None:
     set_cell(trial_dir / "forces.txt", 3, "field.wrench.torque.y", "nan")
     set_cell(trial_dir / "forces.txt", 4, "field.header.frame_id", '"')
     set_cell(trial_dir / "forces.txt", 6, "field.header.frame_id", '"')
-    np.testing.assert_array_equal(read_trial(trial_dir, TRIAL).features, expected_features(5))
+    np.testing.assert_array_equal(read_trial(trial_dir, TRIAL, PAPER_FEATURES).features,
+                                  expected_features(5))
 
 
 # --- random corruption: RawDataError or a faithful parse, nothing else ----------------------
@@ -599,8 +602,9 @@ def test_real_trial_ending_with_a_blank_line(real_data: Path) -> None:
     """Skipped (by the real_data fixture of conftest.py) where ../shared/data is absent."""
     folder = real_data / "cutting_datasets" / "train" / "12_05" / "03"
     assert (folder / "positions.txt").read_bytes().endswith(b"0.173906444525\n\n")
-    trial = read_trial(folder, "12_05/03")
-    topics = {file: read_topic(folder / file, "12_05/03", columns) for file, columns in SOURCES}
+    trial = read_trial(folder, "12_05/03", PAPER_FEATURES)
+    topics = {file: read_topic(folder / file, "12_05/03", columns)
+              for file, columns in PAPER_FEATURES.sources}
     assert [len(t.seq) for t in topics.values()] == [3052, 3052, 3052]
     assert topics["positions.txt"].line_numbers[-1] == 3053  # line 3054 is the blank one
     assert trial.features.shape == (3052, 9)

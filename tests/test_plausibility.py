@@ -22,6 +22,7 @@ from kinodyn.data.ingest import ingest, seq_gaps
 from kinodyn.pipeline.errors import ConfigError, RawDataError
 
 OPTIONS = {"objects": OBJECTS, "unknown_object_fold": "zucchini"}
+PAPER = {**OPTIONS, "layout": PAPER_FEATURES}  # the paper's nine features
 N_ROWS = 400  # 3 trials x 400 rows: one wild cell barely moves the 99.9th percentile
 F_Y = "field.wrench.force.y"
 
@@ -60,12 +61,12 @@ def test_a_wild_force_stops_ingest_at_its_cell(tmp_path: Path, row: int, value: 
     raw_dir = dataset(tmp_path)
     set_force(raw_dir, "12_05/01", row, value)
     if accepted:  # within the bound: kept as it is
-        result = ingest(raw_dir, descriptions_path(tmp_path), **OPTIONS)
+        result = ingest(raw_dir, descriptions_path(tmp_path), **PAPER)
         rows = result.rows[result.rows["trial"] == "12_05/01"]
         assert rows["F_y"].iat[row] == float(value)
         return
     with pytest.raises(RawDataError) as caught:
-        ingest(raw_dir, descriptions_path(tmp_path), **OPTIONS)
+        ingest(raw_dir, descriptions_path(tmp_path), **PAPER)
     error = caught.value
     assert (error.trial, error.file, error.line, error.column) == (
         "12_05/01", "forces.txt", row + 2, F_Y)
@@ -123,7 +124,7 @@ def test_a_seq_gap_is_a_warning_naming_trial_rows_and_lines(tmp_path: Path, capl
         for file in ("positions.txt", "forces.txt", "f_ref.txt"):
             replace_line(folder / file, data_line(20), None)
     with caplog.at_level(logging.WARNING, logger="kinodyn.data.ingest"):
-        result = ingest(raw_dir, descriptions_path(tmp_path), **OPTIONS)
+        result = ingest(raw_dir, descriptions_path(tmp_path), **PAPER)
     warnings = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
     # seq starts at 799: row 19 holds seq 818, the next row (once row 20) seq 820
     assert warnings == [

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import ingest
 from kinodyn.data.loader import load_split
 
@@ -13,7 +14,8 @@ from kinodyn.data.loader import load_split
 @pytest.fixture(scope="module")
 def ingested(real_data):
     return ingest(real_data / "cutting_datasets", real_data / "dataset_descriptions.csv",
-                  ["zucchini", "potato", "carrot"], "zucchini", block_size=10, max_horizon=3)
+                  ["zucchini", "potato", "carrot"], "zucchini", block_size=10, max_horizon=3,
+                  layout=PAPER_FEATURES)
 
 
 @pytest.mark.parametrize(("split", "horizon", "train", "test"), [

@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 from sklearn.preprocessing import MinMaxScaler as SkMinMaxScaler
 
-from kinodyn.data.blocks import FEATURES, GROUPS
+from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.scaling import fit_minmax, fit_visual, scalers_from_json
+
+FEATURES, GROUPS = PAPER_FEATURES.block_names, PAPER_FEATURES.groups
 
 
 def test_training_scaler_equals_sklearn_bit_for_bit():

@@ -35,7 +35,8 @@ def static_limit(mass_kg: float, surface: str) -> float:
 def inhibited_count(p: np.ndarray, f_s: np.ndarray, f_r: np.ndarray) -> int:
     """Inhibited relative blocks (M = 10, y axis, 0.08 mm) of one trial's ``(R, 3)`` arrays."""
     features = np.concatenate([p, f_s, f_r], axis=1)
-    return int(inhibited_blocks(relative_blocks(features, 10), Y, THRESHOLD_M).sum())
+    relative = relative_blocks(features, 10, PAPER_FEATURES.relative_rows)
+    return int(inhibited_blocks(relative, Y, THRESHOLD_M).sum())
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +51,7 @@ def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def ingested(dataset: Path) -> IngestResult:
     return ingest(dataset / files.DATASET_FOLDER, dataset / files.DESCRIPTIONS_FILE,
                   objects=sim.SURFACE_NAMES, unknown_object_fold="felt", block_size=10,
-                  max_horizon=5)
+                  max_horizon=5, layout=PAPER_FEATURES)
 
 
 def test_surface_table_is_ordered_and_static_exceeds_kinetic() -> None:

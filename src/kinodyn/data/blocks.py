@@ -7,18 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
-
-#: The paper's feature names of a relative block, in image-row order (top row first).
-FEATURES: tuple[str, ...] = PAPER_FEATURES.block_names
-#: The paper's feature groups of the visual scaler: displacement, force, input.
-GROUPS: tuple[tuple[int, ...], ...] = PAPER_FEATURES.groups
-#: The paper's relative rows: the three positions.
-DISPLACEMENT: tuple[int, ...] = PAPER_FEATURES.relative_rows
+from kinodyn.data.features import FeatureLayout
 
 
 def relative_blocks(
-    features: np.ndarray, block_size: int, relative_rows: tuple[int, ...] = DISPLACEMENT
+    features: np.ndarray, block_size: int, relative_rows: tuple[int, ...]
 ) -> np.ndarray:
     """Relative blocks of one trial.
 

@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.data.descriptions import read_descriptions
-from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
+from kinodyn.data.features import FeatureLayout
 from kinodyn.data.labels import check_trial_length
 from kinodyn.data.rawformat import (
     DESCRIPTION_COLUMNS,
@@ -45,12 +45,6 @@ from kinodyn.data.rawformat import (
 from kinodyn.pipeline.errors import RawDataError
 
 logger = logging.getLogger(__name__)
-
-#: The paper's raw feature names, in the image's row order.
-RAW_FEATURES: tuple[str, ...] = PAPER_FEATURES.names
-#: File and value columns of the paper's features.
-SOURCES: tuple[tuple[str, tuple[str, ...]], ...] = PAPER_FEATURES.sources
-
 
 @dataclass(frozen=True)
 class Topic:
@@ -196,7 +190,7 @@ def _is_special_float(cell: str) -> bool:
 
 # The readers of the authors' raw format default to the paper's layout, the one that format was
 # written with; the pipeline always passes its layout (stage ingest, the notebook loader).
-def read_trial(folder: Path, trial_id: str, layout: FeatureLayout = PAPER_FEATURES) -> Trial:
+def read_trial(folder: Path, trial_id: str, layout: FeatureLayout) -> Trial:
     """Read and align the topic files of one trial folder that ``layout``'s features name."""
     topics = [(file, read_topic(folder / file, trial_id, columns))
               for file, columns in layout.sources]
@@ -294,7 +288,7 @@ def check_plausible(rows: pd.DataFrame, layout: FeatureLayout,
                 column=feature.column)
 
 
-def trial_digest(folder: Path, layout: FeatureLayout = PAPER_FEATURES) -> str:
+def trial_digest(folder: Path, layout: FeatureLayout) -> str:
     """SHA-256 over the bytes of the files the features come from (a missing file hashes empty)."""
     digest = hashlib.sha256()
     for file, _ in layout.sources:
@@ -346,11 +340,12 @@ def ingest(
     block_size: int | None = None,
     max_horizon: int | None = None,
     generalization_split: str | None = "zucchini_out",
-    layout: FeatureLayout = PAPER_FEATURES,
+    *,
+    layout: FeatureLayout,
 ) -> IngestResult:
     """Read every trial once, check it, and build the rows, trials and splits tables.
 
-    ``layout`` says which files and columns hold the features (the paper's nine by default).
+    ``layout`` says which files and columns hold the features (``dataset.features``).
 
     A trial found in several split folders must have byte-identical files there. With
     ``block_size`` and ``max_horizon`` given, each trial needs at least ``max_horizon + 2``
