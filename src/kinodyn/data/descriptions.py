@@ -51,35 +51,41 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
         if len(cells) != len(columns):
             raise RawDataError(None, name, f"row has {len(cells)} fields, the header "
                                f"{len(columns)}", line=number)
-        row = dict(zip(columns, cells, strict=True))
-        record: dict[str, object] = {}
-        for column, key in DESCRIPTION_COLUMNS.items():
-            if column not in row:  # an optional column the file does not have
-                record[key] = None
-                continue
-            cell = row[column]
-            if key == "trial":
-                record[key] = cell
-            elif key == "object":
-                if cell not in objects:
-                    raise RawDataError(
-                        row["Folder name"], name,
-                        f"unknown object {cell!r} (known: {', '.join(objects)})",
-                        line=number, column=column)
-                record[key] = cell
-            else:
-                pattern = _INTEGER if key == "repetitions" else _DECIMAL_COMMA_NUMBER
-                if not pattern.fullmatch(cell):
-                    expected = "an integer" if key == "repetitions" else "a number"
-                    raise RawDataError(row["Folder name"], name,
-                                       f"malformed number {cell!r} (expected {expected})",
-                                       line=number, column=column)
-                value = float(cell.replace(",", "."))
-                record[key] = int(value) if key == "repetitions" else value
-        records.append(record)
+        records.append(_description_record(dict(zip(columns, cells, strict=True)), objects,
+                                           name, number))
     frame = pd.DataFrame.from_records(records, columns=list(DESCRIPTION_COLUMNS.values()))
     duplicated = frame["trial"].duplicated()
     if duplicated.any():
         trial = frame.loc[duplicated, "trial"].iloc[0]
         raise RawDataError(trial, name, "trial is described twice")
     return frame
+
+
+def _description_record(row: dict[str, str], objects: Sequence[str], name: str,
+                        number: int) -> dict[str, object]:
+    """One description row (header column -> cell) read into its typed record; an optional
+    column the file lacks is None."""
+    record: dict[str, object] = {}
+    for column, key in DESCRIPTION_COLUMNS.items():
+        if column not in row:
+            record[key] = None
+            continue
+        cell = row[column]
+        if key == "trial":
+            record[key] = cell
+        elif key == "object":
+            if cell not in objects:
+                raise RawDataError(row["Folder name"], name,
+                                   f"unknown object {cell!r} (known: {', '.join(objects)})",
+                                   line=number, column=column)
+            record[key] = cell
+        else:
+            pattern = _INTEGER if key == "repetitions" else _DECIMAL_COMMA_NUMBER
+            if not pattern.fullmatch(cell):
+                expected = "an integer" if key == "repetitions" else "a number"
+                raise RawDataError(row["Folder name"], name,
+                                   f"malformed number {cell!r} (expected {expected})",
+                                   line=number, column=column)
+            value = float(cell.replace(",", "."))
+            record[key] = int(value) if key == "repetitions" else value
+    return record

@@ -10,7 +10,7 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from kinodyn.data.features import layout_from_params
+from kinodyn.data.features import FeatureLayout, layout_from_params
 from kinodyn.learn.registry import names
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
@@ -50,26 +50,7 @@ def _choice(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[st
 
 def validate_params(params: dict[str, Any]) -> None:
     """Check every section that is present; raise ConfigError on the first violation."""
-    name = _get(params, "dataset.name")
-    if not isinstance(name, str) or not _DATASET_NAME.fullmatch(name):
-        raise ConfigError(f"dataset.name must be a letter or digit followed by letters, digits, "
-                          f"_ or - (it names reports/<name>/), got {name!r}")
-    layout = layout_from_params(_get(params, "dataset.features"))
-    objects = _get(params, "dataset.objects")
-    if not isinstance(objects, list) or len(set(objects)) != len(objects) or not all(
-            isinstance(o, str) and o for o in objects):
-        raise ConfigError(f"dataset.objects must be a list of distinct names ([] for a dataset "
-                          f"without leave-one-object-out folds), got {objects!r}")
-    fold = _get(params, "dataset.unknown_object_fold")
-    if objects and fold not in objects:
-        raise ConfigError(f"dataset.unknown_object_fold must be one of dataset.objects "
-                          f"({', '.join(objects)}), got {fold!r}")
-    generalization = _get(params, "dataset.generalization_split")
-    if generalization is not None and (not isinstance(generalization, str) or generalization in (
-            "random", *(f"loo_{o}" for o in objects))):
-        raise ConfigError(f"dataset.generalization_split must be null (no generalization_train/ "
-                          f"and generalization_test/ folders) or a split name other than random "
-                          f"and loo_<object>, got {generalization!r}")
+    layout, splits = _check_dataset(params)
     colormap(_get(params, "encode.colormap"))
     check_block_size(_get(params, "encode.block_size"))
     label_feature = _get(params, "label.feature")
@@ -80,17 +61,7 @@ def validate_params(params: dict[str, Any]) -> None:
     _integer(params, "label.horizon", 1)
     _integer(params, "label.heldout_horizon", 1)
     if "models" in params:
-        splits = ["random", *([generalization] if generalization else []),
-                  *(f"loo_{o}" for o in objects)]
-        models = params["models"]
-        if not isinstance(models, dict) or not models:
-            raise ConfigError("models must map at least one model key to its settings")
-        for key in models:
-            _choice(params, f"models.{key}.architecture", names("model"))
-            _choice(params, f"models.{key}.split", splits)
-            _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
-            _integer(params, f"models.{key}.epochs", 1)
-            _choice(params, f"models.{key}.precision", PRECISIONS)
+        _check_models(params, splits)
     if "trust" in params:
         _check_trust(params)
     if "train" in params:
@@ -113,6 +84,45 @@ def validate_params(params: dict[str, Any]) -> None:
     if "simulation" in params:
         _integer(params, "simulation.seed", 0)
         _integer(params, "simulation.n_trials", 3)
+
+
+def _check_dataset(params: dict[str, Any]) -> tuple[FeatureLayout, list[str]]:
+    """The dataset section; returns its feature layout and the names of its splits."""
+    name = _get(params, "dataset.name")
+    if not isinstance(name, str) or not _DATASET_NAME.fullmatch(name):
+        raise ConfigError(f"dataset.name must be a letter or digit followed by letters, digits, "
+                          f"_ or - (it names reports/<name>/), got {name!r}")
+    layout = layout_from_params(_get(params, "dataset.features"))
+    objects = _get(params, "dataset.objects")
+    if not isinstance(objects, list) or len(set(objects)) != len(objects) or not all(
+            isinstance(o, str) and o for o in objects):
+        raise ConfigError(f"dataset.objects must be a list of distinct names ([] for a dataset "
+                          f"without leave-one-object-out folds), got {objects!r}")
+    fold = _get(params, "dataset.unknown_object_fold")
+    if objects and fold not in objects:
+        raise ConfigError(f"dataset.unknown_object_fold must be one of dataset.objects "
+                          f"({', '.join(objects)}), got {fold!r}")
+    generalization = _get(params, "dataset.generalization_split")
+    if generalization is not None and (not isinstance(generalization, str) or generalization in (
+            "random", *(f"loo_{o}" for o in objects))):
+        raise ConfigError(f"dataset.generalization_split must be null (no generalization_train/ "
+                          f"and generalization_test/ folders) or a split name other than random "
+                          f"and loo_<object>, got {generalization!r}")
+    return layout, ["random", *([generalization] if generalization else []),
+                    *(f"loo_{o}" for o in objects)]
+
+
+def _check_models(params: dict[str, Any], splits: list[str]) -> None:
+    """Each configured model: a registered architecture, a split of the dataset, its settings."""
+    models = params["models"]
+    if not isinstance(models, dict) or not models:
+        raise ConfigError("models must map at least one model key to its settings")
+    for key in models:
+        _choice(params, f"models.{key}.architecture", names("model"))
+        _choice(params, f"models.{key}.split", splits)
+        _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
+        _integer(params, f"models.{key}.epochs", 1)
+        _choice(params, f"models.{key}.precision", PRECISIONS)
 
 
 def _names(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[str]) -> list[str]:
