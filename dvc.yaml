@@ -321,8 +321,11 @@ stages:
       - src/kinodyn/report/aggregate.py
       - src/kinodyn/report/evaluation.py
       - src/kinodyn/report/figures.py
+      - src/kinodyn/report/intervals.py
       - src/kinodyn/report/markdown.py
       - src/kinodyn/report/metrics.py
+      - src/kinodyn/report/runs.py
+      - src/kinodyn/report/uncertainty.py
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json

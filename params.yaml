@@ -167,3 +167,6 @@ aggregate:
       test:
       - 0.97
       - 0.95
+  bootstrap:
+    resamples: 2000
+    seed: 0

@@ -13,12 +13,11 @@ from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.pipeline.vocabulary import read_params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.metrics import (
-    RunResult,
-    SideResult,
     choose_transition,
     score_table,
     utilisation_of,
 )
+from kinodyn.report.runs import RunResult, SideResult
 
 
 def side(labels, predicted, main_rows, trial="t/01"):
@@ -99,6 +98,11 @@ def test_report_is_byte_stable(tmp_path):
                                "figures/utilisation_test.png", "figures/training_c1.png"}
     report = outputs[0]["report.md"].decode()
     assert "| EventNetC1 | random | 2 | 1.00 ± 0.00 | 1.00 ± 0.00 | 0.88 ± 0.18 |" in report
+    # one test trial, so only the seeds resample: F1_0 of seed 0 is 0.75, of seed 1 is 1.0,
+    # a resample's mean is 0.75, 0.875 or 1.0 -> the interval is [0.75, 1.0]
+    assert "| 0.88 ± 0.18 | [0.75, 1.00] | [0.75, 1.00] | 4 / 4 / 0 / 0 | 8 |" in report
+    scores = read_json(tmp_path / "metrics_a.json")["scores"]["c1"]
+    assert scores["test_f1_0"]["ci95"] == scores["test_f1_1"]["ci95"] == [0.75, 1.0]
 
 
 def test_perfect_models_have_undefined_distances_not_nan(tmp_path):

@@ -11,6 +11,7 @@ from kinodyn.config import compose_params
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.vocabulary import (
     AggregateParams,
+    BootstrapParams,
     EncodeParams,
     GradcamParams,
     LabelParams,
@@ -92,7 +93,8 @@ def test_trust_and_aggregate_sections_of_cutting() -> None:
         paper_f1={"c1": {"train": (0.85, 0.82), "test": (0.85, 0.85)},
                   "c2": {"train": (0.85, 0.82), "test": (0.84, 0.85)},
                   "clstm": {"train": (0.87, 0.82), "test": (0.83, 0.84)},
-                  "gen_zucchini": {"train": (0.85, 0.82), "test": (0.91, 0.55)}})
+                  "gen_zucchini": {"train": (0.85, 0.82), "test": (0.91, 0.55)}},
+        bootstrap=BootstrapParams(resamples=2000, seed=0))
 
 
 def test_a_chosen_transition_block_is_an_integer() -> None:

@@ -18,3 +18,7 @@ paper_f1:
   c2: {train: [0.85, 0.82], test: [0.84, 0.85]}
   clstm: {train: [0.87, 0.82], test: [0.83, 0.84]}
   gen_zucchini: {train: [0.85, 0.82], test: [0.91, 0.55]}
+# trial-level 95 % intervals: a cluster bootstrap over the test trials and the seeds
+bootstrap:
+  resamples: 2000
+  seed: 0

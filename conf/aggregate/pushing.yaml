@@ -8,3 +8,7 @@ transition:
   offsets: [-1, 0, 4]
 paper_f1:
   p: {train: [0.99, 0.95], test: [0.97, 0.95]}
+# trial-level 95 % intervals: a cluster bootstrap over the test trials and the seeds
+bootstrap:
+  resamples: 2000
+  seed: 0

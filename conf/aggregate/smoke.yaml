@@ -6,3 +6,7 @@ transition:
   block: auto
   offsets: [-1, 0, 4]
 paper_f1: {}
+# trial-level 95 % intervals: a cluster bootstrap over the test trials and the seeds
+bootstrap:
+  resamples: 2000
+  seed: 0

@@ -79,6 +79,8 @@ def validate_params(params: dict[str, Any]) -> None:
         _integer(params, "gradcam.batch_size", 1)
     if "aggregate" in params:
         _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")
+        _integer(params, "aggregate.bootstrap.resamples", 1)
+        _integer(params, "aggregate.bootstrap.seed", 0)
     if "diff" in params:
         _number(params, "diff.tolerance", lambda v: v >= 0, "a number >= 0")
     if "simulation" in params:

@@ -98,6 +98,14 @@ class TransitionParams:
 
 
 @dataclass(frozen=True)
+class BootstrapParams:
+    """``aggregate.bootstrap``: the cluster bootstrap of the report's intervals."""
+
+    resamples: int
+    seed: int
+
+
+@dataclass(frozen=True)
 class AggregateParams:
     """``aggregate``: what the report compares, and the paper's Table I beside it
     (``paper_f1[model][side]`` = (F1 of C = 0, F1 of C = 1))."""
@@ -107,6 +115,7 @@ class AggregateParams:
     heldout: tuple[str, ...]
     transition: TransitionParams
     paper_f1: dict[str, dict[str, tuple[float, float]]]
+    bootstrap: BootstrapParams
 
 
 @dataclass(frozen=True)
@@ -164,7 +173,9 @@ def _aggregate(section: dict[str, Any] | None) -> AggregateParams | None:
                                     block=block if block == "auto" else int(block),
                                     offsets=tuple(int(o) for o in transition["offsets"])),
         paper_f1={model: {side: (float(f1[0]), float(f1[1])) for side, f1 in sides.items()}
-                  for model, sides in section.get("paper_f1", {}).items()})
+                  for model, sides in section.get("paper_f1", {}).items()},
+        bootstrap=BootstrapParams(resamples=int(section["bootstrap"]["resamples"]),
+                                  seed=int(section["bootstrap"]["seed"])))
 
 
 def read_params(raw: dict[str, Any]) -> Params:

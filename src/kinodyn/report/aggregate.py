@@ -27,15 +27,16 @@ from kinodyn.report.figures import (
     plot_transition,
     plot_utilisation_grid,
 )
+from kinodyn.report.intervals import format_interval
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.metrics import (
     ReportNumbers,
-    RunResult,
     above_threshold_table,
     main_features_table,
     report_metrics,
     transition_rows,
 )
+from kinodyn.report.runs import RunResult
 
 logger = logging.getLogger(__name__)
 
@@ -126,7 +127,11 @@ def _scores(numbers: ReportNumbers, curves: dict[str, list[dict[str, Any]]],
             figures: Path) -> list[str]:
     model_runs = numbers.model_runs
     lines = ["## Table I: F1 scores\n",
-             "Seed mean ± standard deviation; the paper's value in parentheses.\n",
+             "Seed mean ± standard deviation; the paper's value in parentheses. The 95 % "
+             "intervals resample whole test trials and the seeds (a cluster bootstrap, "
+             f"{numbers.resamples} resamples; docs/pipeline.md item 17): the samples of one "
+             "trial are consecutive blocks, so the trial, not the sample, is what would change "
+             "on other data.\n",
              markdown_table(numbers.table)]
     for model in model_runs:
         histories = {r.spec.run_id: curves[r.spec.run_id] for r in model_runs[model]
@@ -157,8 +162,10 @@ def _utilisation(numbers: ReportNumbers, threshold: float, figures: Path) -> lis
     totals = {model_title(m): numbers.utilisation[m]["test"][1] for m in shown}
     plot_utilisation_grid(grids, figures / "utilisation_test.png", totals=totals)
     add(figure_link("figures/utilisation_test.png", "feature utilisation per outcome") + "\n")
-    add("\nWhat each model leans on most, per outcome (share of that outcome's samples):\n")
-    add(markdown_table(main_features_table(grids, layout)))
+    add("\nWhat each model leans on most, per outcome (share of that outcome's samples, its "
+        "trial-level 95 % interval in brackets):\n")
+    intervals = {model_title(m): numbers.metrics["utilisation"][m]["test_ci95"] for m in shown}
+    add(markdown_table(main_features_table(grids, layout, intervals)))
     add("\nSamples whose Grad-CAM map has no positive cell (every weighted activation "
         "negative: no evidence *for* the predicted class), in % of each outcome. They have "
         "no main feature and are left out of the bars, which then sum to less than 100 %:\n")
@@ -204,7 +211,13 @@ def _comparison(numbers: ReportNumbers) -> list[str]:
              f"On the {result['n_samples']} test samples that every compared model has (first "
              "seed): how often two models predict the same class and name the same main "
              "feature.\n",
-             markdown_table(result["agreement"])]
+             markdown_table(_with_agreement_intervals(result))]
+    differences = _f1_difference_table(result["f1_difference"])
+    if not differences.empty:
+        lines += ["\nDifference in test F1 (seed means, first model minus second), with its "
+                  "paired trial-level 95 % interval (both models on the same resampled trials "
+                  "and seeds); * marks an interval that excludes 0, a difference that chance "
+                  "alone would rarely give.\n", markdown_table(differences)]
     if not result["seed_baseline"].empty:
         lines += ["\nBaseline: the same model, two seeds.\n",
                   markdown_table(result["seed_baseline"])]
@@ -212,6 +225,31 @@ def _comparison(numbers: ReportNumbers) -> list[str]:
               "utilisation distributions, per outcome:\n",
               markdown_table(result["distance"])]
     return lines
+
+
+def _with_agreement_intervals(result: dict[str, Any]) -> pd.DataFrame:
+    """The agreement table with the trial-level 95 % interval of each agreement."""
+    table = result["agreement"].copy()
+    bounds = result["agreement_ci95"]
+    table.insert(3, "prediction 95 % CI",
+                 [format_interval(b["prediction_agreement"]) for b in bounds])
+    table["main feature 95 % CI"] = [format_interval(b["main_feature_agreement"])
+                                     for b in bounds]
+    return table
+
+
+def _f1_difference_table(records: list[dict[str, Any]]) -> pd.DataFrame:
+    """One row per compared pair: the F1 difference per class with its interval."""
+    rows = []
+    for record in records:
+        row = {"models": record["models"]}
+        for klass in (0, 1):
+            entry = record[f"test_f1_{klass}"]
+            mark = " *" if entry["excludes_zero"] else ""
+            row[f"test F1 C={klass}"] = (f"{entry['difference']:+.3f} "
+                                         f"{format_interval(entry['ci95'], 3)}{mark}")
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def _heldout(numbers: ReportNumbers, figures: Path) -> list[str]:

@@ -8,18 +8,14 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from kinodyn.data.features import FeatureLayout
-from kinodyn.explain.maps import display_maps
-from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.learn.registry import model_title
-from kinodyn.pipeline.artifacts import read_npz, read_tsv
-from kinodyn.pipeline.errors import ArtifactError, ConfigError
+from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.provenance import compact_provenance
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.evaluation import (
@@ -38,75 +34,15 @@ from kinodyn.report.evaluation import (
 from kinodyn.report.figures import (
     TransitionRow,
 )
-
-SIDES = ("train", "test")
-
-
-@dataclass(frozen=True)
-class SideResult:
-    """One side of one run: labels, predictions ``(N,)``, display maps ``(N, L, M)``."""
-
-    label: np.ndarray
-    predicted: np.ndarray
-    maps: np.ndarray
-    trial: np.ndarray
-    block: np.ndarray
-    image_index: np.ndarray
-
-
-@dataclass(frozen=True)
-class RunResult:
-    spec: RunSpec
-    sides: dict[str, SideResult]
-
-
-def load_run(
-    spec: RunSpec, explanations: dict[str, np.ndarray], size: tuple[int, int]
-) -> RunResult:
-    """Display maps and predictions of a run from its gradcam arrays."""
-    sides = {}
-    for side in SIDES:
-        sides[side] = SideResult(
-            label=explanations[f"{side}_label"], predicted=explanations[f"{side}_predicted"],
-            maps=display_maps(explanations[f"{side}_raw_map"], size),
-            trial=explanations[f"{side}_trial"], block=explanations[f"{side}_block"],
-            image_index=explanations[f"{side}_image_index"])
-    return RunResult(spec, sides)
-
-
-#: The columns of a training curve that the report reads.
-CURVE_COLUMNS: tuple[str, ...] = ("epoch", "train_loss", "val_macro_f1", "selected")
-
-
-def load_inputs(
-    params: Params, images: Path, explanations: Path, curves: Path,
-) -> tuple[list[RunResult], dict[str, np.ndarray], dict[str, list[dict[str, Any]]]]:
-    """What the report reads: every run (:func:`load_run`), each split's test visual images and
-    each run's per-epoch curve records (keyed by run name)."""
-    specs = run_specs(params)
-    size = (len(params.dataset.layout), params.encode.block_size)
-    runs = [load_run(spec, read_npz(spec.run.explanation(explanations)), size)
-            for spec in specs]
-    visual = {split: read_npz(images / f"{split}.npz")["test_visual"]
-              for split in sorted({spec.split for spec in specs})}
-    histories = {spec.run_id: _curve(spec.run.curve(curves)) for spec in specs}
-    return runs, visual, histories
-
-
-def _curve(path: Path) -> list[dict[str, Any]]:
-    """The per-epoch records of one run's training curve (the train stage's TSV)."""
-    table = read_tsv(path)
-    missing = [c for c in CURVE_COLUMNS if c not in table.columns]
-    if missing:
-        raise ArtifactError(f"{path}: not a training curve (no column {', '.join(missing)})")
-    return table.to_dict(orient="records")
-
-
-def by_model(runs: list[RunResult]) -> dict[str, list[RunResult]]:
-    grouped: dict[str, list[RunResult]] = {}
-    for run in runs:
-        grouped.setdefault(run.spec.model, []).append(run)
-    return grouped
+from kinodyn.report.intervals import (
+    agreement_intervals,
+    f1_differences,
+    f1_intervals,
+    format_interval,
+    resamplings,
+    utilisation_intervals,
+)
+from kinodyn.report.runs import SIDES, RunResult, by_model
 
 
 def score_table(runs: list[RunResult], paper_f1: dict[str, dict[str, tuple[float, float]]],
@@ -176,9 +112,11 @@ def empty_map_table(model_runs: dict[str, list[RunResult]], side: str) -> pd.Dat
 
 
 def main_features_table(
-    utilisations: dict[str, pd.DataFrame], layout: FeatureLayout
+    utilisations: dict[str, pd.DataFrame], layout: FeatureLayout,
+    intervals: dict[str, dict[str, dict[str, list[float]]]] | None = None,
 ) -> pd.DataFrame:
-    """Per model and outcome, the feature row most often the main reason, with its share."""
+    """Per model and outcome, the feature row most often the main reason, with its share (and
+    its 95 % interval, ``intervals[model][outcome][feature]``, where given)."""
     symbols = layout.symbol_of
     rows = []
     for model, utilisation in utilisations.items():
@@ -186,7 +124,9 @@ def main_features_table(
         for outcome in OUTCOMES:
             part = utilisation[utilisation["outcome"] == outcome]
             best = part.loc[part["share"].idxmax()]
-            row[outcome] = (f"{symbols[best['feature']]} ({best['share']:.0%})"
+            bounds = (intervals or {}).get(model, {}).get(outcome, {}).get(best["feature"])
+            spread = f" [{bounds[0]:.0%}, {bounds[1]:.0%}]" if bounds else ""
+            row[outcome] = (f"{symbols[best['feature']]} ({best['share']:.0%}{spread})"
                             if best["share"] > 0 else "n/a")
         rows.append(row)
     return pd.DataFrame(rows)
@@ -343,6 +283,23 @@ def trust_metrics(trust: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _with_f1_intervals(table: pd.DataFrame, score_metrics: dict[str, Any],
+                       model_runs: dict[str, list[RunResult]],
+                       samples: dict[str, Any]) -> pd.DataFrame:
+    """Table I with a trial-level 95 % interval column per class beside the test F1, and the
+    intervals in the metrics (``scores.<model>.test_f1_<k>.ci95``)."""
+    cells: dict[int, list[str]] = {0: [], 1: []}
+    for model, runs in model_runs.items():
+        for klass, bounds in enumerate(f1_intervals(runs, samples[runs[0].spec.split])):
+            score_metrics[model][f"test_f1_{klass}"]["ci95"] = bounds
+            cells[klass].append(format_interval(bounds))
+    table = table.copy()
+    position = list(table.columns).index("test F1 C=1") + 1
+    for klass in (1, 0):
+        table.insert(position, f"test F1 C={klass} 95 % CI", cells[klass])
+    return table
+
+
 @dataclass(frozen=True)
 class ReportNumbers:
     """What the report shows, computed once: the metrics JSON (``metrics``) and the tables and
@@ -359,6 +316,7 @@ class ReportNumbers:
     transition: tuple[Any, Any] | None
     comparison: dict[str, Any] | None
     metrics: dict[str, Any]
+    resamples: int
 
 
 def report_metrics(
@@ -371,10 +329,14 @@ def report_metrics(
     model_runs = by_model(runs)
     layout = params.dataset.layout
     table, score_metrics = score_table(runs, settings.paper_f1)
+    samples = resamplings(model_runs, settings.bootstrap.resamples, settings.bootstrap.seed)
+    table = _with_f1_intervals(table, score_metrics, model_runs, samples)
     metrics: dict[str, Any] = {"scores": score_metrics}
     utilisation = {m: {side: utilisation_of(model_runs[m], side, layout) for side in SIDES}
                    for m in model_runs}
     metrics["utilisation"] = {m: {"test": utilisation_metrics(utilisation[m]["test"][0]),
+                                  "test_ci95": utilisation_intervals(
+                                      model_runs[m], layout, samples[model_runs[m][0].spec.split]),
                                   "train": utilisation_metrics(utilisation[m]["train"][0]),
                                   "test_totals": utilisation[m]["test"][1]}
                               for m in model_runs}
@@ -390,8 +352,17 @@ def report_metrics(
         metrics["transition"] = {"trial": transition[0], "block": int(transition[1])}
     if len(compared) >= 2:
         result = comparison(model_runs, compared, layout)
+        pairs = list(itertools.combinations(compared, 2))
+        first = {m: model_runs[m][0] for m in compared}
+        result["agreement_ci95"] = agreement_intervals(
+            first, aligned(first), pairs, samples[first[compared[0]].spec.split])
+        means = {m: (score_metrics[m]["test_f1_0"]["mean"], score_metrics[m]["test_f1_1"]["mean"])
+                 for m in compared}
+        result["f1_difference"] = f1_differences(model_runs, pairs, samples, means)
         metrics["comparison"] = {
             "agreement": result["agreement"].to_dict(orient="records"),
+            "agreement_ci95": result["agreement_ci95"],
+            "f1_difference": result["f1_difference"],
             "seed_baseline": result["seed_baseline"].to_dict(orient="records"),
             "distance": _defined_records(result["distance"])}
     if trust is not None and trust.get("models"):
@@ -400,4 +371,4 @@ def report_metrics(
         metrics["provenance"] = compact_provenance(provenance)
     heldout = [m for m in settings.heldout if m in model_runs]
     return ReportNumbers(model_runs, layout, table, utilisation, compared, heldout, empty,
-                         transition, result, metrics)
+                         transition, result, metrics, settings.bootstrap.resamples)

@@ -1,0 +1,155 @@
+"""The report's 95 % intervals: the cluster bootstrap of :mod:`kinodyn.report.uncertainty`
+applied to Table I's F1, the utilisation shares, the model agreement and the difference
+between two models (paired: the same resamples for both)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from kinodyn.data.features import FeatureLayout
+from kinodyn.learn.registry import model_title
+from kinodyn.report.evaluation import NO_FEATURE, OUTCOMES, main_feature
+from kinodyn.report.runs import RunResult
+from kinodyn.report.uncertainty import (
+    Resampling,
+    draw_resampling,
+    excludes_zero,
+    interval,
+    ratio_resampled,
+    seed_mean_f1,
+    trial_confusion,
+    trial_index,
+)
+
+#: The level of every interval the report prints (its metrics key is ``ci95``).
+LEVEL = 0.95
+
+#: Outcome position (OUTCOMES order: TP, TN, FP, FN) of ``predicted * 2 + true``.
+_OUTCOME_POSITION = np.array([0, 2, 3, 1])
+
+
+def resamplings(model_runs: dict[str, list[RunResult]], resamples: int,
+                seed: int) -> dict[str, Resampling]:
+    """One resampling per split of the test trials (every run's test trials of that split)
+    and of its seeds; models of one split share it, so their differences are paired."""
+    trials: dict[str, set[str]] = {}
+    seeds: dict[str, int] = {}
+    for runs in model_runs.values():
+        split = runs[0].spec.split
+        trials.setdefault(split, set()).update(
+            t for r in runs for t in r.sides["test"].trial.tolist())
+        seeds[split] = max(seeds.get(split, 0), len(runs))
+    return {split: draw_resampling(sorted(trials[split]), seeds[split], resamples, seed, LEVEL)
+            for split in sorted(trials)}
+
+
+def _confusions(runs: list[RunResult], resampling: Resampling) -> np.ndarray:
+    """``(S, T, 2, 2)`` per-trial confusion counts of each seed's test side."""
+    if len(runs) != resampling.seed_weights.shape[1]:
+        raise ValueError(f"{runs[0].spec.model}: {len(runs)} seeds, the split's resampling "
+                         f"{resampling.seed_weights.shape[1]}")
+    return np.stack([trial_confusion(r.sides["test"].label, r.sides["test"].predicted,
+                                     r.sides["test"].trial, resampling.trials) for r in runs])
+
+
+def f1_resampled(runs: list[RunResult], resampling: Resampling) -> np.ndarray:
+    """Seed-mean test F1 of class 0 and 1 in each resample: ``(B, 2)``."""
+    return seed_mean_f1(_confusions(runs, resampling), resampling)
+
+
+def f1_intervals(runs: list[RunResult], resampling: Resampling) -> list[list[float]]:
+    """``[[low, high] of F1 C=0, [low, high] of F1 C=1]``."""
+    bounds = interval(f1_resampled(runs, resampling), LEVEL)  # (2, 2): (low/high, class)
+    return [[float(bounds[0, k]), float(bounds[1, k])] for k in (0, 1)]
+
+
+def f1_differences(model_runs: dict[str, list[RunResult]], pairs: Sequence[tuple[str, str]],
+                   samples: dict[str, Resampling],
+                   means: dict[str, tuple[float, float]]) -> list[dict[str, Any]]:
+    """Per pair (a, b) of models on one split: seed-mean test F1 of a minus b per class
+    (``means``: Table I's seed means), its paired interval, and whether that excludes 0."""
+    records = []
+    for a, b in pairs:
+        split = model_runs[a][0].spec.split
+        if model_runs[b][0].spec.split != split:
+            continue  # different test trials: no paired difference
+        resampling = samples[split]
+        difference = (f1_resampled(model_runs[a], resampling)
+                      - f1_resampled(model_runs[b], resampling))
+        point = np.subtract(means[a], means[b])
+        bounds = interval(difference, LEVEL)
+        record: dict[str, Any] = {"models": f"{model_title(a)} − {model_title(b)}"}
+        for k in (0, 1):
+            low, high = float(bounds[0, k]), float(bounds[1, k])
+            record[f"test_f1_{k}"] = {"difference": float(point[k]), "ci95": [low, high],
+                                      "excludes_zero": excludes_zero(low, high)}
+        records.append(record)
+    return records
+
+
+def _utilisation_counts(run: RunResult, trials: Sequence[str],
+                        n_features: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per trial, the samples of each (outcome, main feature) ``(T, 4 * L)`` and of each
+    outcome repeated over the features ``(T, 4 * L)``; an empty map counts in its outcome's
+    total only (as :func:`~kinodyn.report.evaluation.feature_utilisation`)."""
+    side = run.sides["test"]
+    trial = trial_index(side.trial, trials)
+    outcome = _OUTCOME_POSITION[np.asarray(side.predicted) * 2 + np.asarray(side.label)]
+    main = main_feature(side.maps)
+    cells = len(OUTCOMES) * n_features
+    has = main != NO_FEATURE
+    counts = np.bincount(trial[has] * cells + outcome[has] * n_features + main[has],
+                         minlength=len(trials) * cells).reshape(len(trials), cells)
+    totals = np.bincount(trial * len(OUTCOMES) + outcome,
+                         minlength=len(trials) * len(OUTCOMES)).reshape(len(trials), -1)
+    return counts, np.repeat(totals, n_features, axis=1)
+
+
+def utilisation_intervals(runs: list[RunResult], layout: FeatureLayout,
+                          resampling: Resampling) -> dict[str, dict[str, list[float]]]:
+    """Per outcome and feature, the interval of the seed-mean test utilisation share."""
+    n_features = len(layout)
+    pairs = [_utilisation_counts(r, resampling.trials, n_features) for r in runs]
+    shares = ratio_resampled(np.stack([c for c, _ in pairs]), np.stack([t for _, t in pairs]),
+                             resampling)
+    bounds = interval(shares, LEVEL).reshape(2, len(OUTCOMES), n_features)
+    return {o: {f: [float(bounds[0, i, j]), float(bounds[1, i, j])]
+                for j, f in enumerate(layout.block_names)}
+            for i, o in enumerate(OUTCOMES)}
+
+
+def agreement_intervals(first: dict[str, RunResult], rows: dict[str, np.ndarray],
+                        pairs: Sequence[tuple[str, str]],
+                        resampling: Resampling) -> list[dict[str, Any]]:
+    """Per pair of first-seed runs, over the aligned test samples ``rows`` (positions per
+    model): intervals of the prediction and main-feature agreement (trials resampled, one
+    seed)."""
+    single = Resampling(resampling.trials, resampling.trial_weights,
+                        np.ones((len(resampling.trial_weights), 1), dtype=np.int64),
+                        resampling.level)
+    reference = next(iter(first))
+    trial = trial_index(first[reference].sides["test"].trial[rows[reference]],
+                        resampling.trials)
+    records = []
+    for a, b in pairs:
+        side_a, side_b = first[a].sides["test"], first[b].sides["test"]
+        same_class = side_a.predicted[rows[a]] == side_b.predicted[rows[b]]
+        same_feature = (main_feature(side_a.maps[rows[a]])
+                        == main_feature(side_b.maps[rows[b]]))
+        agree = np.stack([np.bincount(trial, weights=v.astype(np.float64),
+                                      minlength=len(resampling.trials))
+                          for v in (same_class, same_feature)], axis=1)
+        total = np.bincount(trial, minlength=len(resampling.trials))[:, None]
+        bounds = interval(ratio_resampled(agree[None], total[None], single), LEVEL)
+        records.append({"models": f"{model_title(a)} vs {model_title(b)}",
+                        "prediction_agreement": [float(bounds[0, 0]), float(bounds[1, 0])],
+                        "main_feature_agreement": [float(bounds[0, 1]), float(bounds[1, 1])]})
+    return records
+
+
+def format_interval(bounds: Sequence[float], digits: int = 2) -> str:
+    """``[low, high]`` as the report prints it, e.g. ``[0.78, 0.83]``."""
+    return f"[{bounds[0]:.{digits}f}, {bounds[1]:.{digits}f}]"
