@@ -9,7 +9,7 @@ from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.aggregate import write_report
-from kinodyn.report.metrics import load_inputs
+from kinodyn.report.runs import load_inputs
 
 
 def main(params: Params, images: Path, explanations: Path, trust: Path, curves: Path,
