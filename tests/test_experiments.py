@@ -80,3 +80,52 @@ def test_horizon_experiment_on_the_default_dataset_leaves_ingest(tmp_path):
     assert "Stage 'simulate' didn't change" in output
     assert "Stage 'ingest' didn't change" in output
     assert ran_stages(output) == {"label"}
+
+
+def git(project, *args: str) -> str:
+    result = subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
+                            cwd=project, capture_output=True, text=True)
+    assert result.returncode == 0, f"git {' '.join(args)} failed:\n{result.stderr}"
+    return result.stdout
+
+
+@pytest.mark.slow
+def test_a_teammate_pulls_the_results_instead_of_recomputing(smoke_project, tmp_path):
+    """`dvc push` to the default remote (its path set per clone, as README says), a fresh
+    clone, `dvc pull`: every output is back, `dvc status` is clean, `dvc repro` runs nothing."""
+    storage = tmp_path / "storage"
+    dvc(smoke_project, "remote", "modify", "--local", "shared", "url", str(storage))
+    assert "Everything is up to date" not in dvc(smoke_project, "push")
+    clone = tmp_path / "clone"
+    git(tmp_path, "clone", "-q", str(smoke_project), str(clone))
+    dvc(clone, "remote", "modify", "--local", "shared", "url", str(storage))
+    dvc(clone, "pull")
+    assert "Data and pipelines are up to date" in dvc(clone, "status")
+    output = dvc(clone, "repro")
+    assert ran_stages(output) == set(), output
+    assert "didn't change, skipping" in output
+
+
+@pytest.mark.slow
+def test_experiments_travel_through_a_git_remote(smoke_project, tmp_path):
+    """`dvc exp push` to a bare git repository (and its outputs to the DVC remote); a fresh
+    clone's `dvc exp pull` lists the experiment with its params and metrics."""
+    storage, bare = tmp_path / "storage", tmp_path / "team.git"
+    dvc(smoke_project, "remote", "modify", "--local", "shared", "url", str(storage))
+    git(tmp_path, "init", "-q", "--bare", str(bare))
+    git(smoke_project, "remote", "add", "team", str(bare))
+    git(smoke_project, "push", "-q", "team", "HEAD:refs/heads/main")
+    dvc(smoke_project, "exp", "run", "--temp", "--name", "shared-seed", "-S", SMOKE,
+        "-S", "train.seeds=[31]")
+    dvc(smoke_project, "exp", "push", "team", "shared-seed")
+    clone = tmp_path / "clone"
+    git(tmp_path, "clone", "-q", "--branch", "main", str(bare), str(clone))
+    dvc(clone, "remote", "modify", "--local", "shared", "url", str(storage))
+    dvc(clone, "exp", "pull", "team", "shared-seed")
+    shown = json.loads(dvc(clone, "exp", "show", "--json"))
+    (experiment,) = [e for entry in shown for e in entry.get("experiments") or []
+                     if e["name"] == "shared-seed"]
+    data = experiment["revs"][0]["data"]
+    assert data["params"]["params.yaml"]["data"]["train"]["seeds"] == [31]
+    metrics = data["metrics"]["reports/smoke/metrics.json"]["data"]
+    assert 0.0 <= metrics["scores"]["p"]["test_f1_0"]["mean"] <= 1.0
