@@ -121,7 +121,7 @@ def test_experiments_travel_through_a_git_remote(smoke_project, tmp_path):
     clone = tmp_path / "clone"
     git(tmp_path, "clone", "-q", "--branch", "main", str(bare), str(clone))
     dvc(clone, "remote", "modify", "--local", "shared", "url", str(storage))
-    dvc(clone, "exp", "pull", "team", "shared-seed")
+    dvc(clone, "exp", "pull", "origin", "shared-seed")  # the clone's name for the bare repo
     shown = json.loads(dvc(clone, "exp", "show", "--json"))
     (experiment,) = [e for entry in shown for e in entry.get("experiments") or []
                      if e["name"] == "shared-seed"]
