@@ -177,6 +177,9 @@ stages:
       - src/kinodyn/data/features.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/registry.py
@@ -217,6 +220,9 @@ stages:
       - src/kinodyn/explain/maps.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/registry.py
@@ -259,6 +265,9 @@ stages:
       - src/kinodyn/explain/study.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/reduced.py
@@ -303,6 +312,9 @@ stages:
       - src/kinodyn/explain/maps.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/registry.py

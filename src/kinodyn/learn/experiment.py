@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -20,10 +21,12 @@ import pandas as pd
 import torch
 
 from kinodyn.learn.checkpoints import save_checkpoint
+from kinodyn.learn.ensemble import Member, train_ensemble
 from kinodyn.learn.models import model_input_kind
 from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import (
     TrainConfig,
+    TrainResult,
     seeded_model,
     split_validation_trials,
     train_classifier,
@@ -153,16 +156,25 @@ def side_labels(labels: pd.DataFrame, split: str, side: str) -> pd.DataFrame:
     return rows.reset_index(drop=True)
 
 
-def train_run(
-    spec: RunSpec, images_dir: Path, labels: pd.DataFrame, checkpoint: Path
-) -> list[dict[str, Any]]:
-    """Train one run on the train side of its split; write its checkpoint; return its curve.
+@dataclass(frozen=True)
+class PreparedRun:
+    """A run's fit and validation inputs, its seeded initial model and its training config."""
+
+    spec: RunSpec
+    fit: SideInputs
+    validation: SideInputs
+    validation_trials: list[str]
+    n_features: int
+    block_size: int
+    model: torch.nn.Module
+    config: TrainConfig
+
+
+def prepare_run(spec: RunSpec, images_dir: Path, labels: pd.DataFrame) -> PreparedRun:
+    """Read the train side of a run's split, carve its validation trials, seed its model.
 
     Validation trials are carved from the training trials; the test side is never loaded.
-    The checkpoint's metadata holds the spec, the selected epoch, the validation trials and the
-    sample counts. The curve has one record per epoch (losses, validation F1, ``selected``).
     """
-    torch.set_num_threads(1)
     # only the train side is read
     frames = read_npz(images_dir / f"{spec.split}.npz", ("train_images",))["train_images"]
     rows = side_labels(labels, spec.split, "train")
@@ -171,21 +183,97 @@ def train_run(
     fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], spec.architecture)
     validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
                              spec.architecture)
-    n_features, block_size = frames.shape[2], frames.shape[3]
+    n_features, block_size = int(frames.shape[2]), int(frames.shape[3])
     model = seeded_model(spec.architecture, n_features, block_size, seed=spec.init_seed)
-    result = train_classifier(
-        model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
-        torch.from_numpy(validation.x), torch.from_numpy(validation.y),
-        TrainConfig(learning_rate=spec.learning_rate, epochs=spec.epochs,
-                    batch_size=spec.batch_size, seed=spec.init_seed, selection=spec.selection,
-                    precision=spec.precision))
+    config = TrainConfig(learning_rate=spec.learning_rate, epochs=spec.epochs,
+                         batch_size=spec.batch_size, seed=spec.init_seed,
+                         selection=spec.selection, precision=spec.precision)
+    return PreparedRun(spec, fit, validation, validation_trials, n_features, block_size, model,
+                       config)
+
+
+def finish_run(run: PreparedRun, result: TrainResult, checkpoint: Path) -> list[dict[str, Any]]:
+    """Write a run's checkpoint and return its curve.
+
+    The checkpoint's metadata holds the spec, the selected epoch, the validation trials and the
+    sample counts. The curve has one record per epoch (losses, validation F1, ``selected``).
+    """
+    spec = run.spec
     save_checkpoint(checkpoint, result.state_dict, {
-        "run": spec.run_id, "architecture": spec.architecture, "n_features": int(n_features),
-        "block_size": int(block_size), "selected_epoch": result.selected_epoch,
-        "n_fit": len(fit.y), "n_validation": len(validation.y),
-        "validation_trials": ",".join(validation_trials),
+        "run": spec.run_id, "architecture": spec.architecture, "n_features": run.n_features,
+        "block_size": run.block_size, "selected_epoch": result.selected_epoch,
+        "n_fit": len(run.fit.y), "n_validation": len(run.validation.y),
+        "validation_trials": ",".join(run.validation_trials),
         "spec": json.dumps(asdict(spec), sort_keys=True)})
     logger.info("%s: kept epoch %d of %d", spec.run_id, result.selected_epoch, spec.epochs)
     return [{**{k: v for k, v in record.items() if k != "seconds"},
              "selected": int(record["epoch"] == result.selected_epoch)}
             for record in result.history]
+
+
+def train_run(
+    spec: RunSpec, images_dir: Path, labels: pd.DataFrame, checkpoint: Path
+) -> list[dict[str, Any]]:
+    """Train one run alone on the train side of its split; write its checkpoint; return its
+    curve (:func:`prepare_run`, :func:`finish_run`)."""
+    torch.set_num_threads(1)
+    run = prepare_run(spec, images_dir, labels)
+    result = train_classifier(
+        run.model, torch.from_numpy(run.fit.x), torch.from_numpy(run.fit.y),
+        torch.from_numpy(run.validation.x), torch.from_numpy(run.validation.y), run.config)
+    return finish_run(run, result, checkpoint)
+
+
+#: Architectures trained as vectorised ensembles. The ConvLSTM's batched forward
+#: (:mod:`kinodyn.learn.ensemble_lstm`) is exact but slower on one CPU thread than its own
+#: bfloat16 ``conv2d`` loop (260 against 520 samples/s per member at 3 members, contended),
+#: so its runs still train one by one.
+VECTORISED: frozenset[str] = frozenset({"eventnet_c"})
+
+
+def ensemble_key(spec: RunSpec) -> tuple[str, int, int, str]:
+    """Runs with equal keys can train as one ensemble (:mod:`kinodyn.learn.ensemble`): the same
+    architecture, epochs, batch size and precision; data, learning rate and seed may differ."""
+    return (spec.architecture, spec.epochs, spec.batch_size, spec.precision)
+
+
+def ensembles(specs: list[RunSpec], workers: int) -> list[list[RunSpec]]:
+    """The train stage's jobs: runs of a :data:`VECTORISED` architecture grouped by
+    :func:`ensemble_key` (first appearance order), every other run alone. Where there are fewer
+    jobs than ``workers``, each group is cut into ``ceil(workers / n_jobs)`` consecutive chunks
+    of near-equal size, so that every process has an ensemble."""
+    groups: dict[tuple[str, int, int, str] | int, list[RunSpec]] = {}
+    for position, spec in enumerate(specs):
+        key = ensemble_key(spec) if spec.architecture in VECTORISED else position
+        groups.setdefault(key, []).append(spec)
+    pieces = max(1, math.ceil(workers / len(groups))) if groups else 1
+    chunks = []
+    for group in groups.values():
+        size = math.ceil(len(group) / min(pieces, len(group)))
+        chunks += [group[start : start + size] for start in range(0, len(group), size)]
+    return chunks
+
+
+def train_ensemble_runs(
+    specs: list[RunSpec], images_dir: Path, labels: pd.DataFrame, checkpoints: list[Path]
+) -> list[list[dict[str, Any]]]:
+    """Train runs of one :func:`ensemble_key` together, one step updating all of them; write
+    each run's checkpoint (the layout :func:`train_run` writes) and return each run's curve.
+
+    Every member has its run's own initial weights, batch order, validation trials and epoch
+    selection; only the float rounding differs from :func:`train_run`.
+    """
+    torch.set_num_threads(1)
+    if len({ensemble_key(spec) for spec in specs}) != 1:
+        raise ValueError("an ensemble's runs must share architecture, epochs, batch size and "
+                         "precision")
+    if len(specs) == 1 or specs[0].architecture not in VECTORISED:  # the one-model loop is faster
+        return [train_run(spec, images_dir, labels, checkpoint)
+                for spec, checkpoint in zip(specs, checkpoints, strict=True)]
+    runs = [prepare_run(spec, images_dir, labels) for spec in specs]
+    results = train_ensemble([
+        Member(run.model, torch.from_numpy(run.fit.x), torch.from_numpy(run.fit.y),
+               torch.from_numpy(run.validation.x), torch.from_numpy(run.validation.y),
+               run.config) for run in runs])
+    return [finish_run(run, result, checkpoint)
+            for run, result, checkpoint in zip(runs, results, checkpoints, strict=True)]
