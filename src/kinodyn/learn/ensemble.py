@@ -106,8 +106,9 @@ class MaskedAdam:
 
     def __init__(self, flat: torch.Tensor, learning_rates: Sequence[float]) -> None:
         self.flat = flat
-        self.lr = torch.tensor(learning_rates, dtype=torch.float64).unsqueeze(1)
-        self.steps = torch.zeros(len(flat), 1, dtype=torch.float64)
+        self.lr = torch.tensor(learning_rates, dtype=torch.float64,
+                               device=flat.device).unsqueeze(1)
+        self.steps = torch.zeros(len(flat), 1, dtype=torch.float64, device=flat.device)
         self.m = torch.zeros_like(flat, requires_grad=False)
         self.v = torch.zeros_like(flat, requires_grad=False)
 
@@ -191,7 +192,7 @@ def ensemble_logits(forward: BatchedForward, params: Parameters, x: torch.Tensor
                     sizes: list[int], batch_size: int = VALIDATION_BATCH) -> list[torch.Tensor]:
     """Each member's float32 logits ``(N_k, C)`` of its own rows of the pooled ``x``
     ``(sum N_k, ...)``, in batches of ``batch_size`` per member."""
-    index = _padded_index(sizes)
+    index = _padded_index(sizes).to(x.device)
     chunks = [forward(params, x[index[:, start : start + batch_size]])
               for start in range(0, index.shape[1], batch_size)]
     logits = torch.cat(chunks, dim=1)
@@ -199,6 +200,7 @@ def ensemble_logits(forward: BatchedForward, params: Parameters, x: torch.Tensor
 
 
 def _validation_record(logits: torch.Tensor, labels: torch.Tensor) -> EpochRecord:
+    logits, labels = logits.cpu(), labels.cpu()
     f1 = per_class_f1(labels.numpy(), logits.argmax(1).numpy(), logits.shape[1])
     record: EpochRecord = {"val_loss": functional.cross_entropy(logits, labels).item()}
     record.update({f"val_f1_{klass}": score for klass, score in enumerate(f1)})
@@ -264,9 +266,10 @@ def _train_epoch(forward: BatchedForward, stacked: StackedParameters, optimiser:
                  train_x: torch.Tensor, train_y: torch.Tensor, sizes: list[int],
                  generators: list[torch.Generator], config: TrainConfig) -> list[float]:
     """One epoch of every member; each member's summed (not averaged) training loss."""
-    index, weight = _epoch_table(sizes, generators, config.batch_size)
+    index, weight = (t.to(train_x.device) for t in _epoch_table(sizes, generators,
+                                                                 config.batch_size))
     members, batch_size = len(sizes), config.batch_size
-    loss_sums = torch.zeros(members, dtype=torch.float64)
+    loss_sums = torch.zeros(members, dtype=torch.float64, device=train_x.device)
     for start in range(0, index.shape[1], batch_size):
         batch, w = index[:, start : start + batch_size], weight[:, start : start + batch_size]
         counts = w.sum(1)

@@ -51,7 +51,7 @@ def _fused_first_layers(p: Parameters) -> tuple[torch.Tensor, torch.Tensor]:
     members, mid_channels, in_channels, _, k1 = w1.shape
     out_channels, k2 = w2.shape[1], w2.shape[-1]
     row = torch.cat([w1.reshape(members, -1), b1, b1.new_zeros(members, 1)], dim=1)
-    index = _shift_index(mid_channels, in_channels, k1, k2)
+    index = _shift_index(mid_channels, in_channels, k1, k2).to(row.device)
     shifted = row[:, index].view(members, mid_channels * k2, -1)
     fused = torch.bmm(w2.reshape(members, out_channels, mid_channels * k2), shifted)
     return fused[:, :, :-1], p["conv2.bias"] + fused[:, :, -1]

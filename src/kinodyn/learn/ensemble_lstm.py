@@ -41,7 +41,7 @@ def _cell(p: Parameters, layer: int, x: torch.Tensor, hidden_channels: int, padd
     weight, bias = p[f"cells.{layer}.gates.weight"], p[f"cells.{layer}.gates.bias"]
     n = hidden_channels
     if state is None:  # zero state: the input channels of gates i, o, g (ConvLSTMCell.first_step)
-        rows = torch.cat([torch.arange(0, n), torch.arange(2 * n, 4 * n)])
+        rows = torch.cat([torch.arange(0, n), torch.arange(2 * n, 4 * n)]).to(x.device)
         gates = _gate_products(weight[:, rows, : x.shape[-1]], bias[:, rows], x, padding)
         sigmoids, candidate = torch.sigmoid(gates[..., : 2 * n]), torch.tanh(gates[..., 2 * n :])
         cell = sigmoids[..., :n] * candidate

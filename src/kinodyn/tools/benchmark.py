@@ -37,6 +37,11 @@ from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
 from kinodyn.pipeline.artifacts import write_json
 from kinodyn.pipeline.stage import setup_logging
+from kinodyn.tools.benchmark_ensemble import (
+    convlstm_ensemble_benchmark,
+    ensemble_benchmarks,
+    seed_pipelines,
+)
 
 logger = logging.getLogger("kinodyn.benchmark")
 
@@ -132,6 +137,7 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
                     "met": None, "note": f"{len(x)} samples, batch 32, 1 thread"})
     record("train_classifier, EventNetC1 epoch", ours, "s/epoch", 1.25 * loop, "at most",
            "reference = 1.25 x the tight loop above; interleaved epochs, median")
+    results += ensemble_benchmarks(x, y, block_size, epochs)
     results += convlstm_benchmarks(len(x), block_size, device, repeats)
     return results
 
@@ -194,6 +200,7 @@ def convlstm_benchmarks(n_samples: int, block_size: int, device: torch.device,
         _info("matmul peak, float32, one thread", peak32 / 1e9, "GFLOP/s", "1024 x 1024"),
         _info("matmul peak, bfloat16, one thread", peak16 / 1e9, "GFLOP/s", "1024 x 1024"),
     ]
+    rows.insert(2, convlstm_ensemble_benchmark(n_samples, block_size, device, peak16))
     for row in rows:
         logger.info("%s: %.4g %s (%s)", row["measurement"], row["value"], row["unit"],
                     row["note"])
@@ -342,7 +349,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--epochs", type=int, default=2, help="epochs timed for training")
     parser.add_argument("--pipeline", action="store_true",
-                        help="also time the full reproduction (one seed) in a throwaway copy")
+                        help="also time the full reproduction (one seed), the real-data "
+                        "pipeline with three seeds and a fresh clone's dvc repro, each in a "
+                        "throwaway copy")
     parser.add_argument("--stages", action="store_true",
                         help="with --pipeline: also run every stage, trust included, one at a "
                         "time from an empty cache (its time and memory)")
@@ -356,6 +365,7 @@ def main() -> None:
     if args.pipeline:
         results += measure_pipeline(Path.cwd(), raw_dir.parent, seeds=[0],
                                     breakdown=args.stages)
+        results += seed_pipelines(Path.cwd(), raw_dir.parent, ["dataset=cutting"], [])
     machine = {"device": str(device), "device_name": (torch.cuda.get_device_name(device)
                                                       if device.type == "cuda" else
                                                       platform.processor() or platform.machine()),

@@ -1,0 +1,125 @@
+"""The benchmark's seed measurements: EventNetC epochs inside a vectorised ensemble, and the
+three-seed pipelines (``python -m kinodyn.benchmark [--pipeline]``, :mod:`kinodyn.tools.benchmark`).
+"""
+
+from __future__ import annotations
+
+import logging
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from kinodyn.learn.ensemble import Member, train_ensemble
+from kinodyn.learn.experiment import RunSpec
+from kinodyn.learn.training import TrainConfig, seeded_model
+
+logger = logging.getLogger("kinodyn.benchmark")
+
+#: The target of one member's EventNetC1 epoch inside a three-seed ensemble (issue 16).
+MEMBER_EPOCH_TARGET_S = 0.40
+THREE_SEEDS_TARGET_S, FRESH_CLONE_TARGET_S = 240.0, 180.0
+
+
+def _c_members(x: torch.Tensor, y: torch.Tensor, models: list[tuple[str, float]],
+               seeds: list[int], block_size: int) -> list[Member]:
+    """One EventNetC member per (model key, learning rate) and seed, with that run's initial
+    weights and batch-order seed (:attr:`RunSpec.init_seed`), all on the same ``x``, ``y``."""
+    members = []
+    for key, learning_rate in models:
+        for seed in seeds:
+            init_seed = RunSpec(model=key, seed=seed, architecture="eventnet_c", split="random",
+                                learning_rate=learning_rate, epochs=1, batch_size=32,
+                                selection="last", validation_fraction=0.2).init_seed
+            members.append(Member(
+                seeded_model("eventnet_c", x.shape[2], block_size, seed=init_seed).to(x.device),
+                x, y, None,
+                None, TrainConfig(learning_rate=learning_rate, epochs=1, seed=init_seed,
+                                  selection="last")))
+    return members
+
+
+def member_epoch_seconds(x: torch.Tensor, y: torch.Tensor, models: list[tuple[str, float]],
+                         seeds: list[int], block_size: int, repeats: int) -> float:
+    """Median wall seconds of one ensemble epoch divided by its number of members, after one
+    warm-up epoch."""
+    members = _c_members(x, y, models, seeds, block_size)
+    times = []
+    for repeat in range(repeats + 1):
+        started = time.perf_counter()
+        train_ensemble(members)
+        if repeat:
+            times.append((time.perf_counter() - started) / len(members))
+    return statistics.median(times)
+
+
+def ensemble_benchmarks(x: torch.Tensor, y: torch.Tensor, block_size: int,
+                        repeats: int) -> list[dict[str, Any]]:
+    """EventNetC1's epoch per member in a three-seed ensemble (the target), and per member in
+    the cutting train stage's ensemble (C1, C2 and the three Gen models, 3 seeds each)."""
+    from kinodyn.tools.benchmark import _info, _row  # that module imports this one
+
+    three = member_epoch_seconds(x, y, [("c1", 1e-3)], [0, 1, 2], block_size, repeats)
+    stage = member_epoch_seconds(x, y, [("c1", 1e-3), ("c2", 5e-4), ("gen_zucchini", 1e-3),
+                                        ("gen_potato", 1e-3), ("gen_carrot", 1e-3)],
+                                 [0, 1, 2], block_size, repeats)
+    return [
+        _row("EventNetC1 epoch per member, three seeds in one ensemble", three, "s/epoch",
+             MEMBER_EPOCH_TARGET_S, "at most", f"{len(x)} samples, batch 32, 1 thread; "
+             "ensemble epoch / 3; median after a warm-up epoch"),
+        _info("EventNetC epoch per member, 15-member ensemble (the cutting train stage's)",
+              stage, "s/epoch", "C1, C2, Gen x 3, seeds 0-2; same samples for every member"),
+    ]
+
+
+def seed_pipelines(project: Path, data: Path, cutting: list[str],
+                   default: list[str]) -> list[dict[str, Any]]:
+    """``dvc repro`` from an empty cache in throwaway copies: the real-data pipeline with every
+    stage (trust included) and params' 3 seeds (``cutting`` overrides), and the default dataset
+    as a fresh clone runs it (``default`` overrides; ``[]`` for the real measurement)."""
+    import tempfile
+
+    from kinodyn.tools.benchmark import _row, benchmark_copy, run_measured
+
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        copy = benchmark_copy(project, data, cutting, Path(folder) / "three_seeds")
+        seconds, _ = run_measured(["dvc", "repro"], copy)
+        rows.append(_row("three seeds: real-data pipeline, every stage (trust included), empty "
+                         "cache", seconds, "s", THREE_SEEDS_TARGET_S, "at most",
+                         f"overrides {' '.join(cutting)}; train.seeds as params"))
+        copy = benchmark_copy(project, data, default, Path(folder) / "fresh_clone")
+        seconds, _ = run_measured(["dvc", "repro"], copy)
+        rows.append(_row("fresh clone: dvc repro of the default dataset, empty cache", seconds,
+                         "s", FRESH_CLONE_TARGET_S, "at most",
+                         f"the tracked files copied, no dvc.lock, no cache; overrides "
+                         f"{' '.join(default) or 'none'}"))
+    return rows
+
+
+def convlstm_ensemble_benchmark(n_samples: int, block_size: int, device: torch.device,
+                                peak_bf16: float) -> dict[str, Any]:
+    """EventNetCLSTM members trained as one bfloat16 ensemble (3 members, random sequences of
+    ``n_samples / 4``): samples per second per member and the share of the bfloat16 matmul
+    peak. The train stage does not use it (:data:`kinodyn.learn.experiment.VECTORISED`)."""
+    from kinodyn.tools.benchmark import _info, convlstm_forward_macs
+
+    n = max(n_samples // 4, 32)
+    generator = torch.Generator().manual_seed(0)
+    x = torch.rand(n, 3, 3, 9, block_size, generator=generator).to(device)
+    y = torch.randint(0, 2, (n,), generator=generator).to(device)
+    members = [Member(seeded_model("eventnet_clstm", 9, block_size, seed=k).to(device), x, y,
+                      None, None, TrainConfig(learning_rate=1e-3, epochs=1, seed=k,
+                                              selection="last", precision="bfloat16"))
+               for k in range(3)]
+    train_ensemble([Member(m.model, x[:32], y[:32], None, None, m.config) for m in members])
+    started = time.perf_counter()
+    train_ensemble(members)
+    seconds = (time.perf_counter() - started) / len(members)
+    model = members[0].model
+    flops = 3 * 2 * convlstm_forward_macs(model, 3) * n  # type: ignore[arg-type]
+    return _info("EventNetCLSTM ensemble of 3, bfloat16, per member", n / seconds, "samples/s",
+                 f"{flops / seconds / peak_bf16:.0%} of the bfloat16 matmul peak; not used "
+                 "by the train stage (slower than the one-model loop above)")
