@@ -18,6 +18,7 @@ stages:
       - src/kinodyn/data/simulated_files.py
       - src/kinodyn/data/simulator.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/errors.py
@@ -45,6 +46,7 @@ stages:
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/rawformat.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -82,6 +84,7 @@ stages:
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -113,6 +116,7 @@ stages:
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -146,6 +150,7 @@ stages:
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -182,6 +187,7 @@ stages:
       - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -225,6 +231,7 @@ stages:
       - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -271,6 +278,7 @@ stages:
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/reduced.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -317,6 +325,7 @@ stages:
       - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py

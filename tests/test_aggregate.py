@@ -119,3 +119,18 @@ def test_perfect_models_have_undefined_distances_not_nan(tmp_path):
         {"models": "EventNetC1 vs EventNetC2", "TP": 0.0, "TN": 0.0, "FP": None, "FN": None}]
     report = (tmp_path / "report" / "report.md").read_text()
     assert "| EventNetC1 vs EventNetC2 | 0.00 | 0.00 | n/a | n/a |" in report
+
+
+def test_the_authors_protocol_is_marked_optimistic(tmp_path):
+    runs = [run(m, s, [0, 0, 0, 1, 1, 1, 1, 0]) for m in ("c1", "c2") for s in (0, 1)]
+    params = read_params(compose_params(PROJECT_ROOT / "conf", [
+        "+experiment=authors_protocol", "train.seeds=[0,1]", "aggregate.compared=[c1,c2]",
+        "aggregate.heldout=[]", "aggregate.transition.offsets=[-1,0,1]"]))
+    visual = {"random": np.full((8, 3, 9, 10), 0.5, dtype=np.float32)}
+    metrics = write_report(runs, params, visual, {}, tmp_path / "report")
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert report.startswith("# Kinodynamic images: results on the real "
+                             "cutting_authors_protocol data\n\n> **OPTIMISTIC.** Each run kept "
+                             "the epoch of best macro-F1 on the *test* trials")
+    assert "**Model selection (OPTIMISTIC).**" in report
+    assert metrics["OPTIMISTIC"].startswith("the test set chose each run's epoch")

@@ -55,7 +55,8 @@ def test_committed_params_are_valid():
     ("models.c2.learning_rate", 0, "models.c2.learning_rate must be a number > 0, got 0"),
     ("models.clstm.epochs", 0, "models.clstm.epochs must be an integer >= 1, got 0"),
     ("train.seeds", [], "train.seeds must be a non-empty list of integers >= 0, got []"),
-    ("train.selection", "test", "train.selection must be one of validation, last, got 'test'"),
+    ("train.selection", "best", "train.selection must be one of validation, last, refit, test, "
+                                    "got 'best'"),
     ("train.validation_fraction", 1.0, "train.validation_fraction must be in (0, 1), got 1.0"),
     ("gradcam.variant", "guided", "gradcam.variant must be one of paper, released"),
     ("aggregate.threshold", 1.5, "aggregate.threshold must be in [0, 1], got 1.5"),

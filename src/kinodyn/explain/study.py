@@ -9,6 +9,7 @@ All numbers go to one JSON document that the aggregate stage turns into report s
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -36,6 +37,7 @@ from kinodyn.explain.sanity import (
     randomisation_frame,
 )
 from kinodyn.learn.experiment import RunSpec, run_specs, side_inputs, side_labels
+from kinodyn.learn.protocols import carves_validation, loop_selection
 from kinodyn.learn.reduced import build_reduced
 from kinodyn.learn.training import (
     TrainConfig,
@@ -149,24 +151,19 @@ def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
     The trust stage runs one per reduced network, in parallel processes."""
     torch.set_num_threads(1)
     rows = side_labels(labels, reference.split, "train")
-    fit_trials, validation_trials = split_validation_trials(
-        rows["trial"].unique().tolist(), reference.validation_fraction, reference.seed)
     frames = encoded["train_images"]
-    fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], reference.architecture)
-    validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
-                             reference.architecture)
     test = side_inputs(encoded["test_images"], side_labels(labels, reference.split, "test"),
                        reference.architecture)
+    if carves_validation(reference.selection):
+        fit_trials, validation_trials = split_validation_trials(
+            rows["trial"].unique().tolist(), reference.validation_fraction, reference.seed)
+        fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], reference.architecture)
+        validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
+                                 reference.architecture)
+    else:  # the authors' protocol: every training trial, the test side chooses the epoch
+        fit, validation = side_inputs(frames, rows, reference.architecture), test
     n_features, block_size = frames.shape[2], frames.shape[3]
-    with torch.random.fork_rng(devices=[]):
-        torch.manual_seed(reference.init_seed)
-        model = build_reduced(name, n_features, block_size)
-    result = train_classifier(
-        model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
-        torch.from_numpy(validation.x), torch.from_numpy(validation.y),
-        TrainConfig(learning_rate=reference.learning_rate, epochs=reference.epochs,
-                    batch_size=reference.batch_size, seed=reference.init_seed,
-                    selection=reference.selection))
+    model, result = _train_reduced(name, reference, fit, validation, n_features, block_size)
     cam = grad_cam(model, torch.from_numpy(test.x), model.target_layer)
     predicted = cam.predicted.numpy()
     maps = display_maps(cam.signed.numpy(), (n_features, block_size))
@@ -180,6 +177,32 @@ def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
         "test_f1_0": f1[0], "test_f1_1": f1[1],
         "utilisation": {o: dict(zip(g["feature"], map(float, g["share"]), strict=True))
                         for o, g in utilisation.groupby("outcome", sort=False)}}
+
+
+def _train_reduced(name: str, reference: RunSpec, fit: Any, validation: Any, n_features: int,
+                   block_size: int) -> tuple[torch.nn.Module, Any]:
+    """The reduced network ``name`` trained under the reference's protocol (a refit trains
+    again on fit + validation for the chosen number of epochs, from the same weights)."""
+    def seeded() -> torch.nn.Module:
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(reference.init_seed)
+            return build_reduced(name, n_features, block_size)
+
+    config = TrainConfig(learning_rate=reference.learning_rate, epochs=reference.epochs,
+                         batch_size=reference.batch_size, seed=reference.init_seed,
+                         selection=loop_selection(reference.selection))
+    model = seeded()
+    result = train_classifier(model, torch.from_numpy(fit.x), torch.from_numpy(fit.y),
+                              torch.from_numpy(validation.x), torch.from_numpy(validation.y),
+                              config)
+    if reference.selection != "refit":
+        return model, result
+    model = seeded()
+    every = [torch.from_numpy(np.concatenate([fit.x, validation.x])),
+             torch.from_numpy(np.concatenate([fit.y, validation.y]))]
+    train_classifier(model, *every, None, None, dataclasses.replace(
+        config, epochs=result.selected_epoch, selection="last"))
+    return model, result
 
 
 def _analyse_one(spec: RunSpec, images: Path, labels: Path, models: Path,

@@ -147,9 +147,8 @@ def _check(members: Sequence[Member]) -> None:
     first = members[0].config
     for member in members:
         c = member.config
-        if (c.epochs, c.batch_size, c.precision) != (first.epochs, first.batch_size,
-                                                     first.precision):
-            raise ValueError("ensemble members must share epochs, batch_size and precision")
+        if (c.batch_size, c.precision) != (first.batch_size, first.precision):
+            raise ValueError("ensemble members must share batch_size and precision")
         if len(member.train_x) != len(member.train_y) or len(member.train_x) == 0:
             raise ValueError(f"train_x and train_y must be non-empty and equally long, got "
                              f"{len(member.train_x)} and {len(member.train_y)}")
@@ -226,20 +225,25 @@ def train_ensemble(members: Sequence[Member]) -> list[TrainResult]:
     val_sizes = [len(members[k].val_x) for k in validated]
     generators = [torch.Generator().manual_seed(m.config.seed) for m in members]
     config = members[0].config
+    epochs = max(m.config.epochs for m in members)
     histories: list[list[EpochRecord]] = [[] for _ in members]
     best_f1 = [-math.inf] * len(members)
     best_rows: list[torch.Tensor | None] = [None] * len(members)
-    selected = [config.epochs] * len(members)
+    selected = [m.config.epochs for m in members]
     with deterministic_algorithms():
-        for epoch in range(1, config.epochs + 1):
+        for epoch in range(1, epochs + 1):
             started = time.perf_counter()
+            # a member past its own epochs sits the rest out, its parameters kept as they are
+            running = [epoch <= m.config.epochs for m in members]
             loss_sums = _train_epoch(forward, stacked, optimiser, train_x, train_y, sizes,
-                                     generators, config)
+                                     generators, config, running)
             params = stacked.views()
             val_logits = (ensemble_logits(forward, params, val_x, val_sizes)
                           if val_x is not None else [])
             seconds = (time.perf_counter() - started) / len(members)
             for k, member in enumerate(members):
+                if not running[k]:
+                    continue
                 record: EpochRecord = {"epoch": epoch, "train_loss": loss_sums[k] / sizes[k]}
                 if k in validated:
                     assert member.val_y is not None
@@ -256,7 +260,7 @@ def train_ensemble(members: Sequence[Member]) -> list[TrainResult]:
                         best_f1[k], selected[k] = macro_f1, epoch
                         best_rows[k] = stacked.flat[k].detach().clone()
             logger.info("ensemble of %d: epoch %d/%d (%.2f s per member)", len(members), epoch,
-                        config.epochs, seconds)
+                        epochs, seconds)
     final = stacked.flat.detach()
     return [TrainResult(stacked.state_dict(final[k] if row is None else row), histories[k],
                         selected[k]) for k, row in enumerate(best_rows)]
@@ -264,10 +268,13 @@ def train_ensemble(members: Sequence[Member]) -> list[TrainResult]:
 
 def _train_epoch(forward: BatchedForward, stacked: StackedParameters, optimiser: MaskedAdam,
                  train_x: torch.Tensor, train_y: torch.Tensor, sizes: list[int],
-                 generators: list[torch.Generator], config: TrainConfig) -> list[float]:
-    """One epoch of every member; each member's summed (not averaged) training loss."""
+                 generators: list[torch.Generator], config: TrainConfig,
+                 running: list[bool]) -> list[float]:
+    """One epoch of every ``running`` member (the others get no step); each member's summed
+    (not averaged) training loss."""
     index, weight = (t.to(train_x.device) for t in _epoch_table(sizes, generators,
                                                                  config.batch_size))
+    weight = weight * torch.tensor(running, dtype=weight.dtype, device=weight.device)[:, None]
     members, batch_size = len(sizes), config.batch_size
     loss_sums = torch.zeros(members, dtype=torch.float64, device=train_x.device)
     for start in range(0, index.shape[1], batch_size):

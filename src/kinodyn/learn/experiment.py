@@ -8,6 +8,7 @@ read for training and model selection — the test side is read by the gradcam s
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import logging
@@ -23,6 +24,7 @@ import torch
 from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.ensemble import Member, train_ensemble
 from kinodyn.learn.models import model_input_kind
+from kinodyn.learn.protocols import carves_validation, loop_selection
 from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import (
     TrainConfig,
@@ -173,23 +175,79 @@ class PreparedRun:
 def prepare_run(spec: RunSpec, images_dir: Path, labels: pd.DataFrame) -> PreparedRun:
     """Read the train side of a run's split, carve its validation trials, seed its model.
 
-    Validation trials are carved from the training trials; the test side is never loaded.
+    Validation trials are carved from the training trials and the test side is never loaded,
+    except under the authors' protocol (``selection: test``), which trains on every training
+    trial and validates on the test side (:mod:`kinodyn.learn.protocols`).
     """
-    # only the train side is read
-    frames = read_npz(images_dir / f"{spec.split}.npz", ("train_images",))["train_images"]
+    optimistic = not carves_validation(spec.selection)
+    keys = ("train_images", "test_images") if optimistic else ("train_images",)
+    arrays = read_npz(images_dir / f"{spec.split}.npz", keys)
+    frames = arrays["train_images"]
     rows = side_labels(labels, spec.split, "train")
-    fit_trials, validation_trials = split_validation_trials(
-        rows["trial"].unique().tolist(), spec.validation_fraction, spec.seed)
-    fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], spec.architecture)
-    validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
-                             spec.architecture)
+    if optimistic:
+        fit_rows, validation_trials = rows, []
+        validation = side_inputs(arrays["test_images"], side_labels(labels, spec.split, "test"),
+                                 spec.architecture)
+    else:
+        fit_trials, validation_trials = split_validation_trials(
+            rows["trial"].unique().tolist(), spec.validation_fraction, spec.seed)
+        fit_rows = rows[rows["trial"].isin(fit_trials)]
+        validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
+                                 spec.architecture)
+    fit = side_inputs(frames, fit_rows, spec.architecture)
     n_features, block_size = int(frames.shape[2]), int(frames.shape[3])
     model = seeded_model(spec.architecture, n_features, block_size, seed=spec.init_seed)
     config = TrainConfig(learning_rate=spec.learning_rate, epochs=spec.epochs,
                          batch_size=spec.batch_size, seed=spec.init_seed,
-                         selection=spec.selection, precision=spec.precision)
+                         selection=loop_selection(spec.selection), precision=spec.precision)
     return PreparedRun(spec, fit, validation, validation_trials, n_features, block_size, model,
                        config)
+
+
+def refit_inputs(run: PreparedRun, epochs: int) -> PreparedRun:
+    """The second training of ``selection: refit``: every training trial (the fit and the
+    validation trials), the run's own initial weights again, ``epochs`` epochs, the last kept;
+    no validation data."""
+    spec = run.spec
+    every = SideInputs(*(np.concatenate([getattr(run.fit, name), getattr(run.validation, name)])
+                         for name in ("x", "y", "trial", "block", "image_index")))
+    model = seeded_model(spec.architecture, run.n_features, run.block_size, seed=spec.init_seed)
+    config = dataclasses.replace(run.config, epochs=epochs, selection="last")
+    return PreparedRun(spec, every, run.validation, run.validation_trials, run.n_features,
+                       run.block_size, model, config)
+
+
+def _train_prepared(runs: list[PreparedRun], *, refit: bool) -> list[TrainResult]:
+    """Train ``runs`` (one vectorised ensemble when there are several, else the one-model
+    loop); a refit's second training has no validation data."""
+    if len(runs) == 1:
+        run = runs[0]
+        validation = (None, None) if refit else (torch.from_numpy(run.validation.x),
+                                                 torch.from_numpy(run.validation.y))
+        return [train_classifier(run.model, torch.from_numpy(run.fit.x),
+                                 torch.from_numpy(run.fit.y), *validation, run.config)]
+    return train_ensemble([
+        Member(run.model, torch.from_numpy(run.fit.x), torch.from_numpy(run.fit.y),
+               None if refit else torch.from_numpy(run.validation.x),
+               None if refit else torch.from_numpy(run.validation.y), run.config)
+        for run in runs])
+
+
+def train_with_protocol(runs: list[PreparedRun]) -> tuple[list[PreparedRun], list[TrainResult]]:
+    """Train ``runs`` under their ``selection`` protocol; for ``refit`` the kept models are the
+    second training's, their curves and chosen epochs the first's. Returns the runs as the
+    kept models were trained (a refit's inputs: every training trial) and their results."""
+    first = _train_prepared(runs, refit=False)
+    if runs[0].spec.selection != "refit":
+        return runs, first
+    again = [refit_inputs(run, result.selected_epoch) for run, result in zip(runs, first,
+                                                                             strict=True)]
+    second = _train_prepared(again, refit=True)
+    logger.info("refit on every training trial: %s", ", ".join(
+        f"{run.spec.run_id} {result.selected_epoch} epochs" for run, result in zip(
+            runs, first, strict=True)))
+    return again, [TrainResult(b.state_dict, a.history, a.selected_epoch)
+                   for a, b in zip(first, second, strict=True)]
 
 
 def finish_run(run: PreparedRun, result: TrainResult, checkpoint: Path) -> list[dict[str, Any]]:
@@ -217,10 +275,7 @@ def train_run(
     """Train one run alone on the train side of its split; write its checkpoint; return its
     curve (:func:`prepare_run`, :func:`finish_run`)."""
     torch.set_num_threads(1)
-    run = prepare_run(spec, images_dir, labels)
-    result = train_classifier(
-        run.model, torch.from_numpy(run.fit.x), torch.from_numpy(run.fit.y),
-        torch.from_numpy(run.validation.x), torch.from_numpy(run.validation.y), run.config)
+    (run,), (result,) = train_with_protocol([prepare_run(spec, images_dir, labels)])
     return finish_run(run, result, checkpoint)
 
 
@@ -270,10 +325,7 @@ def train_ensemble_runs(
     if len(specs) == 1 or specs[0].architecture not in VECTORISED:  # the one-model loop is faster
         return [train_run(spec, images_dir, labels, checkpoint)
                 for spec, checkpoint in zip(specs, checkpoints, strict=True)]
-    runs = [prepare_run(spec, images_dir, labels) for spec in specs]
-    results = train_ensemble([
-        Member(run.model, torch.from_numpy(run.fit.x), torch.from_numpy(run.fit.y),
-               torch.from_numpy(run.validation.x), torch.from_numpy(run.validation.y),
-               run.config) for run in runs])
+    runs, results = train_with_protocol([prepare_run(spec, images_dir, labels)
+                                         for spec in specs])
     return [finish_run(run, result, checkpoint)
             for run, result, checkpoint in zip(runs, results, checkpoints, strict=True)]

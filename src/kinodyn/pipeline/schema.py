@@ -11,12 +11,12 @@ from collections.abc import Callable
 from typing import Any
 
 from kinodyn.data.features import FeatureLayout, layout_from_params
+from kinodyn.learn.protocols import PROTOCOLS
 from kinodyn.learn.registry import names
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
 
 _DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
-SELECTIONS: tuple[str, ...] = ("validation", "last")
 GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 
@@ -72,7 +72,7 @@ def validate_params(params: dict[str, Any]) -> None:
                               f"got {seeds!r}")
         _integer(params, "train.batch_size", 1)
         _integer(params, "train.workers", 1)
-        _choice(params, "train.selection", SELECTIONS)
+        _choice(params, "train.selection", PROTOCOLS)
         _number(params, "train.validation_fraction", lambda v: 0 < v < 1, "in (0, 1)")
     if "gradcam" in params:
         _choice(params, "gradcam.variant", GRADCAM_VARIANTS)

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.data.features import FeatureLayout
+from kinodyn.learn.protocols import OPTIMISTIC
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.vocabulary import Params, TransitionParams
@@ -86,6 +87,11 @@ def _introduction(runs: list[RunResult], params: Params,
     seeds = train.seeds
     kind = "SIMULATED" if dataset.simulated else "real"
     add(f"# Kinodynamic images: results on the {kind} {dataset.name} data\n")
+    if train.selection in OPTIMISTIC:
+        add("> **OPTIMISTIC.** Each run kept the epoch of best macro-F1 on the *test* trials "
+            "(the authors' released protocol, `train.selection: test`): the test set chose "
+            "the model, so every test number below overstates what a new trial would give. "
+            "It exists to match the paper's Table I, not to estimate anything.\n")
     if dataset.simulated:
         # the module's old name: the committed reports carry this sentence byte for byte
         add("> **Simulated data.** Every number and figure below comes from trials written by "
@@ -100,14 +106,7 @@ def _introduction(runs: list[RunResult], params: Params,
         f"{label.threshold} at the last row of the block H ahead, "
         f"H = {label.horizon} (random split) and "
         f"{label.heldout_horizon} (held-out objects).\n")
-    if train.selection == "validation":
-        add(f"**Model selection.** Each run keeps the epoch of best macro-F1 on validation trials "
-            f"({train.validation_fraction:.0%} of the training trials, drawn per "
-            "seed); the test trials choose nothing. The authors kept the epoch of best *test* "
-            "F1, so their numbers are optimistic.\n")
-    else:
-        add("**Model selection.** Each run keeps its last epoch; the test trials choose "
-            "nothing.\n")
+    add(_selection_text(train.selection, train.validation_fraction))
     if "clstm" in model_runs:
         add("**EventNetCLSTM differs from the published model.** The released loader fed the "
             "same image three times; here the ConvLSTM sees the three consecutive blocks k-2, "
@@ -121,6 +120,27 @@ def _introduction(runs: list[RunResult], params: Params,
             "float32 throughout.\n")
     add(f"**Outcomes.** {OUTCOME_CONVENTION}\n")
     return lines
+
+
+def _selection_text(selection: str, validation_fraction: float) -> str:
+    """The report's sentence on how each run chose its epoch (docs/pipeline.md item 13)."""
+    if selection == "validation":
+        return (f"**Model selection.** Each run keeps the epoch of best macro-F1 on validation "
+                f"trials ({validation_fraction:.0%} of the training trials, drawn per "
+                "seed); the test trials choose nothing. The authors kept the epoch of best "
+                "*test* F1, so their numbers are optimistic.\n")
+    if selection == "refit":
+        return (f"**Model selection (refit).** Each run chooses its number of epochs E on "
+                f"validation trials ({validation_fraction:.0%} of the training trials, drawn "
+                "per seed; the epoch of best macro-F1), then trains again from the same "
+                "initial weights on every training trial for E epochs and keeps that model; "
+                "the test trials choose nothing. The curves are the first training's.\n")
+    if selection == "test":
+        return ("**Model selection (OPTIMISTIC).** Each run trains on every training trial "
+                "and keeps the epoch of best macro-F1 on the test trials, as the authors' "
+                "released code did.\n")
+    return ("**Model selection.** Each run keeps its last epoch; the test trials choose "
+            "nothing.\n")
 
 
 def _scores(numbers: ReportNumbers, curves: dict[str, list[dict[str, Any]]],

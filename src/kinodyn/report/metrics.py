@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.data.features import FeatureLayout
+from kinodyn.learn.protocols import OPTIMISTIC
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.provenance import compact_provenance
@@ -332,6 +333,9 @@ def report_metrics(
     samples = resamplings(model_runs, settings.bootstrap.resamples, settings.bootstrap.seed)
     table = _with_f1_intervals(table, score_metrics, model_runs, samples)
     metrics: dict[str, Any] = {"scores": score_metrics}
+    if params.train is not None and params.train.selection in OPTIMISTIC:
+        metrics["OPTIMISTIC"] = ("the test set chose each run's epoch (train.selection: "
+                                 "test); every test number is optimistic")
     utilisation = {m: {side: utilisation_of(model_runs[m], side, layout) for side in SIDES}
                    for m in model_runs}
     metrics["utilisation"] = {m: {"test": utilisation_metrics(utilisation[m]["test"][0]),
