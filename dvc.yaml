@@ -176,6 +176,7 @@ stages:
     cmd: >-
       python -m stages.train --images ${processed}/images --labels ${processed}/labels.parquet
       --models models --curves reports/${dataset.name}/training
+      --live reports/${dataset.name}/live
     deps:
       - stages/train.py
       - src/kinodyn/data/__init__.py
@@ -186,6 +187,7 @@ stages:
       - src/kinodyn/learn/ensemble_forward.py
       - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/live.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
@@ -195,6 +197,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
       - src/kinodyn/pipeline/parallel.py
+      - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -207,11 +210,18 @@ stages:
       - train
     outs:
       - models
+    # the dvclive log of the same curves (kinodyn.learn.live): dvc exp show, plots, VS Code
+    metrics:
+      - reports/${dataset.name}/live/metrics.json:
+          cache: false
     plots:
       - reports/${dataset.name}/training:
           cache: false
           x: epoch
           y: val_macro_f1
+      - reports/${dataset.name}/live/plots/metrics:
+          cache: false
+          x: step
 
   gradcam:
     cmd: >-
@@ -239,6 +249,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
       - src/kinodyn/pipeline/parallel.py
+      - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -286,6 +297,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
       - src/kinodyn/pipeline/parallel.py
+      - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -333,6 +345,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/provenance.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py

@@ -14,6 +14,7 @@ from kinodyn.learn.experiment import (
     run_specs,
     train_ensemble_runs,
 )
+from kinodyn.learn.live import write_live
 from kinodyn.pipeline.artifacts import read_parquet, write_tsv
 from kinodyn.pipeline.parallel import parallel_map
 from kinodyn.pipeline.stage import run_stage
@@ -26,16 +27,21 @@ def train_group(specs: list[RunSpec], images: Path, labels: Path, models: Path
                                [spec.run.checkpoint(models) for spec in specs])
 
 
-def main(params: Params, images: Path, labels: Path, models: Path, curves: Path) -> None:
-    """Write ``models``/<run>.safetensors and the per-epoch curves ``curves``/<run>.tsv."""
+def main(params: Params, images: Path, labels: Path, models: Path, curves: Path,
+         live: Path) -> None:
+    """Write ``models``/<run>.safetensors, the per-epoch curves ``curves``/<run>.tsv and the
+    same curves as one dvclive log in ``live``."""
     assert params.train is not None  # the stage's params (dvc.yaml)
     groups = ensembles(longest_first(run_specs(params)), params.train.workers)
     results = parallel_map(train_group, [(group, images, labels, models) for group in groups],
                            params.train.workers)
+    logs = {}
     for group, curves_of_group in zip(groups, results, strict=True):
         for spec, curve in zip(group, curves_of_group, strict=True):
             write_tsv(spec.run.curve(curves), curve)
+            logs[spec.run_id] = curve
+    write_live(live, {run: logs[run] for run in sorted(logs)})
 
 
 if __name__ == "__main__":
-    run_stage(main, "images", "labels", "models", "curves")
+    run_stage(main, "images", "labels", "models", "curves", "live")

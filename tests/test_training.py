@@ -134,8 +134,9 @@ def test_validation_selection_uses_validation_only() -> None:
 
 
 def test_train_classifier_has_no_way_in_for_test_data() -> None:
-    parameters = list(inspect.signature(train_classifier).parameters)
-    assert parameters == ["model", "train_x", "train_y", "val_x", "val_y", "config"]
+    parameters = inspect.signature(train_classifier).parameters
+    assert list(parameters) == ["model", "train_x", "train_y", "val_x", "val_y", "config", "name"]
+    assert parameters["name"].kind is inspect.Parameter.KEYWORD_ONLY  # a label for progress
     with pytest.raises(ValueError, match="needs validation data"):
         _train(seed=0, init_seed=0, epochs=1, selection="validation", val=None)
     with pytest.raises(ValueError, match="selection must be one of validation, last"):

@@ -22,7 +22,6 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional
@@ -35,9 +34,10 @@ from kinodyn.learn.training import (
     TrainConfig,
     TrainResult,
     deterministic_algorithms,
-    per_class_f1,
     training_autocast,
+    validation_record,
 )
+from kinodyn.pipeline.progress import Progress
 
 logger = logging.getLogger(__name__)
 
@@ -198,17 +198,10 @@ def ensemble_logits(forward: BatchedForward, params: Parameters, x: torch.Tensor
     return [logits[k, :size] for k, size in enumerate(sizes)]
 
 
-def _validation_record(logits: torch.Tensor, labels: torch.Tensor) -> EpochRecord:
-    logits, labels = logits.cpu(), labels.cpu()
-    f1 = per_class_f1(labels.numpy(), logits.argmax(1).numpy(), logits.shape[1])
-    record: EpochRecord = {"val_loss": functional.cross_entropy(logits, labels).item()}
-    record.update({f"val_f1_{klass}": score for klass, score in enumerate(f1)})
-    record["val_macro_f1"] = float(np.mean(f1))
-    return record
-
-
-def train_ensemble(members: Sequence[Member]) -> list[TrainResult]:
-    """Train every member at once; one :class:`TrainResult` per member, in order.
+def train_ensemble(members: Sequence[Member], names: Sequence[str] | None = None
+                   ) -> list[TrainResult]:
+    """Train every member at once; one :class:`TrainResult` per member, in order. Progress
+    (one line per epoch outside a terminal) names the members ``names``.
 
     Each member's result is what ``train_classifier(member.model, ...)`` returns for it, up to
     float rounding (tests/test_ensemble.py). The members' models are not modified.
@@ -230,7 +223,9 @@ def train_ensemble(members: Sequence[Member]) -> list[TrainResult]:
     best_f1 = [-math.inf] * len(members)
     best_rows: list[torch.Tensor | None] = [None] * len(members)
     selected = [m.config.epochs for m in members]
-    with deterministic_algorithms():
+    label = ", ".join(names) if names else f"ensemble of {len(members)}"
+    with deterministic_algorithms(), Progress(f"train {label}: epoch", epochs,
+                                              logger) as progress:
         for epoch in range(1, epochs + 1):
             started = time.perf_counter()
             # a member past its own epochs sits the rest out, its parameters kept as they are
@@ -247,8 +242,8 @@ def train_ensemble(members: Sequence[Member]) -> list[TrainResult]:
                 record: EpochRecord = {"epoch": epoch, "train_loss": loss_sums[k] / sizes[k]}
                 if k in validated:
                     assert member.val_y is not None
-                    record.update(_validation_record(val_logits[validated.index(k)],
-                                                     member.val_y))
+                    record.update(validation_record(val_logits[validated.index(k)],
+                                                    member.val_y))
                 else:
                     record.update(val_loss=None, val_macro_f1=None)
                 record["seconds"] = seconds
@@ -259,8 +254,7 @@ def train_ensemble(members: Sequence[Member]) -> list[TrainResult]:
                     if macro_f1 > best_f1[k]:
                         best_f1[k], selected[k] = macro_f1, epoch
                         best_rows[k] = stacked.flat[k].detach().clone()
-            logger.info("ensemble of %d: epoch %d/%d (%.2f s per member)", len(members), epoch,
-                        epochs, seconds)
+            progress.done(f"{seconds:.2f} s per member")
     final = stacked.flat.detach()
     return [TrainResult(stacked.state_dict(final[k] if row is None else row), histories[k],
                         selected[k]) for k, row in enumerate(best_rows)]

@@ -220,17 +220,19 @@ def refit_inputs(run: PreparedRun, epochs: int) -> PreparedRun:
 def _train_prepared(runs: list[PreparedRun], *, refit: bool) -> list[TrainResult]:
     """Train ``runs`` (one vectorised ensemble when there are several, else the one-model
     loop); a refit's second training has no validation data."""
+    names = [run.spec.run_id + (" (refit)" if refit else "") for run in runs]
     if len(runs) == 1:
         run = runs[0]
         validation = (None, None) if refit else (torch.from_numpy(run.validation.x),
                                                  torch.from_numpy(run.validation.y))
         return [train_classifier(run.model, torch.from_numpy(run.fit.x),
-                                 torch.from_numpy(run.fit.y), *validation, run.config)]
+                                 torch.from_numpy(run.fit.y), *validation, run.config,
+                                 name=names[0])]
     return train_ensemble([
         Member(run.model, torch.from_numpy(run.fit.x), torch.from_numpy(run.fit.y),
                None if refit else torch.from_numpy(run.validation.x),
                None if refit else torch.from_numpy(run.validation.y), run.config)
-        for run in runs])
+        for run in runs], names)
 
 
 def train_with_protocol(runs: list[PreparedRun]) -> tuple[list[PreparedRun], list[TrainResult]]:

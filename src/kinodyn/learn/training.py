@@ -23,6 +23,7 @@ from torch import nn
 from torch.nn import functional
 
 from kinodyn.learn.models import build_model, eval_mode
+from kinodyn.pipeline.progress import Progress
 
 logger = logging.getLogger(__name__)
 
@@ -159,6 +160,24 @@ def _detached_copy(model: nn.Module) -> dict[str, torch.Tensor]:
 
 # One function, on purpose: the epoch loop, the validation pass and the checkpointing share the
 # generator and the autocast context, and their order fixes every byte of the checkpoints.
+def validation_record(logits: torch.Tensor, labels: torch.Tensor) -> EpochRecord:
+    """An epoch's validation numbers from float32 ``logits`` ``(N, C)`` and ``labels``
+    ``(N,)``: ``val_loss``, ``val_f1_<class>`` and ``val_macro_f1``."""
+    logits, labels = logits.cpu(), labels.cpu()
+    f1 = per_class_f1(labels.numpy(), logits.argmax(1).numpy(), logits.shape[1])
+    record: EpochRecord = {"val_loss": functional.cross_entropy(logits, labels).item()}
+    record.update({f"val_f1_{klass}": score for klass, score in enumerate(f1)})
+    record["val_macro_f1"] = float(np.mean(f1))
+    return record
+
+
+def epoch_note(record: EpochRecord) -> str:
+    """An epoch's progress note: its train loss and validation macro-F1 (where there is one)."""
+    note = f"train_loss {record['train_loss']:.4f}"
+    macro_f1 = record.get("val_macro_f1")
+    return note + (f" val_macro_f1 {macro_f1:.4f}" if macro_f1 is not None else "")
+
+
 def train_classifier(
     model: nn.Module,
     train_x: torch.Tensor,
@@ -166,6 +185,8 @@ def train_classifier(
     val_x: torch.Tensor | None,
     val_y: torch.Tensor | None,
     config: TrainConfig,
+    *,
+    name: str = "model",
 ) -> TrainResult:
     """Train ``model`` in place with Adam and cross-entropy; keep the selected epoch.
 
@@ -175,7 +196,8 @@ def train_classifier(
     *validation* data (never the test set), evaluated after each epoch; they are required for
     ``selection="validation"``. Deterministic algorithms are on during training, so the same
     initial weights and seed give byte-identical results. On return the model holds the selected
-    epoch's weights and its train/eval mode is restored.
+    epoch's weights and its train/eval mode is restored. Progress (one line per epoch outside
+    a terminal) names the run ``name``.
     """
     if len(train_x) != len(train_y) or len(train_x) == 0:
         raise ValueError(
@@ -187,8 +209,6 @@ def train_classifier(
         raise ValueError("give both val_x and val_y, or neither")
     if config.selection == "validation" and not has_validation:
         raise ValueError('selection="validation" needs validation data (val_x, val_y)')
-    n_classes: int | None = None
-    val_labels = np.empty(0, dtype=np.int64)
     if has_validation:
         assert val_x is not None and val_y is not None
         if len(val_x) != len(val_y) or len(val_x) == 0:
@@ -196,7 +216,6 @@ def train_classifier(
                 f"val_x and val_y must be non-empty and equally long, got {len(val_x)} and "
                 f"{len(val_y)}"
             )
-        val_labels = val_y.cpu().numpy()
 
     was_training = model.training
     device = train_x.device
@@ -209,7 +228,8 @@ def train_classifier(
     best_f1 = -math.inf
     selected_epoch = config.epochs
     try:
-        with deterministic_algorithms():
+        with deterministic_algorithms(), Progress(f"train {name}: epoch", config.epochs,
+                                                  logger) as progress:
             for epoch in range(1, config.epochs + 1):
                 started = time.perf_counter()
                 model.train()
@@ -227,23 +247,12 @@ def train_classifier(
                 record: EpochRecord = {"epoch": epoch, "train_loss": loss_sum.item() / n_samples}
                 if has_validation:
                     assert val_x is not None and val_y is not None
-                    logits = predict_logits(model, val_x)
-                    n_classes = logits.shape[1]
-                    record["val_loss"] = functional.cross_entropy(logits, val_y).item()
-                    f1 = per_class_f1(val_labels, logits.argmax(1).numpy(), n_classes)
-                    for klass, score in enumerate(f1):
-                        record[f"val_f1_{klass}"] = score
-                    record["val_macro_f1"] = float(np.mean(f1))
+                    record.update(validation_record(predict_logits(model, val_x), val_y))
                 else:
-                    record["val_loss"] = None
-                    record["val_macro_f1"] = None
+                    record.update(val_loss=None, val_macro_f1=None)
                 record["seconds"] = time.perf_counter() - started
                 history.append(record)
-                logger.info(
-                    "epoch %d/%d train_loss %.4f val_loss %s val_macro_f1 %s (%.2f s)",
-                    epoch, config.epochs, record["train_loss"], record["val_loss"],
-                    record["val_macro_f1"], record["seconds"],
-                )
+                progress.done(epoch_note(record))
                 if config.selection == "validation":
                     macro_f1 = record["val_macro_f1"]
                     assert macro_f1 is not None
