@@ -1,0 +1,83 @@
+"""Hydra's submitit_slurm launcher against a real single-node SLURM started by the test.
+
+The cluster (tests/slurm_cluster.py) is Debian's slurm-wlm and munge on localhost; CI installs
+them (.ci/run). Without them the test is skipped, saying which program is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+from pipeline_copy import compose, copy_project, dvc
+from slurm_cluster import local_cluster, missing_programs
+
+from kinodyn.tools.sweep import dvc_exp_command, experiment_name
+
+SMOKE = "dataset=smoke"
+SEEDS = (41, 42)
+
+
+@pytest.fixture
+def smoke_project(tmp_path):
+    """A copy at a committed smoke baseline: params composed, pipeline run, lock committed."""
+    project = copy_project(tmp_path / "repo", None)
+    compose(project, SMOKE)
+    dvc(project, "repro")
+    for command in (["add", "-A"], ["commit", "-qm", "smoke baseline"]):
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *command],
+                       cwd=project, check=True, capture_output=True)
+    return project
+
+
+def launcher_overrides(partition: str, folder: str) -> list[str]:
+    """What a user sets for submitit_slurm: partition, time, CPUs and memory per job."""
+    return ["hydra/launcher=submitit_slurm", f"hydra.launcher.partition={partition}",
+            "hydra.launcher.timeout_min=30", "hydra.launcher.cpus_per_task=1",
+            "hydra.launcher.mem_gb=1", f"hydra.launcher.submitit_folder={folder}/%j"]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(bool(missing_programs()),
+                    reason=f"SLURM/munge not installed (no {', '.join(missing_programs())}): "
+                           "apt-get install slurm-wlm munge")
+def test_submitit_slurm_sweep_runs_each_job_under_slurm(smoke_project, tmp_path):
+    """Two jobs, each a `dvc exp run --temp` in its own SLURM batch job; both in exp show."""
+    project, folder = smoke_project, tmp_path / "submitit"
+    sweep = f"train.seeds=[{SEEDS[0]}],[{SEEDS[1]}]"
+    with local_cluster() as cluster:
+        result = subprocess.run(
+            [sys.executable, "-m", "kinodyn.sweep", "--multirun",
+             *launcher_overrides(cluster.partition, str(folder)),
+             f"hydra.sweep.dir={tmp_path / 'multirun'}", SMOKE, sweep],
+            cwd=project, env=cluster.env, capture_output=True, text=True, timeout=1500)
+        controller_log = cluster.log("slurmctld")
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    # submitit sends the sweep as one job array (`#SBATCH --array=0-1`): a folder per task
+    # named by its SLURM id; in each, submitit read that id from SLURM's environment, and the
+    # controller saw the task exit 0
+    (submission,) = folder.glob("*/*_submission.sh")
+    assert "#SBATCH --array=0-1" in submission.read_text()
+    tasks = sorted(path.name for path in folder.iterdir() if re.fullmatch(r"\d+_\d+", path.name))
+    array = submission.parent.name
+    assert tasks == [f"{array}_0", f"{array}_1"], sorted(p.name for p in folder.iterdir())
+    commands = []
+    for task in tasks:
+        log = (folder / task / f"{task}_0_log.out").read_text()
+        assert f"JobEnvironment(job_id={task}," in log, log
+        commands += re.findall(r"dvc exp run --temp .*", log)
+        assert re.search(rf"_job_complete: JobId={task}\(\d+\) WEXITSTATUS 0\n",
+                         controller_log), controller_log[-2000:]
+    assert sorted(commands) == [" ".join(dvc_exp_command([SMOKE, f"train.seeds=[{seed}]"]))
+                                for seed in SEEDS]
+    names = dvc(project, "exp", "list", "--name-only").split()
+    for seed in SEEDS:
+        assert experiment_name([SMOKE, f"train.seeds=[{seed}]"]) in names
+    shown = json.loads(dvc(project, "exp", "show", "--json"))
+    seeds = sorted(rev["data"]["params"]["params.yaml"]["data"]["train"]["seeds"]
+                   for entry in shown for experiment in entry.get("experiments") or []
+                   if experiment["name"].startswith("sweep-") for rev in experiment["revs"])
+    assert seeds == [[SEEDS[0]], [SEEDS[1]]]
