@@ -9,7 +9,8 @@ Each job calls ``dvc exp run --temp -S <override> ...`` (DVC composes params.yam
 with the same overrides), so its params, metrics and plots are in ``dvc exp show``, ``dvc exp
 diff`` and ``python -m kinodyn.diff``, and its outputs in the DVC cache. Any Hydra launcher
 works: ``basic`` (sequential), ``joblib`` (processes here), ``submitit_local``, or on a cluster
-``submitit_slurm`` / ``ray`` (each job then needs the repository and DVC cache on shared disk).
+``submitit_slurm`` / ``ray`` (each job then needs the repository and DVC cache on shared disk;
+``submitit_slurm`` is tested against a real one-node SLURM in tests/test_slurm.py).
 """
 
 from __future__ import annotations
