@@ -86,8 +86,9 @@ class Cluster:
         return path.read_text(errors="replace") if path.is_file() else ""
 
 
-def slurm_conf(root: Path, host: str, cpus: int, ports: list[int]) -> str:
-    """The slurm.conf of a one-node cluster on 127.0.0.1 with every file under ``root``."""
+def slurm_conf(root: Path, host: str, cpus: int, ports: list[int], extra: str = "") -> str:
+    """The slurm.conf of a one-node cluster on 127.0.0.1 with every file under ``root``;
+    ``extra`` lines go last (they override the ones above)."""
     return "\n".join([
         "ClusterName=kinodyn-test",
         f"SlurmctldHost={host}(127.0.0.1)",
@@ -120,11 +121,12 @@ def slurm_conf(root: Path, host: str, cpus: int, ports: list[int]) -> str:
         "SlurmdDebug=info",
         f"NodeName={host} NodeAddr=127.0.0.1 CPUs={cpus} RealMemory={REAL_MEMORY_MB} State=UNKNOWN",
         f"PartitionName={PARTITION} Nodes={host} Default=YES MaxTime=INFINITE State=UP",
+        extra,
         "",
     ])
 
 
-def prepare(root: Path) -> tuple[Path, list[int]]:
+def prepare(root: Path, extra: str = "") -> tuple[Path, list[int]]:
     """Write slurm.conf and a munge key under ``root``; the conf path and the ports used."""
     root.chmod(0o755)  # munged (not root) must reach its own folder
     for name in ("state", "spool", "run", "log"):
@@ -143,7 +145,7 @@ def prepare(root: Path) -> tuple[Path, list[int]]:
     shutil.chown(munge_log, MUNGE_USER, MUNGE_USER)
     ports = free_ports(3)
     conf = root / "slurm.conf"
-    conf.write_text(slurm_conf(root, socket.gethostname(), os.cpu_count() or 1, ports))
+    conf.write_text(slurm_conf(root, socket.gethostname(), os.cpu_count() or 1, ports, extra))
     return conf, ports
 
 
@@ -205,13 +207,17 @@ def survivors(root: Path) -> str:
 
 
 @contextlib.contextmanager
-def local_cluster() -> Iterator[Cluster]:
-    """Start munged, slurmctld and slurmd for a one-node cluster; stop them all on exit."""
+def local_cluster(extra_conf: str = "") -> Iterator[Cluster]:
+    """Start munged, slurmctld and slurmd for a one-node cluster; stop them all on exit.
+
+    ``extra_conf``: lines appended to slurm.conf. A daemon that exits or a node that is not
+    idle within :data:`START_TIMEOUT_S` raises RuntimeError with the daemons' log tails.
+    """
     root = Path(tempfile.mkdtemp(prefix="kinodyn-slurm-"))  # short: a socket path <= 108
     started: dict[str, subprocess.Popen] = {}
     env = dict(os.environ)
     try:
-        conf, _ = prepare(root)
+        conf, _ = prepare(root, extra_conf)
         env["SLURM_CONF"] = str(conf)
         munge, socket_path = root / "munge", root / "munge-socket" / "munge.socket"
         start("munged", [program("runuser"), "-u", MUNGE_USER, "--", program("munged"),

@@ -7,18 +7,51 @@ them (.ci/run). Without them the test is skipped, saying which program is missin
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
 
 import pytest
 from pipeline_copy import compose, copy_project, dvc
-from slurm_cluster import local_cluster, missing_programs
+from slurm_cluster import local_cluster, missing_programs, survivors
 
 from kinodyn.tools.sweep import dvc_exp_command, experiment_name
 
 SMOKE = "dataset=smoke"
 SEEDS = (41, 42)
+needs_slurm = pytest.mark.skipif(
+    bool(missing_programs()),
+    reason=f"SLURM/munge not installed (no {', '.join(missing_programs())}): "
+           "apt-get install slurm-wlm munge")
+
+
+@pytest.mark.slow
+@needs_slurm
+def test_the_cluster_runs_a_batch_job_and_leaves_no_daemon(tmp_path):
+    output = tmp_path / "job.out"
+    with local_cluster() as cluster:
+        assert cluster.run("sinfo", "--noheader", "--format=%P %t %c").split() == [
+            f"{cluster.partition}*", "idle", str(os.cpu_count())]
+        submitted = cluster.run("sbatch", "--wait", f"--output={output}", "--wrap",
+                                "echo job $SLURM_JOB_ID on $SLURM_JOB_PARTITION")
+        root = cluster.root
+    (job_id,) = re.findall(r"Submitted batch job (\d+)", submitted)
+    assert output.read_text() == f"job {job_id} on {cluster.partition}\n"
+    assert not survivors(root) and not root.exists()
+
+
+@pytest.mark.slow
+@needs_slurm
+def test_a_daemon_that_fails_to_start_is_named_with_its_log():
+    """slurmd cannot make its spool folder: the error names it and quotes its log."""
+    with pytest.raises(RuntimeError) as failure:
+        with local_cluster(extra_conf="SlurmdSpoolDir=/proc/no-such-spool"):
+            pass
+    message = str(failure.value)
+    assert message.startswith("slurmd exited with status 1 while waiting for idle node in "
+                              "sinfo; its log ends:\n"), message
+    assert "fatal: mkdir(/proc/no-such-spool): No such file or directory" in message
 
 
 @pytest.fixture
@@ -41,9 +74,7 @@ def launcher_overrides(partition: str, folder: str) -> list[str]:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(bool(missing_programs()),
-                    reason=f"SLURM/munge not installed (no {', '.join(missing_programs())}): "
-                           "apt-get install slurm-wlm munge")
+@needs_slurm
 def test_submitit_slurm_sweep_runs_each_job_under_slurm(smoke_project, tmp_path):
     """Two jobs, each a `dvc exp run --temp` in its own SLURM batch job; both in exp show."""
     project, folder = smoke_project, tmp_path / "submitit"
