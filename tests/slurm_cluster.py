@@ -86,6 +86,11 @@ class Cluster:
         return path.read_text(errors="replace") if path.is_file() else ""
 
 
+def node_name() -> str:
+    """This machine's short host name, as slurmd and SlurmctldHost want it."""
+    return socket.gethostname().split(".")[0]
+
+
 def slurm_conf(root: Path, host: str, cpus: int, ports: list[int], extra: str = "") -> str:
     """The slurm.conf of a one-node cluster on 127.0.0.1 with every file under ``root``;
     ``extra`` lines go last (they override the ones above)."""
@@ -145,7 +150,7 @@ def prepare(root: Path, extra: str = "") -> tuple[Path, list[int]]:
     shutil.chown(munge_log, MUNGE_USER, MUNGE_USER)
     ports = free_ports(3)
     conf = root / "slurm.conf"
-    conf.write_text(slurm_conf(root, socket.gethostname(), os.cpu_count() or 1, ports, extra))
+    conf.write_text(slurm_conf(root, node_name(), os.cpu_count() or 1, ports, extra))
     return conf, ports
 
 
@@ -228,7 +233,8 @@ def local_cluster(extra_conf: str = "") -> Iterator[Cluster]:
                          f"--log-file={root / 'log' / 'munged.log'}"], root, env, started)
         wait_for("munge socket", socket_path.exists, started, root)
         start("slurmctld", [program("slurmctld"), "-D", "-f", str(conf)], root, env, started)
-        start("slurmd", [program("slurmd"), "-D", "-f", str(conf)], root, env, started)
+        start("slurmd", [program("slurmd"), "-D", "-N", node_name(), "-f", str(conf)],
+              root, env, started)
         wait_for("idle node in sinfo", lambda: node_idle(env), started, root)
         yield Cluster(root, PARTITION, env)
     finally:
