@@ -23,7 +23,6 @@ import csv
 import hashlib
 import io
 import logging
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +40,9 @@ from kinodyn.data.rawformat import (
     SPLIT_FOLDERS,
     STAMP_COLUMN,
     TIME_COLUMN,
+    backwards_reason,
+    cell_reason,
+    is_integer_text,
 )
 from kinodyn.pipeline.errors import RawDataError
 
@@ -148,9 +150,8 @@ def read_topic(path: Path, trial: str, value_columns: Sequence[str]) -> Topic:
         backwards = np.flatnonzero(np.diff(stamps) < 0)
         if backwards.size:
             row = int(backwards[0]) + 1
-            raise RawDataError(
-                trial, name, f"timestamp goes backwards ({stamps[row]} after {stamps[row - 1]})",
-                line=int(line_numbers[row]), column=column)
+            raise RawDataError(trial, name, backwards_reason(stamps[row], stamps[row - 1]),
+                               line=int(line_numbers[row]), column=column)
     return Topic(seq, time_ns, stamp_ns, values, line_numbers)
 
 
@@ -170,28 +171,12 @@ def _parse_column(
     parsed = pd.to_numeric(pd.Series(cells), errors="coerce").to_numpy(dtype=float)
     ok = np.isfinite(parsed)
     if integer:
-        ok &= np.array([_is_integer_text(cell) for cell in cells], dtype=bool)
+        ok &= np.array([is_integer_text(cell) for cell in cells], dtype=bool)
     if ok.all():
         return pd.Series(cells).astype(np.int64).to_numpy() if integer else parsed
     first = int(np.flatnonzero(~ok)[0])
-    cell = cells[first]
-    kind = "NaN or infinite value" if _is_special_float(cell) else "non-numeric cell"
-    expected = "a 64-bit integer" if integer else "a finite number"
-    raise RawDataError(trial, name, f"{kind} {cell!r} (expected {expected})",
+    raise RawDataError(trial, name, cell_reason(cells[first], integer),
                        line=int(line_numbers[first]), column=column)
-
-
-def _is_integer_text(cell: str) -> bool:
-    text = cell.strip()
-    digits = text[1:] if text[:1] in "+-" else text
-    return digits.isascii() and digits.isdigit() and -(2**63) <= int(text) < 2**63
-
-
-def _is_special_float(cell: str) -> bool:
-    try:
-        return not math.isfinite(float(cell))
-    except ValueError:
-        return False
 
 
 # The readers of the authors' raw format default to the paper's layout, the one that format was

@@ -8,6 +8,8 @@ trial's metadata.
 
 from __future__ import annotations
 
+import math
+
 TIME_COLUMN = "%time"
 SEQ_COLUMN = "field.header.seq"
 STAMP_COLUMN = "field.header.stamp"
@@ -49,3 +51,51 @@ GET_DATA_HINT = (
     "data/cutting_datasets -o data/raw/cutting_datasets` (and data/dataset_descriptions.csv "
     "beside it), or point dataset.raw_dir at a copy"
 )
+
+
+# How ingest reads a cell, and why it refuses one (the stream of kinodyn.online checks its
+# rows with the same functions).
+def cell_reason(cell: str, integer: bool) -> str:
+    """Why a text cell is refused: the reason of the
+    :class:`~kinodyn.pipeline.errors.RawDataError` that ingest raises."""
+    kind = "NaN or infinite value" if is_special_float(cell) else "non-numeric cell"
+    expected = "a 64-bit integer" if integer else "a finite number"
+    return f"{kind} {cell!r} (expected {expected})"
+
+
+def backwards_reason(stamp: object, previous: object) -> str:
+    """The reason of the :class:`~kinodyn.pipeline.errors.RawDataError` for a timestamp
+    earlier than the row's before."""
+    return f"timestamp goes backwards ({stamp} after {previous})"
+
+
+def parse_cell(cell: str, integer: bool) -> int | float:
+    """One text cell as ingest reads it: a 64-bit integer, or a finite float (ValueError with
+    :func:`cell_reason` otherwise). The stream of :class:`kinodyn.online.Predictor` checks its
+    rows with it, so a row gets the error its file line would."""
+    if integer:
+        if is_integer_text(cell):
+            return int(cell)
+        raise ValueError(cell_reason(cell, integer))
+    try:
+        value = float(cell)
+    except ValueError:
+        raise ValueError(cell_reason(cell, integer)) from None
+    if not math.isfinite(value):
+        raise ValueError(cell_reason(cell, integer))
+    return value
+
+
+def is_integer_text(cell: str) -> bool:
+    """Whether a text cell is a 64-bit integer (signs and surrounding blanks allowed)."""
+    text = cell.strip()
+    digits = text[1:] if text[:1] in "+-" else text
+    return digits.isascii() and digits.isdigit() and -(2**63) <= int(text) < 2**63
+
+
+def is_special_float(cell: str) -> bool:
+    """Whether a text cell is NaN or infinite (``'nan'``, ``'-inf'``...)."""
+    try:
+        return not math.isfinite(float(cell))
+    except ValueError:
+        return False
