@@ -1,7 +1,9 @@
 """Kinodynamic images: interpretable outcome prediction for contact-rich manipulation.
 
 The one-call loader for notebooks is :func:`kinodyn.load_split`; it is imported on first use,
-so ``import kinodyn`` (and so every stage) does not load the ingest chain.
+so ``import kinodyn`` (and so every stage) does not load the ingest chain. So is
+:class:`kinodyn.Predictor` (:mod:`kinodyn.online.predictor`: a trained run on new trials or a
+live stream of rows).
 
 Layout: :mod:`kinodyn.data` (stages simulate to label), :mod:`kinodyn.learn` (train),
 :mod:`kinodyn.explain` (gradcam, trust), :mod:`kinodyn.report` (aggregate),
@@ -13,11 +15,15 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["SplitData", "load_split"]
+__all__ = ["Predictor", "SplitData", "load_split"]
 __version__ = "0.1.0"
 
 
 def __getattr__(name: str) -> Any:
+    if name == "Predictor":
+        from kinodyn.online.predictor import Predictor
+
+        return Predictor
     if name in __all__:
         from kinodyn.data import loader
 

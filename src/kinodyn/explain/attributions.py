@@ -23,6 +23,7 @@ from captum.attr import FeatureAblation, IntegratedGradients
 from torch import nn
 
 from kinodyn.explain.gradcam import (
+    GradCamResult,
     grad_cam,
     grad_cam_sequence,
 )
@@ -38,28 +39,34 @@ AGGREGATES: tuple[str, ...] = ("positive", "abs", "signed")
 Target = int | torch.Tensor | None
 
 
+def gradcam_result(model: nn.Module, inputs: torch.Tensor, target: Target = None,
+                   batch_size: int = 2048) -> GradCamResult:
+    """Signed Grad-CAM and logits: ``inputs`` ``(N, 3, L, M)``: of ``model.target_layer`` from
+    the logit; ``(N, T, 3, L, M)``: :func:`kinodyn.explain.gradcam.grad_cam_sequence`.
+    ``target`` None explains each sample's predicted class."""
+    if inputs.dim() == 5:
+        return grad_cam_sequence(model, inputs, target=target, batch_size=batch_size)
+    if inputs.dim() == 4:
+        layer = getattr(model, "target_layer", None)
+        if not isinstance(layer, nn.Module):
+            raise TypeError(f"{type(model).__name__} has no target_layer module for Grad-CAM")
+        return grad_cam(model, inputs, layer, target=target, batch_size=batch_size)
+    raise ValueError(
+        f"inputs must be (N, 3, L, M) or (N, T, 3, L, M), got {tuple(inputs.shape)}"
+    )
+
+
 def gradcam_maps(
     model: nn.Module, inputs: torch.Tensor, target: Target = None, batch_size: int = 2048
 ) -> np.ndarray:
     """The paper's Grad-CAM display maps: ``(N, L, M)`` float32 in [0, 1].
 
-    ``inputs`` ``(N, 3, L, M)``: Grad-CAM of ``model.target_layer`` from the logit; ``inputs``
-    ``(N, T, 3, L, M)``: :func:`kinodyn.explain.gradcam.grad_cam_sequence`. Then the stage's
-    own chain, :func:`kinodyn.explain.maps.display_maps` (ReLU, upsample, mean over the ``T``
-    frames, normalisation). ``target`` None explains each sample's predicted class.
+    :func:`gradcam_result`'s signed maps through the stage's own chain,
+    :func:`kinodyn.explain.maps.display_maps` (ReLU, upsample, mean over the ``T`` frames,
+    normalisation). ``target`` None explains each sample's predicted class.
     """
     size = (int(inputs.shape[-2]), int(inputs.shape[-1]))
-    if inputs.dim() == 5:
-        signed = grad_cam_sequence(model, inputs, target=target, batch_size=batch_size).signed
-    elif inputs.dim() == 4:
-        layer = getattr(model, "target_layer", None)
-        if not isinstance(layer, nn.Module):
-            raise TypeError(f"{type(model).__name__} has no target_layer module for Grad-CAM")
-        signed = grad_cam(model, inputs, layer, target=target, batch_size=batch_size).signed
-    else:
-        raise ValueError(
-            f"inputs must be (N, 3, L, M) or (N, T, 3, L, M), got {tuple(inputs.shape)}"
-        )
+    signed = gradcam_result(model, inputs, target, batch_size).signed
     return display_maps(signed.detach().numpy(), size)
 
 

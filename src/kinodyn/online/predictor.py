@@ -1,0 +1,200 @@
+"""Per block P(C = 1), predicted class and main feature of a trained run, in batch or streaming.
+
+Both paths share every step: the trial's rows become relative blocks
+(:func:`kinodyn.data.blocks.relative_blocks`), are scaled by the run's training scaler and drawn
+through its colour table (:func:`kinodyn.data.encoding.encode_images`), and each block (for the
+ConvLSTM, the sequence of blocks k-2, k-1, k: docs/pipeline.md item 11) is evaluated alone, as
+the robot evaluates it. Batched convolutions round differently from single-block ones (by about
+1e-7), so the batch path too evaluates one block at a time: streaming results then equal the
+batch results bit for bit. The main feature of a method is the row of its map's maximum
+(:func:`kinodyn.report.evaluation.main_feature`; ``NO_FEATURE`` = -1 where no cell is above 0).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+from torch import nn
+
+from kinodyn.data.blocks import relative_blocks
+from kinodyn.data.encoding import encode_images
+from kinodyn.data.ingest import Trial, read_trial
+from kinodyn.data.labels import binary_labels, inhibited_blocks
+from kinodyn.explain.attributions import (
+    gradcam_maps,
+    gradcam_result,
+    integrated_gradients_rows,
+)
+from kinodyn.explain.maps import display_maps
+from kinodyn.learn.experiment import SEQUENCE_LENGTH
+from kinodyn.learn.models import model_input_kind
+from kinodyn.learn.training import predict_logits
+from kinodyn.online.run import RunFiles, TrainedRun, load_trained, run_files
+from kinodyn.online.stream import CompletedBlock, Row, RowStream
+from kinodyn.pipeline.errors import ConfigError
+from kinodyn.report.evaluation import NO_FEATURE, main_feature
+
+logger = logging.getLogger(__name__)
+
+#: ``(model, inputs (1, ...)) -> maps (1, L, M')`` whose row of the maximum is the main feature.
+Method = Callable[[nn.Module, torch.Tensor], np.ndarray]
+METHODS: dict[str, Method] = {
+    "gradcam": lambda model, x: gradcam_maps(model, x),
+    "integrated_gradients": lambda model, x: integrated_gradients_rows(model, x)[:, :, None],
+}
+
+
+@dataclass(frozen=True)
+class BlockResult:
+    """One block's prediction: ``block`` its relative number, ``first_row`` its first row,
+    ``stamp_ns`` its last row's stamp, ``probability`` P(C = 1), ``predicted`` the class,
+    ``main_features`` method -> image row (or ``NO_FEATURE``)."""
+
+    block: int
+    first_row: int
+    stamp_ns: int
+    probability: float
+    predicted: int
+    main_features: dict[str, int]
+
+
+class Predictor:
+    """A trained run applied to trial folders (:meth:`predict_trial`) or rows (:meth:`push`)."""
+
+    def __init__(self, trained: TrainedRun, methods: Sequence[str] = ("gradcam",),
+                 trial: str = "stream") -> None:
+        unknown = [m for m in methods if m not in METHODS]
+        if unknown or not methods:
+            raise ConfigError(f"unknown explanation method(s) {unknown}: choose from "
+                              f"{', '.join(METHODS)}")
+        torch.set_num_threads(1)
+        self.trained = trained
+        self.methods = tuple(methods)
+        self.layout = trained.params.dataset.layout
+        self.sequence = model_input_kind(trained.architecture) == "sequence"
+        self.stream = RowStream(self.layout, trained.block_size, trial)
+        self._frames: deque[np.ndarray] = deque(maxlen=SEQUENCE_LENGTH)
+
+    @classmethod
+    def from_run(cls, dataset: str, model: str, seed: int, root: Path = Path("."),
+                 methods: Sequence[str] = ("gradcam",)) -> Predictor:
+        """The run ``<model>-s<seed>`` of the pipeline checkout ``root`` (dataset checked)."""
+        return cls(load_trained(run_files(root, dataset, model, seed)), methods)
+
+    @classmethod
+    def from_files(cls, checkpoint: Path, scalers: Path, params: Path,
+                   methods: Sequence[str] = ("gradcam",)) -> Predictor:
+        return cls(load_trained(RunFiles(checkpoint, scalers, params)), methods)
+
+    def images(self, relative: np.ndarray) -> np.ndarray:
+        """``(N, M, L)`` relative blocks -> network images ``(N, 3, L, M)`` float32."""
+        return encode_images(self.trained.scaler.transform(relative), self.trained.table)
+
+    def evaluate(self, x: torch.Tensor) -> tuple[float, int, dict[str, int]]:
+        """P(C = 1), class and main features of ONE input ``(1, 3, L, M)`` or
+        ``(1, T, 3, L, M)``. Grad-CAM's own forward pass gives the logits (one forward and
+        one backward pass per block)."""
+        model, mains = self.trained.model, {}
+        if "gradcam" in self.methods:
+            result = gradcam_result(model, x)
+            logits = result.logits
+            maps = display_maps(result.signed.numpy(), (int(x.shape[-2]), int(x.shape[-1])))
+            mains["gradcam"] = int(main_feature(maps)[0])
+        else:
+            logits = predict_logits(model, x)
+        for name in self.methods:
+            if name != "gradcam":
+                mains[name] = int(main_feature(METHODS[name](model, x))[0])
+        probability = float(torch.softmax(logits, dim=1)[0, 1])
+        return probability, int(logits.argmax(dim=1)[0]), {m: mains[m] for m in self.methods}
+
+    def _inputs(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Model inputs ``(N', ...)`` of a trial's frames ``(N, 3, L, M)`` and their blocks."""
+        blocks = np.arange(len(frames))
+        if not self.sequence:
+            return frames, blocks
+        keep = blocks >= SEQUENCE_LENGTH - 1
+        windows = blocks[keep, None] + np.arange(1 - SEQUENCE_LENGTH, 1)[None, :]
+        return frames[windows], blocks[keep]
+
+    def predict_features(self, features: np.ndarray, stamp_ns: np.ndarray) -> list[BlockResult]:
+        """Every block of one trial's rows ``(R, L)`` (stamps ``(R,)``), in block order."""
+        relative = relative_blocks(features, self.trained.block_size, self.layout.relative_rows)
+        x, blocks = self._inputs(self.images(relative))
+        m = self.trained.block_size
+        results = []
+        for index, block in enumerate(blocks.tolist()):
+            probability, predicted, mains = self.evaluate(torch.from_numpy(x[index : index + 1]))
+            results.append(BlockResult(block, (block + 1) * m, int(stamp_ns[(block + 2) * m - 1]),
+                                       probability, predicted, mains))
+        return results
+
+    def predict_trial(self, folder: Path, trial_id: str | None = None) -> tuple[Trial,
+                                                                                pd.DataFrame]:
+        """Read a raw trial folder (ingest's checks) and predict every block: the trial and
+        :meth:`table` of the results, with each block's true label where the trial shows it."""
+        trial = read_trial(folder, trial_id or folder.name, self.layout)
+        results = self.predict_features(trial.features, trial.stamp_ns)
+        return trial, self.table(results, trial)
+
+    def push(self, row: Row) -> BlockResult | None:
+        """Take one synchronous row; the result of the block it completes, if any.
+
+        A malformed or out-of-order row raises ingest's :class:`RawDataError` for it and is
+        dropped; the stream goes on with the next row."""
+        completed = self.stream.push(row)
+        return None if completed is None else self._stream_result(completed)
+
+    def _stream_result(self, completed: CompletedBlock) -> BlockResult | None:
+        self._frames.append(self.images(completed.values[None])[0])
+        if self.sequence and len(self._frames) < SEQUENCE_LENGTH:
+            return None
+        x = np.stack(self._frames)[None] if self.sequence else self._frames[-1][None]
+        probability, predicted, mains = self.evaluate(torch.from_numpy(x))
+        return BlockResult(completed.block, completed.first_row, completed.stamp_ns,
+                           probability, predicted, mains)
+
+    def reset(self) -> None:
+        """Start a new trial: forget the stream's rows and frames."""
+        self.stream.reset()
+        self._frames.clear()
+
+    def labels(self, trial: Trial) -> np.ndarray:
+        """``(n,)`` true label of each relative block of ``trial`` (-1 for the last H blocks,
+        whose future the trial does not show), as the label stage computes it."""
+        params, m = self.trained.params, self.trained.block_size
+        relative = relative_blocks(trial.features, m, self.layout.relative_rows)
+        inhibited = inhibited_blocks(relative, self.layout.row(params.label.feature),
+                                     params.label.threshold)
+        horizon = params.label.horizon_of(self.trained.split)
+        labels = np.full(len(relative), -1, dtype=np.int64)
+        labels[: max(len(relative) - horizon, 0)] = binary_labels(inhibited, horizon)
+        return labels
+
+    def table(self, results: Sequence[BlockResult], trial: Trial | None = None) -> pd.DataFrame:
+        """One row per block: block, first_row, stamp_ns, time_s (from the first result),
+        p_inhibited, predicted, ``<method>_row`` and ``<method>`` (the row's name, or
+        ``none``), and ``label`` when ``trial`` is given."""
+        names = self.layout.block_names
+        frame = pd.DataFrame({
+            "block": [r.block for r in results], "first_row": [r.first_row for r in results],
+            "stamp_ns": np.array([r.stamp_ns for r in results], dtype=np.int64),
+            "p_inhibited": [r.probability for r in results],
+            "predicted": [r.predicted for r in results]})
+        start = trial.stamp_ns[0] if trial is not None else (results[0].stamp_ns if results
+                                                             else 0)
+        frame.insert(3, "time_s", (frame["stamp_ns"] - int(start)) / 1e9)
+        for method in self.methods:
+            rows = [r.main_features[method] for r in results]
+            frame[f"{method}_row"] = np.array(rows, dtype=np.int64)
+            frame[method] = ["none" if r == NO_FEATURE else names[r] for r in rows]
+        if trial is not None:
+            frame["label"] = self.labels(trial)[frame["block"].to_numpy()]
+        return frame

@@ -1,0 +1,106 @@
+"""Rows of a live stream, checked as ingest checks file lines, assembled into relative blocks.
+
+A *row* is one synchronous timestep, as a ROS callback receives it: a mapping with ``seq``
+(``field.header.seq``), ``stamp_ns`` (``field.header.stamp``) and one value per feature name
+of the layout (``p_x`` ... ``u_z``), numbers or text. A row is refused with the
+:class:`~kinodyn.pipeline.errors.RawDataError` ingest would raise on the same file line
+(:func:`kinodyn.data.rawformat.cell_reason`, :func:`~kinodyn.data.rawformat.backwards_reason`):
+``line`` is the line the row would have in its topic file (the n-th row pushed, refused ones
+included, is line n + 1 under the header). A refused row changes nothing: the stream goes on
+with the next one, and its blocks are made of the accepted rows.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinodyn.data.blocks import relative_blocks
+from kinodyn.data.features import FeatureLayout
+from kinodyn.data.rawformat import SEQ_COLUMN, STAMP_COLUMN, backwards_reason, parse_cell
+from kinodyn.pipeline.errors import RawDataError
+
+logger = logging.getLogger(__name__)
+
+Row = Mapping[str, object]
+
+
+@dataclass(frozen=True)
+class CompletedBlock:
+    """A block of M accepted rows made relative: ``values`` ``(M, L)`` float64, ``block`` its
+    relative number (0 = the stream's raw block 1), ``first_row`` the 0-based index of its
+    first accepted row, ``stamp_ns`` its last row's stamp."""
+
+    values: np.ndarray
+    block: int
+    first_row: int
+    stamp_ns: int
+
+
+class RowStream:
+    """Accepts rows one at a time; returns a :class:`CompletedBlock` when one is complete."""
+
+    def __init__(self, layout: FeatureLayout, block_size: int, trial: str = "stream") -> None:
+        self.layout = layout
+        self.block_size = block_size
+        self.trial = trial
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every row: the next row starts a new trial."""
+        self.pushed = 0
+        self.accepted = 0
+        self._last: tuple[int, int] | None = None  # (seq, stamp_ns) of the last accepted row
+        self._rows: list[np.ndarray] = []
+        self._previous: np.ndarray | None = None  # the last complete raw block (M, L)
+
+    def _cell(self, row: Row, key: str, file: str, column: str, integer: bool) -> int | float:
+        if key not in row:
+            raise RawDataError(self.trial, file, f"column is missing from the row (it has "
+                               f"{', '.join(map(str, row))})", line=self.pushed + 1,
+                               column=column)
+        value = row[key]
+        try:
+            return parse_cell(value if isinstance(value, str) else str(value), integer)
+        except ValueError as error:
+            raise RawDataError(self.trial, file, str(error), line=self.pushed + 1,
+                               column=column) from None
+
+    def check(self, row: Row) -> tuple[int, int, np.ndarray]:
+        """``(seq, stamp_ns, values (L,))`` of a row, or the error ingest gives its line."""
+        reference = self.layout.sources[0][0]
+        seq = int(self._cell(row, "seq", reference, SEQ_COLUMN, True))
+        stamp = int(self._cell(row, "stamp_ns", reference, STAMP_COLUMN, True))
+        values = np.array([self._cell(row, f.name, f.file, f.column, False)
+                           for f in self.layout.features], dtype=np.float64)
+        if self._last is not None and stamp < self._last[1]:
+            raise RawDataError(self.trial, reference, backwards_reason(stamp, self._last[1]),
+                               line=self.pushed + 1, column=STAMP_COLUMN)
+        return seq, stamp, values
+
+    def push(self, row: Row) -> CompletedBlock | None:
+        """Accept one row; the relative block it completes, if any (raw block 0 gives none)."""
+        try:
+            seq, stamp, values = self.check(row)
+        finally:
+            self.pushed += 1
+        if self._last is not None and seq != self._last[0] + 1:
+            logger.warning("trial %s: field.header.seq is not consecutive at line %d: %d -> %d; "
+                           "the rows are kept as they are, so blocks span the gap",
+                           self.trial, self.pushed, self._last[0], seq)
+        self._last = (seq, stamp)
+        self._rows.append(values)
+        self.accepted += 1
+        if len(self._rows) < self.block_size:
+            return None
+        block, self._rows = np.stack(self._rows), []
+        previous, self._previous = self._previous, block
+        if previous is None:
+            return None
+        relative = relative_blocks(np.concatenate([previous, block]), self.block_size,
+                                   self.layout.relative_rows)[0]
+        number = self.accepted // self.block_size - 2
+        return CompletedBlock(relative, number, self.accepted - self.block_size, stamp)
