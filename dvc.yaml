@@ -291,7 +291,8 @@ stages:
     cmd: >-
       python -m stages.aggregate --images ${processed}/images
       --explanations ${processed}/explanations --trust ${processed}/trust.json
-      --curves reports/${dataset.name}/training --report reports/${dataset.name}
+      --curves reports/${dataset.name}/training --rows ${interim}/rows.parquet
+      --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
       --provenance reports/${dataset.name}/provenance.json
     deps:
@@ -323,6 +324,8 @@ stages:
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/markdown.py
       - src/kinodyn/report/metrics.py
+      - src/kinodyn/report/timeline.py
+      - ${interim}/rows.parquet
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json

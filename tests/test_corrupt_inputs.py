@@ -123,7 +123,8 @@ def call(stage: str, params: Params, d: Path) -> None:
         "trust": lambda: trust.main(params, d / "images", d / "labels.parquet", d / "models",
                                     d / "out" / "trust.json"),
         "aggregate": lambda: aggregate.main(params, d / "images", d / "explanations",
-                                            d / "trust.json", d / "curves", d / "out" / "report",
+                                            d / "trust.json", d / "curves",
+                                            d / "rows.parquet", d / "out" / "report",
                                             d / "out" / "metrics.json",
                                             d / "out" / "provenance.json"),
     }

@@ -47,13 +47,15 @@ def write_report(
     out_dir: Path,
     trust: dict[str, Any] | None = None,
     provenance: dict[str, Any] | None = None,
+    timeline: list[str] | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics
     (:func:`kinodyn.report.metrics.report_metrics`, which computes them without writing).
 
     ``curves`` maps run name to its per-epoch records (the train stage's TSV rows);
     ``trust`` is the trust stage's study (:mod:`kinodyn.explain.study`), reported when given;
-    ``provenance`` (:func:`kinodyn.pipeline.provenance.stable_provenance`) closes the report.
+    ``provenance`` (:func:`kinodyn.pipeline.provenance.stable_provenance`) closes the report;
+    ``timeline`` (:func:`kinodyn.report.timeline.timeline_section`'s lines) precedes it.
     """
     numbers = report_metrics(runs, params, trust, provenance)
     figures = out_dir / "figures"
@@ -65,6 +67,7 @@ def write_report(
     lines += _heldout(numbers, figures)
     if trust is not None and trust.get("models"):
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
+    lines += timeline or []
     if provenance is not None:
         lines += _provenance(provenance)
     write_text(out_dir / "report.md", "\n".join(lines))

@@ -1,0 +1,117 @@
+"""ONNX export of a trained run, for a controller without Python (README "Using a trained model").
+
+``<out>.onnx`` takes one float32 input ``images``: ``(B, 3, L, M)`` for EventNetC, ``(B, 3, 3,
+L, M)`` for EventNetCLSTM (blocks k-2, k-1, k, oldest first) and returns ``logits`` ``(B, 2)``;
+EventNetC's graph also returns ``gradcam`` ``(B, L, M - 6)``, the signed Grad-CAM map of the
+predicted class. Beside it, ``<out>.json`` holds what turns rows into that input: the feature
+rows, the relative rows, the block size, the training scaler (``scale``, ``offset``: x * scale +
+offset) and the colour table (``rgb`` ``(N + 3, 3)``: N colours, then under, over, bad) with
+matplotlib's index arithmetic (:func:`kinodyn.data.encoding.color_indices`).
+
+EventNetC's Grad-CAM is exported in closed form: its classifier is linear in the last conv's
+activations ``A`` ``(K, L, w)``, so d logit_c / d A_k is the classifier's row c reshaped, and
+Grad-CAM's weight ``w_ck`` its mean over (L, w): a fixed ``(C, K)`` matrix. The map
+``sum_k w_ck A_k`` is then one product, which ONNX can hold (it has no autograd);
+``tests/test_online.py`` checks it against :func:`kinodyn.explain.gradcam.grad_cam`. The
+ConvLSTM's Grad-CAM runs through time and is not exported.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from kinodyn.learn.experiment import SEQUENCE_LENGTH
+from kinodyn.learn.models import EventNetC
+from kinodyn.online.run import TrainedRun
+from kinodyn.pipeline.artifacts import atomic_path, write_json
+
+logger = logging.getLogger(__name__)
+
+#: The ONNX operator set the export targets.
+OPSET = 17
+
+
+class GradCamHead(nn.Module):
+    """EventNetC with its closed-form Grad-CAM: ``images`` ``(B, 3, L, M)`` -> ``(logits
+    (B, C), signed map of the argmax class (B, L, M - 6))``."""
+
+    def __init__(self, model: EventNetC) -> None:
+        super().__init__()
+        self.model = model
+        rows = model.classifier.weight.detach()  # (C, K * L * w)
+        k = model.conv3.out_channels
+        self.register_buffer("weights", rows.reshape(rows.shape[0], k, -1).mean(dim=2))
+
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        model = self.model
+        activation = model.conv3(model.activation(model.conv2(model.conv1(images))))
+        logits = model.classifier(activation.flatten(1))
+        chosen = self.weights[logits.argmax(dim=1)]  # (B, K)
+        return logits, torch.einsum("bk,bkhw->bhw", chosen, activation)
+
+
+def input_shape(trained: TrainedRun) -> tuple[int, ...]:
+    """The exported input's shape for one sample (batch 1)."""
+    image = (3, len(trained.params.dataset.layout), trained.block_size)
+    return (1, SEQUENCE_LENGTH, *image) if trained.architecture == "eventnet_clstm" else (1, *image)
+
+
+def export_graph(trained: TrainedRun) -> tuple[nn.Module, list[str]]:
+    """The module exported and its output names."""
+    if isinstance(trained.model, EventNetC):
+        return GradCamHead(trained.model).eval(), ["logits", "gradcam"]
+    return trained.model, ["logits"]
+
+
+def sidecar(trained: TrainedRun, outputs: list[str]) -> dict[str, Any]:
+    """What a controller needs beside the graph to build its input from rows (module doc)."""
+    layout, scaler, table = trained.params.dataset.layout, trained.scaler, trained.table
+    return {
+        "run": trained.run, "architecture": trained.architecture, "split": trained.split,
+        "input": {"name": "images", "shape": list(input_shape(trained)), "dtype": "float32"},
+        "outputs": outputs, "features": list(layout.block_names),
+        "symbols": list(layout.symbols), "relative_rows": list(layout.relative_rows),
+        "block_size": trained.block_size,
+        "scaler": {**scaler.to_json(), "scale": scaler.scale.tolist(),
+                   "offset": scaler.offset.tolist()},
+        "colormap": {"name": table.name, "n_colors": table.n_colors, "rgb": table.rgb.tolist()},
+        "classes": {"0": "motion continues", "1": "motion inhibited H blocks ahead"},
+        "horizon": trained.params.label.horizon_of(trained.split),
+    }
+
+
+def export_onnx(trained: TrainedRun, out: Path) -> tuple[Path, Path]:
+    """Write ``out`` (``.onnx``) and its ``.json`` sidecar; returns both paths."""
+    module, outputs = export_graph(trained)
+    example = torch.zeros(input_shape(trained), dtype=torch.float32)
+    axes = {"images": {0: "batch"}, **{name: {0: "batch"} for name in outputs}}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out) as tmp, torch.no_grad():
+        torch.onnx.export(module, (example,), str(tmp), input_names=["images"],
+                          output_names=outputs, dynamic_axes=axes, opset_version=OPSET,
+                          dynamo=False)
+    meta = out.with_suffix(".json")
+    write_json(meta, sidecar(trained, outputs))
+    logger.info("wrote %s and %s", out, meta)
+    return out, meta
+
+
+def onnx_session(path: Path) -> Any:
+    """An onnxruntime session on one thread (the robot's budget is one core)."""
+    import onnxruntime
+
+    options = onnxruntime.SessionOptions()
+    options.intra_op_num_threads = 1
+    options.inter_op_num_threads = 1
+    return onnxruntime.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+
+
+def onnx_logits(session: Any, inputs: np.ndarray) -> np.ndarray:
+    """``logits`` ``(N, 2)`` float32 of ``inputs`` (the exported input's shape, any N)."""
+    return session.run(["logits"], {"images": np.ascontiguousarray(inputs, dtype=np.float32)})[0]
