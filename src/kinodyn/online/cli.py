@@ -1,0 +1,116 @@
+"""``python -m kinodyn.predict``: a trained run on raw trial folders, and its ONNX export.
+
+::
+
+    python -m kinodyn.predict --dataset cutting --model c1 --seed 0 \\
+        --trial data/raw/cutting_datasets/test/06_05/01 --out predictions
+    python -m kinodyn.predict --dataset cutting --model c1 --seed 0 --onnx export/c1.onnx
+
+For each ``--trial`` folder (the authors' raw format) it writes ``<out>/<day>_<trial>.parquet``
+and ``.csv`` (one row per block: :meth:`kinodyn.online.predictor.Predictor.table`) and
+``<out>/<day>_<trial>.png`` (its timeline, :func:`kinodyn.report.timeline.plot_timeline`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from kinodyn.data.ingest import Trial
+from kinodyn.online.predictor import METHODS, Predictor
+from kinodyn.pipeline.artifacts import atomic_path, write_parquet
+from kinodyn.pipeline.errors import ConfigError, KinodynError
+from kinodyn.pipeline.stage import setup_logging
+from kinodyn.report.timeline import (
+    block_ends,
+    plot_timeline,
+    trial_lead,
+    trial_timeline,
+)
+
+logger = logging.getLogger("kinodyn.predict")
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m kinodyn.predict", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--dataset", help="the dataset of the pipeline's outputs (cutting)")
+    parser.add_argument("--model", help="the model key (models.<key>: c1, clstm, p ...)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--root", type=Path, default=Path("."), help="the pipeline checkout")
+    parser.add_argument("--checkpoint", type=Path, help="instead of the run's name: its files")
+    parser.add_argument("--scalers", type=Path)
+    parser.add_argument("--params", type=Path)
+    parser.add_argument("--trial", type=Path, action="append", default=[],
+                        help="a trial folder <day>/<trial> of raw files (repeatable)")
+    parser.add_argument("--methods", nargs="+", default=["gradcam"], choices=list(METHODS))
+    parser.add_argument("--out", type=Path, help="folder of the tables and figures")
+    parser.add_argument("--onnx", type=Path, help="also export the model as ONNX here")
+    args = parser.parse_args(argv)
+    if args.trial and args.out is None:
+        parser.error("--trial needs --out")
+    if not args.trial and args.onnx is None:
+        parser.error("nothing to do: give --trial (and --out) or --onnx")
+    return args
+
+
+def load_predictor(args: argparse.Namespace) -> Predictor:
+    files = (args.checkpoint, args.scalers, args.params)
+    if all(path is not None for path in files):
+        return Predictor.from_files(*files, methods=args.methods)
+    if args.dataset is None or args.model is None:
+        raise ConfigError("name the run (--dataset, --model, --seed) or give --checkpoint, "
+                          "--scalers and --params")
+    return Predictor.from_run(args.dataset, args.model, args.seed, args.root, args.methods)
+
+
+def trial_name(folder: Path) -> str:
+    """``<day>/<trial>`` of a trial folder (its two last path parts)."""
+    resolved = folder.resolve()
+    return f"{resolved.parent.name}/{resolved.name}"
+
+
+def write_trial(predictor: Predictor, trial: Trial, table: pd.DataFrame, out: Path) -> None:
+    """The trial's table (parquet and CSV) and timeline figure under ``out``."""
+    stem = trial.trial_id.replace("/", "_")
+    write_parquet(out / f"{stem}.parquet", table)
+    with atomic_path(out / f"{stem}.csv") as tmp:
+        table.to_csv(tmp, index=False)
+    trained, block = predictor.trained, table["block"].to_numpy(np.int64)
+    horizon = trained.params.label.horizon_of(trained.split)
+    labels, predicted = table["label"].to_numpy(np.int64), table["predicted"].to_numpy(np.int64)
+    known = labels >= 0
+    lead = trial_lead(block[known], labels[known], predicted[known], horizon,
+                      block_ends(trial.stamp_ns, trained.block_size))
+    rows = pd.DataFrame(trial.features, columns=list(predictor.layout.names))
+    rows.insert(0, "stamp_ns", trial.stamp_ns)
+    first = predictor.methods[0]
+    plot_timeline(trial_timeline(
+        f"{trained.run}, trial {trial.trial_id}: main feature by {first}; lead "
+        f"{lead.lead_blocks:g} blocks", rows, block, table["p_inhibited"].to_numpy(),
+        labels, table[f"{first}_row"].to_numpy(np.int64), lead, predictor.layout,
+        trained.block_size), out / f"{stem}.png")
+    logger.info("trial %s: %d blocks, %d predicted C = 1; wrote %s.{parquet,csv,png}",
+                trial.trial_id, len(table), int(predicted.sum()), out / stem)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    setup_logging()
+    try:
+        args = parse_args(argv)
+        predictor = load_predictor(args)
+        if args.onnx is not None:
+            from kinodyn.online.export import export_onnx
+
+            export_onnx(predictor.trained, args.onnx)
+        for folder in args.trial:
+            trial, table = predictor.predict_trial(folder, trial_name(folder))
+            write_trial(predictor, trial, table, args.out)
+    except KinodynError as error:
+        logger.error("%s", error)
+        raise SystemExit(1) from None
