@@ -34,7 +34,7 @@ from kinodyn.pipeline.artifacts import atomic_path, write_json
 logger = logging.getLogger(__name__)
 
 #: The ONNX operator set the export targets.
-OPSET = 17
+OPSET = 18
 
 
 class GradCamHead(nn.Module):
@@ -90,12 +90,13 @@ def export_onnx(trained: TrainedRun, out: Path) -> tuple[Path, Path]:
     """Write ``out`` (``.onnx``) and its ``.json`` sidecar; returns both paths."""
     module, outputs = export_graph(trained)
     example = torch.zeros(input_shape(trained), dtype=torch.float32)
-    axes = {"images": {0: "batch"}, **{name: {0: "batch"} for name in outputs}}
-    out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp, torch.no_grad():
-        torch.onnx.export(module, (example,), str(tmp), input_names=["images"],
-                          output_names=outputs, dynamic_axes=axes, opset_version=OPSET,
-                          dynamo=False)
+        program = torch.onnx.export(  # torch.export-based (the legacy exporter is deprecated)
+            module, (example,), input_names=["images"], output_names=outputs,
+            dynamic_shapes=({0: torch.export.Dim("batch")},), opset_version=OPSET,
+            dynamo=True, verbose=False)
+        assert program is not None
+        program.save(str(tmp))
     meta = out.with_suffix(".json")
     write_json(meta, sidecar(trained, outputs))
     logger.info("wrote %s and %s", out, meta)

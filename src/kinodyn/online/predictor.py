@@ -161,9 +161,9 @@ class Predictor:
         return BlockResult(completed.block, completed.first_row, completed.stamp_ns,
                            probability, predicted, mains)
 
-    def reset(self) -> None:
-        """Start a new trial: forget the stream's rows and frames."""
-        self.stream.reset()
+    def reset(self, trial: str | None = None) -> None:
+        """Start a new trial (named ``trial`` in errors): forget the stream's rows and frames."""
+        self.stream.reset(trial)
         self._frames.clear()
 
     def labels(self, trial: Trial) -> np.ndarray:

@@ -49,24 +49,31 @@ class RowStream:
         self.trial = trial
         self.reset()
 
-    def reset(self) -> None:
-        """Forget every row: the next row starts a new trial."""
+    def reset(self, trial: str | None = None) -> None:
+        """Forget every row: the next row starts a new trial (named ``trial`` in errors)."""
+        if trial is not None:
+            self.trial = trial
         self.pushed = 0
         self.accepted = 0
         self._last: tuple[int, int] | None = None  # (seq, stamp_ns) of the last accepted row
         self._rows: list[np.ndarray] = []
         self._previous: np.ndarray | None = None  # the last complete raw block (M, L)
 
+    @property
+    def _line(self) -> int:
+        """The file line of the row being checked: the n-th row pushed is line n + 1."""
+        return self.pushed + 2
+
     def _cell(self, row: Row, key: str, file: str, column: str, integer: bool) -> int | float:
         if key not in row:
             raise RawDataError(self.trial, file, f"column is missing from the row (it has "
-                               f"{', '.join(map(str, row))})", line=self.pushed + 1,
+                               f"{', '.join(map(str, row))})", line=self._line,
                                column=column)
         value = row[key]
         try:
             return parse_cell(value if isinstance(value, str) else str(value), integer)
         except ValueError as error:
-            raise RawDataError(self.trial, file, str(error), line=self.pushed + 1,
+            raise RawDataError(self.trial, file, str(error), line=self._line,
                                column=column) from None
 
     def check(self, row: Row) -> tuple[int, int, np.ndarray]:
@@ -78,7 +85,7 @@ class RowStream:
                            for f in self.layout.features], dtype=np.float64)
         if self._last is not None and stamp < self._last[1]:
             raise RawDataError(self.trial, reference, backwards_reason(stamp, self._last[1]),
-                               line=self.pushed + 1, column=STAMP_COLUMN)
+                               line=self._line, column=STAMP_COLUMN)
         return seq, stamp, values
 
     def push(self, row: Row) -> CompletedBlock | None:
@@ -90,7 +97,7 @@ class RowStream:
         if self._last is not None and seq != self._last[0] + 1:
             logger.warning("trial %s: field.header.seq is not consecutive at line %d: %d -> %d; "
                            "the rows are kept as they are, so blocks span the gap",
-                           self.trial, self.pushed, self._last[0], seq)
+                           self.trial, self.pushed + 1, self._last[0], seq)
         self._last = (seq, stamp)
         self._rows.append(values)
         self.accepted += 1

@@ -1,0 +1,196 @@
+"""kinodyn.Predictor on the real cutting data: streaming == batch on every test trial, a bad
+row mid-stream gets ingest's error and the stream goes on, ONNX parity, the CLI's files."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from online_run import pipeline_checkout
+
+import kinodyn
+from kinodyn.data.blocks import relative_blocks
+from kinodyn.data.ingest import Trial, read_trial
+from kinodyn.explain.gradcam import grad_cam
+from kinodyn.learn.experiment import side_inputs, side_labels
+from kinodyn.online.cli import main as predict_main
+from kinodyn.online.export import export_onnx, onnx_logits, onnx_session
+from kinodyn.online.predictor import Predictor
+from kinodyn.pipeline.artifacts import read_npz
+from kinodyn.pipeline.errors import ConfigError, RawDataError
+
+MODELS = {"c1": "eventnet_c", "clstm": "eventnet_clstm"}
+
+
+@pytest.fixture(scope="module")
+def checkout(tmp_path_factory: pytest.TempPathFactory, real_data: Path) -> Path:
+    return pipeline_checkout(tmp_path_factory.mktemp("pipeline"), real_data, MODELS)
+
+
+@pytest.fixture(scope="module")
+def exported(checkout: Path, tmp_path_factory: pytest.TempPathFactory
+             ) -> dict[str, tuple[Path, Path]]:
+    """Each run's ONNX graph and JSON sidecar (the export takes seconds: once per module)."""
+    folder = tmp_path_factory.mktemp("onnx")
+    return {model: export_onnx(Predictor.from_run("cutting", model, 0, checkout).trained,
+                               folder / f"{model}.onnx") for model in MODELS}
+
+
+@pytest.fixture(scope="module")
+def test_trials(checkout: Path) -> list[str]:
+    return json.loads((checkout / "data" / "interim" / "splits.json").read_text())[
+        "random"]["test"]
+
+
+def trial_folder(real_data: Path, trial: str) -> Path:
+    return real_data / "cutting_datasets" / "test" / trial
+
+
+def row(predictor: Predictor, trial: Trial, i: int) -> dict[str, object]:
+    """Row ``i`` of a trial as a stream delivers it (floats, as a ROS message holds them)."""
+    values = dict(zip(predictor.layout.names, trial.features[i].tolist(), strict=True))
+    return {"seq": int(trial.seq[i]), "stamp_ns": int(trial.stamp_ns[i]), **values}
+
+
+def stream(predictor: Predictor, trial: Trial) -> pd.DataFrame:
+    predictor.reset(trial.trial_id)
+    results = [predictor.push(row(predictor, trial, i)) for i in range(len(trial.seq))]
+    return predictor.table([r for r in results if r is not None], trial)
+
+
+def test_kinodyn_exports_predictor_lazily() -> None:
+    assert kinodyn.Predictor is Predictor
+
+
+@pytest.mark.parametrize("model", list(MODELS))
+def test_streaming_equals_batch_on_every_test_trial(checkout: Path, real_data: Path,
+                                                    test_trials: list[str], model: str) -> None:
+    predictor = Predictor.from_run("cutting", model, 0, checkout)
+    assert len(test_trials) == 10
+    for trial_id in test_trials:
+        trial, batch = predictor.predict_trial(trial_folder(real_data, trial_id), trial_id)
+        # R // M - 1 relative blocks; the ConvLSTM's first result is at block 2
+        first = 2 if model == "clstm" else 0
+        assert batch["block"].tolist() == list(range(first, len(trial.seq) // 10 - 1))
+        pd.testing.assert_frame_equal(stream(predictor, trial), batch, check_exact=True)
+
+
+def test_first_test_trial_has_the_hand_counted_blocks(checkout: Path, real_data: Path) -> None:
+    predictor = Predictor.from_run("cutting", "c1", 0, checkout)
+    trial, table = predictor.predict_trial(trial_folder(real_data, "06_05/01"), "06_05/01")
+    assert len(trial.seq) == 860 and len(table) == 85  # 860 // 10 - 1
+    assert table["first_row"].iloc[0] == 10 and table["stamp_ns"].iloc[0] == trial.stamp_ns[19]
+    assert (table["label"].iloc[-3:] == -1).all() and (table["label"].iloc[:-3] >= 0).all()
+    assert list(table.columns) == ["block", "first_row", "stamp_ns", "time_s", "p_inhibited",
+                                   "predicted", "gradcam_row", "gradcam", "label"]
+
+
+def corrupted_copy(real_data: Path, tmp_path: Path, file: str, data_row: int,
+                   column: int, value: str) -> Path:
+    """A copy of test trial 06_05/01 with one cell of ``file`` replaced."""
+    folder = tmp_path / "06_05" / "01"
+    shutil.copytree(trial_folder(real_data, "06_05/01"), folder)
+    lines = (folder / file).read_text().splitlines()
+    cells = lines[data_row + 1].split(",")
+    cells[column] = value
+    lines[data_row + 1] = ",".join(cells)
+    (folder / file).write_text("\n".join(lines) + "\n")
+    return folder
+
+
+@pytest.mark.parametrize(("file", "column", "value", "key", "message"), [
+    ("forces.txt", 5, "nan", "F_y", "trial 06_05/01, forces.txt, line 502, column "
+     "'field.wrench.force.y': NaN or infinite value 'nan' (expected a finite number)"),
+    ("f_ref.txt", 4, "1.2.3", "u_x", "trial 06_05/01, f_ref.txt, line 502, column "
+     "'field.vector.x': non-numeric cell '1.2.3' (expected a finite number)"),
+    ("positions.txt", 2, "1588763858930281524", "stamp_ns", "trial 06_05/01, positions.txt, "
+     "line 502, column 'field.header.stamp': timestamp goes backwards (1588763858930281524 "
+     "after "),
+])
+def test_a_bad_row_mid_stream_gets_ingests_error_and_the_stream_goes_on(
+        checkout: Path, real_data: Path, tmp_path: Path, file: str, column: int, value: str,
+        key: str, message: str) -> None:
+    predictor = Predictor.from_run("cutting", "c1", 0, checkout)
+    trial, batch = predictor.predict_trial(trial_folder(real_data, "06_05/01"), "06_05/01")
+    with pytest.raises(RawDataError) as from_file:
+        read_trial(corrupted_copy(real_data, tmp_path, file, 500, column, value), "06_05/01")
+    assert str(from_file.value).startswith(message)
+    predictor.reset("06_05/01")
+    results = [predictor.push(row(predictor, trial, i)) for i in range(500)]
+    bad = row(predictor, trial, 500) | {key: value if key != "stamp_ns" else int(value)}
+    with pytest.raises(RawDataError) as from_stream:
+        predictor.push(bad)
+    assert str(from_stream.value) == str(from_file.value)
+    # the next rows are the trial's own: every block, the one under way included, as batch
+    results += [predictor.push(row(predictor, trial, i)) for i in range(500, len(trial.seq))]
+    streamed = predictor.table([r for r in results if r is not None], trial)
+    pd.testing.assert_frame_equal(streamed, batch, check_exact=True)
+
+
+def test_a_run_of_another_dataset_is_refused_with_how_to_switch(checkout: Path) -> None:
+    with pytest.raises(ConfigError, match=r"outputs are of dataset 'cutting', not 'pushing'; "
+                       r"run `python -m kinodyn.config dataset=pushing && dvc repro train`"):
+        Predictor.from_run("pushing", "p", 0, checkout)
+
+
+@pytest.mark.parametrize("model", list(MODELS))
+def test_onnx_logits_equal_pytorchs_on_every_real_test_image(
+        checkout: Path, exported: dict[str, tuple[Path, Path]], model: str) -> None:
+    predictor = Predictor.from_run("cutting", model, 0, checkout)
+    onnx_path, meta = exported[model]
+    processed = checkout / "data" / "processed"
+    frames = read_npz(processed / "images" / "random.npz")["test_images"]
+    labels = side_labels(pd.read_parquet(processed / "labels.parquet"), "random", "test")
+    x = side_inputs(frames, labels, MODELS[model]).x
+    assert len(x) == (len(labels) if model == "c1" else len(labels) - 2 * 10)
+    session = onnx_session(onnx_path)
+    with torch.no_grad():
+        expected = predictor.trained.model(torch.from_numpy(x)).numpy()
+    np.testing.assert_allclose(onnx_logits(session, x), expected, rtol=0, atol=1e-5)
+    sidecar = json.loads(meta.read_text())
+    assert sidecar["input"]["shape"] == ([1, 3, 9, 10] if model == "c1" else [1, 3, 3, 9, 10])
+    assert len(sidecar["colormap"]["rgb"]) == 256 + 3 and sidecar["block_size"] == 10
+    if model == "c1":  # the closed-form Grad-CAM is the library's
+        model_ = predictor.trained.model
+        signed = grad_cam(model_, torch.from_numpy(x), model_.target_layer).signed.numpy()
+        exported = session.run(["gradcam"], {"images": x})[0]
+        np.testing.assert_allclose(exported, signed, rtol=0, atol=1e-5)
+
+
+def test_sidecar_rebuilds_the_predictors_images_from_rows(
+        checkout: Path, real_data: Path, exported: dict[str, tuple[Path, Path]]) -> None:
+    """The README's recipe, in numpy from the JSON alone, gives the network's input exactly."""
+    predictor = Predictor.from_run("cutting", "c1", 0, checkout)
+    _, meta = exported["c1"]
+    spec = json.loads(meta.read_text())
+    trial = read_trial(trial_folder(real_data, "06_05/01"), "06_05/01", predictor.layout)
+    m, rows = spec["block_size"], trial.features
+    previous, block = rows[10 * m - m : 10 * m], rows[10 * m : 11 * m]  # relative block 9
+    relative = block.copy()
+    relative[:, spec["relative_rows"]] -= previous[-1, spec["relative_rows"]]
+    scaled = relative * np.array(spec["scaler"]["scale"]) + np.array(spec["scaler"]["offset"])
+    n = spec["colormap"]["n_colors"]
+    index = scaled.T * n
+    index[index == n] = n - 1
+    index = np.where(index < 0, n, np.where(index >= n, n + 1, index.astype(int)))
+    image = np.asarray(spec["colormap"]["rgb"], dtype=np.float32)[index].transpose(2, 0, 1)
+    expected = predictor.images(relative_blocks(rows, m, predictor.layout.relative_rows))[9]
+    np.testing.assert_array_equal(image, expected)
+
+
+def test_cli_writes_the_table_and_the_timeline(checkout: Path, real_data: Path,
+                                               tmp_path: Path) -> None:
+    out = tmp_path / "predictions"
+    predict_main(["--dataset", "cutting", "--model", "c1", "--seed", "0", "--root",
+                  str(checkout), "--trial", str(trial_folder(real_data, "06_05/01")),
+                  "--out", str(out)])
+    assert sorted(p.name for p in out.iterdir()) == ["06_05_01.csv", "06_05_01.parquet",
+                                                      "06_05_01.png"]
+    table = pd.read_csv(out / "06_05_01.csv")
+    assert len(table) == 85 and table.equals(pd.read_parquet(out / "06_05_01.parquet")
+                                             .astype(table.dtypes.to_dict()))
