@@ -49,7 +49,7 @@ class TrainedRun:
     scaler: MinMaxScaler
     table: ColorTable
     params: Params
-    files: RunFiles
+    files: RunFiles | None = None  # None: built in memory (the latency benchmark)
 
     @property
     def block_size(self) -> int:

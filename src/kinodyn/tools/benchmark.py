@@ -37,6 +37,8 @@ from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
 from kinodyn.pipeline.artifacts import write_json
 from kinodyn.pipeline.stage import setup_logging
+from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.tools.latency import latency_benchmarks
 
 logger = logging.getLogger("kinodyn.benchmark")
 
@@ -133,6 +135,9 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
     record("train_classifier, EventNetC1 epoch", ours, "s/epoch", 1.25 * loop, "at most",
            "reference = 1.25 x the tight loop above; interleaved epochs, median")
     results += convlstm_benchmarks(len(x), block_size, device, repeats)
+    latency_benchmarks(read_params(params), data.rows, members["train"],
+                       raw_dir / "test" / members["test"][0], record,
+                       lambda *row: results.append(_info(*row)))
     return results
 
 
