@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 from kinodyn.data.features import FeatureLayout, layout_from_params
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import read_npz
+from kinodyn.pipeline.vocabulary import LabelParams
 from kinodyn.report.evaluation import main_feature
 from kinodyn.report.figures import _save, feature_label
 from kinodyn.report.markdown import figure_link, markdown_table
@@ -215,6 +216,7 @@ def timeline_section(runs: Sequence[RunResult], params: dict[str, Any], rows: pd
         return [], {"lead_time": {}}
     layout = layout_from_params(params["dataset"]["features"])
     block_size = int(params["encode"]["block_size"])
+    label = LabelParams(**params["label"])
     grouped = dict(tuple(rows.groupby("trial", sort=False)))
     ends = {trial: block_ends(frame["stamp_ns"].to_numpy(np.int64), block_size)
             for trial, frame in grouped.items()}
@@ -227,8 +229,7 @@ def timeline_section(runs: Sequence[RunResult], params: dict[str, Any], rows: pd
     drawn: list[str] = []
     for key in params["aggregate"]["compared"]:
         run = firsts[key]
-        horizon = int(params["label"]["horizon"] if run.spec.split == "random"
-                      else params["label"]["heldout_horizon"])
+        horizon = label.horizon_of(run.spec.split)
         side = run.sides["test"]
         leads = run_leads(side, ends, horizon)
         summaries[model_title(key)] = lead_summary(list(leads.values()))
