@@ -28,6 +28,7 @@ from kinodyn.pipeline.errors import ConfigError, KinodynError
 from kinodyn.pipeline.stage import setup_logging
 from kinodyn.report.timeline import (
     block_ends,
+    lead_text,
     plot_timeline,
     trial_lead,
     trial_timeline,
@@ -91,8 +92,8 @@ def write_trial(predictor: Predictor, trial: Trial, table: pd.DataFrame, out: Pa
     rows.insert(0, "stamp_ns", trial.stamp_ns)
     first = predictor.methods[0]
     plot_timeline(trial_timeline(
-        f"{trained.run}, trial {trial.trial_id}: main feature by {first}; lead "
-        f"{lead.lead_blocks:g} blocks", rows, block, table["p_inhibited"].to_numpy(),
+        f"{trained.run}, trial {trial.trial_id}: {lead_text(lead)}; main feature by {first}",
+        rows, block, table["p_inhibited"].to_numpy(),
         labels, table[f"{first}_row"].to_numpy(np.int64), lead, predictor.layout,
         trained.block_size), out / f"{stem}.png")
     logger.info("trial %s: %d blocks, %d predicted C = 1; wrote %s.{parquet,csv,png}",

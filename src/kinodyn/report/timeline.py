@@ -83,6 +83,15 @@ def trial_lead(block: np.ndarray, label: np.ndarray, predicted: np.ndarray, hori
                      int((starts & (label == 0)).sum()), seconds)
 
 
+def lead_text(lead: TrialLead) -> str:
+    """``lead 2 blocks (0.081 s)``, ``inhibition not foreseen`` or ``no inhibition onset``."""
+    if lead.onset is None:
+        return "no inhibition onset"
+    if lead.warned is None:
+        return "inhibition not foreseen"
+    return f"lead {lead.lead_blocks:g} blocks ({lead.lead_seconds:.3f} s)"
+
+
 def lead_summary(leads: Sequence[TrialLead]) -> dict[str, float | int]:
     """Over trials: counts, median and interquartile range (25th, 75th percentile, numpy's
     linear interpolation) of the lead in blocks and seconds, false alarms per minute."""
@@ -243,8 +252,8 @@ def timeline_section(runs: Sequence[RunResult], params: dict[str, Any], rows: pd
             lead = leads[trial]
             name = f"timeline_{run.spec.run_id}_{trial.replace('/', '_')}.png"
             plot_timeline(trial_timeline(
-                f"{model_title(key)} ({run.spec.run_id}), test trial {trial}: lead "
-                f"{lead.lead_blocks:g} blocks ({lead.lead_seconds:.3f} s)", grouped[trial],
+                f"{model_title(key)} ({run.spec.run_id}), test trial {trial}: "
+                f"{lead_text(lead)}", grouped[trial],
                 side.block[mask], probability[mask], side.label[mask],
                 main_feature(side.maps[mask]), lead, layout, block_size), figures / name)
             drawn.append(figure_link(f"figures/{name}", f"timeline of test trial {trial}"))
