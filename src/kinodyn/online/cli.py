@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import torch
 
 from kinodyn.data.ingest import Trial
 from kinodyn.online.predictor import METHODS, Predictor
@@ -102,6 +103,7 @@ def write_trial(predictor: Predictor, trial: Trial, table: pd.DataFrame, out: Pa
 
 def main(argv: Sequence[str] | None = None) -> None:
     setup_logging()
+    torch.set_num_threads(1)
     try:
         args = parse_args(argv)
         predictor = load_predictor(args)

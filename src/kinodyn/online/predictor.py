@@ -66,7 +66,10 @@ class BlockResult:
 
 
 class Predictor:
-    """A trained run applied to trial folders (:meth:`predict_trial`) or rows (:meth:`push`)."""
+    """A trained run applied to trial folders (:meth:`predict_trial`) or rows (:meth:`push`).
+
+    The per-block convolutions are tiny: run torch on one thread (``torch.set_num_threads(1)``,
+    as ``python -m kinodyn.predict`` does); the predictor leaves torch's settings alone."""
 
     def __init__(self, trained: TrainedRun, methods: Sequence[str] = ("gradcam",),
                  trial: str = "stream") -> None:
@@ -74,7 +77,6 @@ class Predictor:
         if unknown or not methods:
             raise ConfigError(f"unknown explanation method(s) {unknown}: choose from "
                               f"{', '.join(METHODS)}")
-        torch.set_num_threads(1)
         self.trained = trained
         self.methods = tuple(methods)
         self.layout = trained.params.dataset.layout
