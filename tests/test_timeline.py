@@ -1,4 +1,4 @@
-"""Lead time and false alarms (docs/pipeline.md item 17) on hand-made trials, and the report's
+"""Lead time and false alarms (docs/pipeline.md item 18) on hand-made trials, and the report's
 timeline section on a small synthetic run."""
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from matplotlib.image import imread
 from kinodyn.config import compose_params
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.pipeline.artifacts import write_npz
-from kinodyn.report.metrics import RunResult, SideResult
+from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.report.runs import RunResult, SideResult
 from kinodyn.report.timeline import (
     TrialLead,
     block_ends,
@@ -95,8 +96,9 @@ def test_timeline_section_writes_the_table_and_two_figures(tmp_path: Path) -> No
     spec = RunSpec("c1", 0, "eventnet_c", "random", 1e-3, 1, 32, "last", 0.2)
     logits = np.stack([np.zeros(2 * n), predicted * 2.0 - 1.0], axis=1).astype(np.float32)
     write_npz(spec.run.explanation(tmp_path / "explanations"), {"test_logits": logits})
-    lines, metrics = timeline_section([RunResult(spec, {"test": side, "train": side})], params,
-                                      rows, tmp_path / "explanations", tmp_path / "figures")
+    lines, metrics = timeline_section([RunResult(spec, {"test": side, "train": side})],
+                                      read_params(params), rows, tmp_path / "explanations",
+                                      tmp_path / "figures")
     # onset at sample 2: block 2 + 3 = 5, first correct C = 1 at sample 2: lead 3 blocks,
     # 3 x 40 ms; one alarm per trial (sample 1, label 0: false) in 2 x 9 blocks of 40 ms:
     # 2 / (0.72 s / 60) = 166.67 per minute

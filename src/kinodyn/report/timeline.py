@@ -1,4 +1,4 @@
-"""When the model saw it coming: lead time and false alarms (docs/pipeline.md item 17), and the
+"""When the model saw it coming: lead time and false alarms (docs/pipeline.md item 18), and the
 timeline figure of one trial (raw signals, P(C = 1) with the true label, the main feature of
 each block, the moment the prediction switched against the moment the inhibition happened).
 
@@ -21,14 +21,14 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from kinodyn.data.features import FeatureLayout, layout_from_params
+from kinodyn.data.features import FeatureLayout
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import read_npz
-from kinodyn.pipeline.vocabulary import LabelParams
+from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.evaluation import main_feature
 from kinodyn.report.figures import _save, feature_label
 from kinodyn.report.markdown import figure_link, markdown_table
-from kinodyn.report.metrics import RunResult, SideResult
+from kinodyn.report.runs import RunResult, SideResult
 
 logger = logging.getLogger(__name__)
 
@@ -62,7 +62,7 @@ def block_ends(stamp_ns: np.ndarray, block_size: int) -> np.ndarray:
 
 def trial_lead(block: np.ndarray, label: np.ndarray, predicted: np.ndarray, horizon: int,
                ends_ns: np.ndarray) -> TrialLead:
-    """Lead time and alarms of one trial (docs/pipeline.md item 17)."""
+    """Lead time and alarms of one trial (docs/pipeline.md item 18)."""
     block, label, predicted = (np.asarray(a, dtype=np.int64) for a in (block, label, predicted))
     rises = np.flatnonzero((label[1:] == 1) & (label[:-1] == 0)) + 1
     onset = warned = None
@@ -217,15 +217,15 @@ def trial_timeline(title: str, trial_rows: pd.DataFrame, block: np.ndarray,
         main=main, switch_s=seconds(lead.warned), onset_s=seconds(lead.onset))
 
 
-def timeline_section(runs: Sequence[RunResult], params: dict[str, Any], rows: pd.DataFrame,
+def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFrame,
                      explanations: Path, figures: Path) -> tuple[list[str], dict[str, Any]]:
     """The report's section (lead-time table, two test trials' timelines) and its metrics,
-    for the first seed of each model of ``aggregate.compared``."""
-    if not params["aggregate"]["compared"]:
+    for the first seed of each model of ``aggregate.compared``; ``rows`` is ingest's rows
+    table (stamps and raw signals)."""
+    compared = params.aggregate.compared if params.aggregate is not None else ()
+    if not compared:
         return [], {"lead_time": {}}
-    layout = layout_from_params(params["dataset"]["features"])
-    block_size = int(params["encode"]["block_size"])
-    label = LabelParams(**params["label"])
+    layout, block_size, label = params.dataset.layout, params.encode.block_size, params.label
     grouped = dict(tuple(rows.groupby("trial", sort=False)))
     ends = {trial: block_ends(frame["stamp_ns"].to_numpy(np.int64), block_size)
             for trial, frame in grouped.items()}
@@ -234,9 +234,9 @@ def timeline_section(runs: Sequence[RunResult], params: dict[str, Any], rows: pd
     lines.append("Lead time: blocks (and seconds) from the first correct C = 1 prediction to "
                  "the block whose own displacement shows the inhibition; false alarms: "
                  "predictions that switch to C = 1 while no inhibition is due within H blocks "
-                 "(docs/pipeline.md item 17). Over every test trial, first seed:\n")
+                 "(docs/pipeline.md item 18). Over every test trial, first seed:\n")
     drawn: list[str] = []
-    for key in params["aggregate"]["compared"]:
+    for key in compared:
         run = firsts[key]
         horizon = label.horizon_of(run.spec.split)
         side = run.sides["test"]
