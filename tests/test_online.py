@@ -118,7 +118,8 @@ def test_a_bad_row_mid_stream_gets_ingests_error_and_the_stream_goes_on(
     predictor = Predictor.from_run("cutting", "c1", 0, checkout)
     trial, batch = predictor.predict_trial(trial_folder(real_data, "06_05/01"), "06_05/01")
     with pytest.raises(RawDataError) as from_file:
-        read_trial(corrupted_copy(real_data, tmp_path, file, 500, column, value), "06_05/01")
+        read_trial(corrupted_copy(real_data, tmp_path, file, 500, column, value), "06_05/01",
+                   predictor.layout)
     assert str(from_file.value).startswith(message)
     predictor.reset("06_05/01")
     results = [predictor.push(row(predictor, trial, i)) for i in range(500)]
