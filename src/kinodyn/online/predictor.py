@@ -35,6 +35,7 @@ from kinodyn.explain.attributions import (
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import SEQUENCE_LENGTH
 from kinodyn.learn.models import model_input_kind
+from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import predict_logits
 from kinodyn.online.run import RunFiles, TrainedRun, load_trained, run_files
 from kinodyn.online.stream import CompletedBlock, Row, RowStream
@@ -122,9 +123,8 @@ class Predictor:
         blocks = np.arange(len(frames))
         if not self.sequence:
             return frames, blocks
-        keep = blocks >= SEQUENCE_LENGTH - 1
-        windows = blocks[keep, None] + np.arange(1 - SEQUENCE_LENGTH, 1)[None, :]
-        return frames[windows], blocks[keep]
+        sequences, keep = sequence_inputs(frames, blocks, blocks, SEQUENCE_LENGTH)
+        return sequences, blocks[keep]
 
     def predict_features(self, features: np.ndarray, stamp_ns: np.ndarray) -> list[BlockResult]:
         """Every block of one trial's rows ``(R, L)`` (stamps ``(R,)``), in block order."""
