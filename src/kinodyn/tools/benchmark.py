@@ -37,11 +37,13 @@ from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
 from kinodyn.pipeline.artifacts import write_json
 from kinodyn.pipeline.stage import setup_logging
+from kinodyn.pipeline.vocabulary import read_params
 from kinodyn.tools.benchmark_ensemble import (
     convlstm_ensemble_benchmark,
     ensemble_benchmarks,
     seed_pipelines,
 )
+from kinodyn.tools.latency import latency_benchmarks
 
 logger = logging.getLogger("kinodyn.benchmark")
 
@@ -139,6 +141,9 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
            "reference = 1.25 x the tight loop above; interleaved epochs, median")
     results += ensemble_benchmarks(x, y, block_size, epochs)
     results += convlstm_benchmarks(len(x), block_size, device, repeats)
+    latency_benchmarks(read_params(params), data.rows, members["train"],
+                       raw_dir / "test" / members["test"][0], record,
+                       lambda *row: results.append(_info(*row)))
     return results
 
 
