@@ -6,6 +6,7 @@ tests/test_readme_experiments.py."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import time
@@ -16,6 +17,8 @@ from pipeline_copy import compose, copy_project, dvc, ran_stages
 from kinodyn.tools.sweep import experiment_name
 
 SMOKE = "dataset=smoke"
+#: The smoke baseline's `dvc repro` log (the fixture's), read by the progress test.
+BASELINE_LOG: dict[str, str] = {}
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +26,7 @@ def smoke_project(tmp_path_factory):
     """A copy at a committed smoke baseline: params composed, pipeline run, lock committed."""
     project = copy_project(tmp_path_factory.mktemp("experiments") / "repo", None)
     compose(project, SMOKE)
-    dvc(project, "repro")
+    BASELINE_LOG["repro"] = dvc(project, "repro")
     subprocess.run(["git", "add", "-A"], cwd=project, check=True, capture_output=True)
     subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm",
                     "smoke baseline"], cwd=project, check=True, capture_output=True)
@@ -129,3 +132,30 @@ def test_experiments_travel_through_a_git_remote(smoke_project, tmp_path):
     assert data["params"]["params.yaml"]["data"]["train"]["seeds"] == [31]
     metrics = data["metrics"]["reports/smoke/metrics.json"]["data"]
     assert 0.0 <= metrics["scores"]["p"]["test_f1_0"]["mean"] <= 1.0
+
+
+@pytest.mark.slow
+def test_progress_lines_in_the_repro_log(smoke_project):
+    """Outside a terminal every finished epoch is one line naming its runs, with the time
+    left; `dvc repro` shows the stages' lines."""
+    log = BASELINE_LOG["repro"]
+    lines = re.findall(r"train ([^:\n]+): epoch (\d+)/(\d+) .*\(\d+ s, about \d+ s left\)", log)
+    assert lines, log[-3000:]
+    runs = {name for group, _, _ in lines for name in group.split(", ")}
+    assert {"p-s0", "p-s1", "p-s2"} <= runs
+    assert any(done == total for _, done, total in lines)
+
+
+@pytest.mark.slow
+def test_dvc_sees_the_dvclive_curves(smoke_project):
+    """`dvc plots show` renders the dvclive curves; `dvc exp show` lists its metrics."""
+    plots = json.loads(dvc(smoke_project, "plots", "show", "--json"))
+    curve = "reports/smoke/live/plots/metrics/p-s0/val_macro_f1.tsv"
+    assert curve in plots, sorted(plots)
+    values = json.dumps(plots[curve])
+    assert '"step"' in values and '"val_macro_f1"' in values
+    shown = json.loads(dvc(smoke_project, "exp", "show", "--json"))
+    workspace = next(entry for entry in shown if entry["rev"] == "workspace")
+    live = workspace["data"]["metrics"]["reports/smoke/live/metrics.json"]["data"]
+    assert live["p-s0"]["selected_epoch"] >= 1
+    assert 0.0 <= live["p-s0"]["val_macro_f1"] <= 1.0
