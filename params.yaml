@@ -87,7 +87,7 @@ train:
   - 1
   - 2
   batch_size: 32
-  selection: validation
+  selection: refit
   validation_fraction: 0.2
   workers: 2
 models:

@@ -31,7 +31,7 @@ def test_cutting_params_read_into_the_vocabulary() -> None:
     assert params.encode == EncodeParams(colormap="seismic", block_size=10)
     assert params.label == LabelParams(feature="p_z", threshold=5e-5, horizon=3,
                                        heldout_horizon=2)
-    assert params.train == TrainParams(seeds=(0, 1, 2), batch_size=32, selection="validation",
+    assert params.train == TrainParams(seeds=(0, 1, 2), batch_size=32, selection="refit",
                                        validation_fraction=0.2, workers=2)
     assert params.gradcam == GradcamParams(variant="paper", batch_size=256)
     assert params.simulation == SimulationParams(seed=0, n_trials=48, held_out="felt")
