@@ -149,7 +149,7 @@ def test_progress_lines_in_the_repro_log(smoke_project):
 @pytest.mark.slow
 def test_dvc_sees_the_dvclive_curves(smoke_project):
     """`dvc plots show` renders the dvclive curves; `dvc exp show` lists its metrics."""
-    plots = json.loads(dvc(smoke_project, "plots", "show", "--json"))
+    plots = json.loads(dvc(smoke_project, "plots", "show", "--json"))["data"]
     curve = "reports/smoke/live/plots/metrics/p-s0/val_macro_f1.tsv"
     assert curve in plots, sorted(plots)
     values = json.dumps(plots[curve])
