@@ -1,4 +1,5 @@
-"""Stage gradcam: predictions and raw Grad-CAM maps of every run, train and test samples."""
+"""Stage gradcam: predictions and raw maps of every method of ``gradcam.methods`` for every run,
+train and test samples."""
 
 from __future__ import annotations
 
@@ -13,16 +14,16 @@ from kinodyn.pipeline.vocabulary import Params
 
 
 def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,
-                variant: str, batch_size: int) -> None:
+                methods: tuple[str, ...], batch_size: int) -> None:
     explain_run(spec, images, read_parquet(labels), spec.run.checkpoint(models),
-                spec.run.explanation(out), variant=variant, batch_size=batch_size)
+                spec.run.explanation(out), methods=methods, batch_size=batch_size)
 
 
 def main(params: Params, images: Path, labels: Path, models: Path, out: Path) -> None:
     """Write ``out``/<run>.npz for every run."""
     settings, train = params.gradcam, params.train
     assert settings is not None and train is not None  # the stage's params (dvc.yaml)
-    parallel_map(explain_one, [(s, images, labels, models, out, settings.variant,
+    parallel_map(explain_one, [(s, images, labels, models, out, settings.methods,
                                 settings.batch_size)
                                for s in longest_first(run_specs(params.raw))], train.workers)
 

@@ -57,7 +57,11 @@ def test_committed_params_are_valid():
     ("train.seeds", [], "train.seeds must be a non-empty list of integers >= 0, got []"),
     ("train.selection", "test", "train.selection must be one of validation, last, got 'test'"),
     ("train.validation_fraction", 1.0, "train.validation_fraction must be in (0, 1), got 1.0"),
-    ("gradcam.variant", "guided", "gradcam.variant must be one of paper, released"),
+    ("gradcam.methods", ["guided"], "gradcam.methods must be a list of names from paper, "
+     "hirescam, released, got ['guided']"),
+    ("gradcam.methods", ["paper", "paper"], "gradcam.methods must be a non-empty list of "
+     "distinct names from paper, hirescam, released, got ['paper', 'paper']"),
+    ("gradcam.methods", [], "gradcam.methods must be a non-empty list of distinct names"),
     ("aggregate.threshold", 1.5, "aggregate.threshold must be in [0, 1], got 1.5"),
     ("diff.tolerance", -0.1, "diff.tolerance must be a number >= 0, got -0.1"),
     ("simulation.n_trials", 2, "simulation.n_trials must be an integer >= 3, got 2"),

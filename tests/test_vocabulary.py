@@ -29,7 +29,7 @@ def test_cutting_params_read_into_the_vocabulary() -> None:
                                        heldout_horizon=2)
     assert params.train == TrainParams(seeds=(0, 1, 2), batch_size=32, selection="validation",
                                        validation_fraction=0.2, workers=2)
-    assert params.gradcam == GradcamParams(variant="paper", batch_size=256)
+    assert params.gradcam == GradcamParams(methods=("paper", "hirescam"), batch_size=256)
     assert params.simulation == SimulationParams(seed=0, n_trials=48, held_out="felt")
     assert list(params.models or {}) == ["c1", "c2", "clstm", "gen_zucchini", "gen_potato",
                                          "gen_carrot"]

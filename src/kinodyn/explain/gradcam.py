@@ -8,6 +8,12 @@ ReLU and no upsampling; the paper's display map is the explicit chain
 The released code differs twice (see :func:`released_grad_cam`): it differentiates the softmax
 probability instead of the logit and sums ``ReLU(w_k A_k)`` over channels instead of taking the
 ReLU of the sum. It is offered for comparison, never as the default.
+
+HiResCAM (Draelos & Carin 2020, :func:`hires_cam`) multiplies the gradient and the activation
+cell by cell, ``sum_k dS/dA_k * A_k``, instead of averaging the gradient over positions. When
+the layer feeds a linear classifier through a flatten (EventNetC's ``conv3``), dS/dA is the
+classifier's weight row, so the map of class c sums exactly to ``logit_c - bias_c``: the model's
+own decomposition of its logit over the cells (docs/pipeline.md item 17).
 """
 
 from __future__ import annotations
@@ -90,9 +96,10 @@ def _channel_terms(
     target: int | torch.Tensor | None,
     score: str,
     batch_size: int,
-    combine: Callable[[torch.Tensor], torch.Tensor],
+    combine: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Run Grad-CAM on ``layer``; ``combine`` maps ``w_k A_k`` ``(n, K, h, w)`` to ``(n, h, w)``.
+    """Run a CAM on ``layer``; ``combine`` maps the gradient d score / d A and the activation
+    ``A``, both ``(n, K, h, w)``, to the ``(n, h, w)`` map.
 
     One forward and one backward per batch. The forward hook replaces the layer's output by a
     detached leaf that requires grad, so the backward pass stops at the layer (nothing upstream
@@ -129,8 +136,7 @@ def _channel_terms(
                 batch_target = None if targets is None else targets[start : start + batch_size]
                 selected, predicted, chosen = _selected_score(logits, batch_target, score)
                 (gradient,) = torch.autograd.grad(selected, activation)
-                weights = gradient.mean(dim=(2, 3), keepdim=True)
-                maps.append(combine(weights * activation.detach()))
+                maps.append(combine(gradient, activation.detach()))
                 logits_parts.append(logits.detach())
                 predicted_parts.append(predicted)
                 target_parts.append(chosen)
@@ -141,12 +147,22 @@ def _channel_terms(
             torch.cat(target_parts))
 
 
-def _sum_over_channels(terms: torch.Tensor) -> torch.Tensor:
-    return terms.sum(dim=1)
+def _grad_cam_terms(gradient: torch.Tensor, activation: torch.Tensor) -> torch.Tensor:
+    """``w_k A_k`` ``(n, K, h, w)``, ``w_k`` the spatial mean of the gradient of channel k."""
+    return gradient.mean(dim=(-2, -1), keepdim=True) * activation
 
 
-def _sum_of_relu_over_channels(terms: torch.Tensor) -> torch.Tensor:
-    return terms.clamp_min(0).sum(dim=1)
+def _sum_over_channels(gradient: torch.Tensor, activation: torch.Tensor) -> torch.Tensor:
+    return _grad_cam_terms(gradient, activation).sum(dim=-3)
+
+
+def _sum_of_relu_over_channels(gradient: torch.Tensor, activation: torch.Tensor) -> torch.Tensor:
+    return _grad_cam_terms(gradient, activation).clamp_min(0).sum(dim=-3)
+
+
+def _hires_terms(gradient: torch.Tensor, activation: torch.Tensor) -> torch.Tensor:
+    """HiResCAM: ``sum_k dS/dA_k * A_k`` cell by cell, ``(..., K, h, w)`` -> ``(..., h, w)``."""
+    return (gradient * activation).sum(dim=-3)
 
 
 def grad_cam(
@@ -187,14 +203,42 @@ def released_grad_cam(
     return ReleasedGradCamResult(maps, logits, predicted, chosen)
 
 
+def hires_cam(
+    model: nn.Module,
+    inputs: torch.Tensor,
+    layer: nn.Module,
+    target: int | torch.Tensor | None = None,
+    score: Score = "logit",
+    batch_size: int = 2048,
+) -> GradCamResult:
+    """Signed HiResCAM of ``layer``: ``signed`` ``(N, h, w)`` = ``sum_k dS/dA_k * A_k``.
+
+    Arguments and guarantees as :func:`grad_cam` (one forward and one backward per batch, the
+    model's mode restored, no parameter gradient). For EventNetC's ``conv3`` and the logit
+    score, ``signed[n].sum() == logits[n, target] - classifier.bias[target]`` (up to float
+    rounding): the classifier is linear in the flattened activation.
+    """
+    maps, logits, predicted, chosen = _channel_terms(
+        model, inputs, layer, target, score, batch_size, _hires_terms
+    )
+    return GradCamResult(maps, logits, predicted, chosen)
+
+
 def grad_cam_sequence(
     model: nn.Module,
     sequences: torch.Tensor,
     target: int | torch.Tensor | None = None,
     score: Score = "logit",
     batch_size: int = 2048,
+    method: Literal["gradcam", "hirescam"] = "gradcam",
 ) -> GradCamResult:
     """Signed Grad-CAM of a recurrent model's last-layer hidden state at every timestep.
+
+    ``method`` ``"hirescam"`` gives HiResCAM per frame instead, ``sum_k dS/dh_t,k * h_t,k``
+    cell by cell. Only the last frame's map is the model's decomposition: the classifier reads
+    ``h_T`` alone, linearly, so the last frame's HiResCAM (logit score) sums to ``logit -
+    bias``; an earlier ``h_t`` reaches the logit through the recurrence's gates, which are not
+    linear, so its map sums to no such quantity (docs/pipeline.md item 17).
 
     ``model`` must have ``forward_with_hidden(x) -> (logits (B, C), [h_t (B, K, L, M)] * T)``
     (as :class:`kinodyn.learn.models.EventNetCLSTM`); ``sequences`` ``(N, T, 3, L, M)``. For each
@@ -204,6 +248,8 @@ def grad_cam_sequence(
     """
     if len(sequences) == 0:
         raise ValueError("Grad-CAM needs at least one input")
+    if method not in ("gradcam", "hirescam"):
+        raise ValueError(f"method must be gradcam or hirescam, got {method!r}")
     forward_with_hidden = getattr(model, "forward_with_hidden", None)
     if forward_with_hidden is None:
         raise TypeError(f"{type(model).__name__} has no forward_with_hidden(x) method")
@@ -220,8 +266,8 @@ def grad_cam_sequence(
                 if gradient is None:
                     step_maps.append(state.new_zeros(state.shape[0], *state.shape[2:]))
                     continue
-                weights = gradient.mean(dim=(2, 3), keepdim=True)
-                step_maps.append((weights * state.detach()).sum(dim=1))
+                terms = _hires_terms if method == "hirescam" else _sum_over_channels
+                step_maps.append(terms(gradient, state.detach()))
             maps.append(torch.stack(step_maps, dim=1))
             logits_parts.append(logits.detach())
             predicted_parts.append(predicted)

@@ -13,8 +13,10 @@ import pandas as pd
 import torch
 
 from kinodyn.explain.gradcam import (
+    GradCamResult,
     grad_cam,
     grad_cam_sequence,
+    hires_cam,
     normalise_per_sample,
     released_grad_cam,
     relu,
@@ -29,7 +31,9 @@ from kinodyn.pipeline.errors import ArtifactError, ConfigError
 
 logger = logging.getLogger(__name__)
 
-GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
+#: The class-activation methods of ``gradcam.methods``: the paper's Grad-CAM, HiResCAM, the
+#: released code's variant (docs/pipeline.md items 14 and 17).
+CAM_METHODS: tuple[str, ...] = ("paper", "hirescam", "released")
 
 
 def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any]]:
@@ -56,45 +60,64 @@ def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any]]:
     return model, metadata
 
 
+def cam_map(model: torch.nn.Module, x: torch.Tensor, method: str, sequence: bool,
+            batch_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One method's raw map, logits ``(N, C)`` and predicted class ``(N,)`` for ``x``.
+
+    ``x`` ``(N, 3, L, M)`` (maps ``(N, L, M - 6)``, EventNetC's ``target_layer``) or
+    ``(N, T, 3, L, M)`` for a sequence model (maps ``(N, T, L, M)``, one per frame).
+    """
+    if method not in CAM_METHODS:
+        raise ConfigError(f"gradcam.methods must name methods of {', '.join(CAM_METHODS)}, "
+                          f"got {method!r}")
+    score = "probability" if method == "released" else "logit"
+    if sequence:
+        result = grad_cam_sequence(model, x, score=score, batch_size=batch_size,
+                                   method="hirescam" if method == "hirescam" else "gradcam")
+        return result.signed, result.logits, result.predicted
+    if method == "released":
+        released = released_grad_cam(model, x, model.target_layer, batch_size=batch_size)
+        return released.maps, released.logits, released.predicted
+    explainer = hires_cam if method == "hirescam" else grad_cam
+    result: GradCamResult = explainer(model, x, model.target_layer, batch_size=batch_size)
+    return result.signed, result.logits, result.predicted
+
+
 def explain_run(
     spec: RunSpec, images_dir: Path, labels: pd.DataFrame, checkpoint: Path, out: Path,
-    variant: str = "paper", batch_size: int = 2048,
+    methods: tuple[str, ...] = ("paper",), batch_size: int = 2048,
 ) -> None:
-    """Predictions and raw Grad-CAM maps of one run for every train and test sample.
+    """Predictions and raw class-activation maps of one run for every train and test sample.
 
-    ``variant`` ``"paper"``: the signed map ``sum_k w_k A_k`` from the logit (ReLU comes later,
-    in aggregation); ``"released"``: the authors' code, ``sum_k ReLU(w_k A_k)`` from the softmax
-    probability (for the ConvLSTM only the probability score differs). Writes ``out`` (npz) with,
-    per side: ``<side>_raw_map`` ``(N, L, w)`` (CNN: the last conv's ``w = M - 6`` columns) or
-    ``(N, 3, L, M)`` (ConvLSTM: one map per frame), ``_logits`` ``(N, 2)``, ``_predicted``,
-    ``_label``, ``_trial``, ``_block``, ``_image_index`` ``(N,)``.
+    ``methods`` (``gradcam.methods``, from :data:`CAM_METHODS`): ``"paper"`` the signed map
+    ``sum_k w_k A_k`` from the logit (ReLU comes later, in aggregation); ``"hirescam"`` the
+    signed ``sum_k dS/dA_k * A_k`` from the logit; ``"released"`` the authors' code,
+    ``sum_k ReLU(w_k A_k)`` from the softmax probability (for the ConvLSTM only the probability
+    score differs). Writes ``out`` (npz) with, per side: ``<side>_raw_map_<method>`` for each
+    method and ``<side>_raw_map`` = the first method's (the paper's figures), each ``(N, L, w)``
+    (CNN: the last conv's ``w = M - 6`` columns) or ``(N, 3, L, M)`` (ConvLSTM: one map per
+    frame), ``_logits`` ``(N, 2)``, ``_predicted``, ``_label``, ``_trial``, ``_block``,
+    ``_image_index`` ``(N,)``.
     """
-    if variant not in GRADCAM_VARIANTS:
-        raise ConfigError(f"gradcam.variant must be one of {', '.join(GRADCAM_VARIANTS)}, "
-                          f"got {variant!r}")
+    if not methods or len(set(methods)) != len(methods):
+        raise ConfigError(f"gradcam.methods must list distinct methods, got {list(methods)}")
     torch.set_num_threads(1)
     model, _ = load_model(checkpoint)
     encoded = read_npz(images_dir / f"{spec.split}.npz")
-    score = "logit" if variant == "paper" else "probability"
+    sequence = model_input_kind(spec.architecture) == "sequence"
     arrays: dict[str, np.ndarray] = {}
     for side in ("train", "test"):
         inputs = side_inputs(encoded[f"{side}_images"], side_labels(labels, spec.split, side),
                              spec.architecture)
         x = torch.from_numpy(inputs.x)
-        if model_input_kind(spec.architecture) == "sequence":
-            result = grad_cam_sequence(model, x, score=score, batch_size=batch_size)
-            raw_map = result.signed
-        elif variant == "paper":
-            result = grad_cam(model, x, model.target_layer, score=score, batch_size=batch_size)
-            raw_map = result.signed
-        else:
-            released = released_grad_cam(model, x, model.target_layer, score=score,
-                                         batch_size=batch_size)
-            result, raw_map = released, released.maps
+        for index, method in enumerate(methods):
+            raw_map, logits, predicted = cam_map(model, x, method, sequence, batch_size)
+            arrays[f"{side}_raw_map_{method}"] = raw_map.numpy().astype(np.float32)
+            if index == 0:
+                arrays[f"{side}_raw_map"] = arrays[f"{side}_raw_map_{method}"]
+                arrays[f"{side}_logits"] = logits.numpy().astype(np.float32)
+                arrays[f"{side}_predicted"] = predicted.numpy().astype(np.int64)
         arrays.update({
-            f"{side}_raw_map": raw_map.numpy().astype(np.float32),
-            f"{side}_logits": result.logits.numpy().astype(np.float32),
-            f"{side}_predicted": result.predicted.numpy().astype(np.int64),
             f"{side}_label": inputs.y, f"{side}_trial": inputs.trial,
             f"{side}_block": inputs.block, f"{side}_image_index": inputs.image_index,
         })

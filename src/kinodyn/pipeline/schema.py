@@ -17,7 +17,7 @@ from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
 
 _DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 SELECTIONS: tuple[str, ...] = ("validation", "last")
-GRADCAM_VARIANTS: tuple[str, ...] = ("paper", "released")
+GRADCAM_METHODS: tuple[str, ...] = ("paper", "hirescam", "released")
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 
 
@@ -104,7 +104,10 @@ def validate_params(params: dict[str, Any]) -> None:
         _choice(params, "train.selection", SELECTIONS)
         _number(params, "train.validation_fraction", lambda v: 0 < v < 1, "in (0, 1)")
     if "gradcam" in params:
-        _choice(params, "gradcam.variant", GRADCAM_VARIANTS)
+        methods = _names(params, "gradcam.methods", GRADCAM_METHODS)
+        if not methods or len(set(methods)) != len(methods):
+            raise ConfigError(f"gradcam.methods must be a non-empty list of distinct names "
+                              f"from {', '.join(GRADCAM_METHODS)}, got {methods!r}")
         _integer(params, "gradcam.batch_size", 1)
     if "aggregate" in params:
         _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")

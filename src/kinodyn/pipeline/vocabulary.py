@@ -71,7 +71,7 @@ class TrainParams:
 
 @dataclass(frozen=True)
 class GradcamParams:
-    variant: str
+    methods: tuple[str, ...]  # the first is the paper's figures' method
     batch_size: int
 
 
@@ -129,7 +129,7 @@ def read_params(raw: dict[str, Any]) -> Params:
             validation_fraction=float(train["validation_fraction"]),
             workers=int(train["workers"])),
         gradcam=None if gradcam is None else GradcamParams(
-            variant=gradcam["variant"], batch_size=int(gradcam["batch_size"])),
+            methods=tuple(gradcam["methods"]), batch_size=int(gradcam["batch_size"])),
         simulation=None if simulation is None else SimulationParams(
             seed=int(simulation["seed"]), n_trials=int(simulation["n_trials"]),
             held_out=simulation["held_out"]),
