@@ -287,11 +287,55 @@ stages:
     outs:
       - ${processed}/trust.json
 
+  explain_benchmark:
+    # the ground-truth benchmark of the explanation methods (docs/pipeline.md item 18): it
+    # simulates its own pushing trials, so it needs no data of the dataset, only its image size
+    cmd: python -m stages.explain_benchmark --out ${processed}/explain_benchmark.json
+    deps:
+      - stages/explain_benchmark.py
+      - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
+      - src/kinodyn/data/encoding.py
+      - src/kinodyn/data/features.py
+      - src/kinodyn/data/labels.py
+      - src/kinodyn/data/scaling.py
+      - src/kinodyn/data/simulator.py
+      - src/kinodyn/explain/__init__.py
+      - src/kinodyn/explain/attributions.py
+      - src/kinodyn/explain/benchmark.py
+      - src/kinodyn/explain/gradcam.py
+      - src/kinodyn/explain/groundtruth.py
+      - src/kinodyn/explain/maps.py
+      - src/kinodyn/explain/rows.py
+      - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/registry.py
+      - src/kinodyn/learn/sequences.py
+      - src/kinodyn/learn/training.py
+      - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
+      - src/kinodyn/pipeline/schema.py
+      - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/vocabulary.py
+      - src/kinodyn/report/__init__.py
+      - src/kinodyn/report/evaluation.py
+    params:
+      - encode.block_size
+      - encode.colormap
+      - explain_benchmark
+    outs:
+      - ${processed}/explain_benchmark.json
+
   aggregate:
     cmd: >-
       python -m stages.aggregate --images ${processed}/images
       --explanations ${processed}/explanations --trust ${processed}/trust.json
-      --curves reports/${dataset.name}/training --report reports/${dataset.name}
+      --benchmark ${processed}/explain_benchmark.json --curves reports/${dataset.name}/training --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
       --provenance reports/${dataset.name}/provenance.json
     deps:
@@ -319,6 +363,7 @@ stages:
       - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/aggregate.py
+      - src/kinodyn/report/believe.py
       - src/kinodyn/report/evaluation.py
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/markdown.py
@@ -326,6 +371,7 @@ stages:
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json
+      - ${processed}/explain_benchmark.json
       - reports/${dataset.name}/training
     # every section the report records the hash of (its provenance), and the overrides it
     # names, so the report reruns when any of them changes
@@ -339,6 +385,7 @@ stages:
       - aggregate
       - gradcam
       - trust
+      - explain_benchmark
       - simulation
     outs:
       - reports/${dataset.name}/report.md:

@@ -128,8 +128,37 @@ models:
     epochs: 30
     precision: float32
 gradcam:
-  variant: paper
+  methods:
+  - paper
+  - hirescam
   batch_size: 256
+explain_benchmark:
+  seed: 0
+  n_trials: 6
+  test_trials: 2
+  epochs: 4
+  learning_rate: 0.001
+  label:
+    feature: p_y
+    threshold: 8.0e-05
+    horizon: 5
+  planted:
+    row: F_y
+    start: 3
+    width: 4
+    amplitude: 1.0
+  shortcut:
+    agreement: 0.95
+    contrast: 0.5
+  max_samples: 512
+  ig_steps: 16
+  methods:
+  - paper
+  - hirescam
+  - released
+  - integrated_gradients
+  - occlusion
+  - random
 trust:
   models:
   - p

@@ -11,6 +11,7 @@ defaults:
   - train: default
   - models: ${dataset}
   - gradcam: paper
+  - explain_benchmark: default
   - trust: ${dataset}
   - aggregate: ${dataset}
   - optional simulation: ${dataset}

@@ -3,27 +3,41 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.aggregate import write_report
+from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
 from kinodyn.report.metrics import load_inputs
 
 
-def main(params: Params, images: Path, explanations: Path, trust: Path, curves: Path,
-         report: Path, metrics: Path, provenance: Path) -> None:
+def main(params: Params, images: Path, explanations: Path, trust: Path, benchmark: Path,
+         curves: Path, report: Path, metrics: Path, provenance: Path) -> None:
     """Write the report folder, the metrics and the provenance (with the git revision)."""
     raw = params.raw  # the report records the composition as such (its digest, its settings)
     runs, visual, histories = load_inputs(raw, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
     written = write_report(runs, raw, visual, histories, report, trust=read_json(trust),
-                           provenance=stable_provenance(raw, lock, DEVICE, upstream))
+                           provenance=stable_provenance(raw, lock, DEVICE, upstream),
+                           believe=believe_inputs(params, read_json(benchmark), explanations))
     write_json(metrics, written)
     write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 
 
+def believe_inputs(params: Params, benchmark: dict[str, Any],
+                   explanations: Path) -> BelieveInputs:
+    """The benchmark and the compared models' runs of the method Fig. 5 is redrawn for."""
+    assert params.gradcam is not None  # the stage's params (dvc.yaml)
+    methods = params.gradcam.methods
+    drawn = drawn_method(benchmark, methods)
+    compared = list(params.raw["aggregate"]["compared"])
+    runs = None if drawn is None else load_method_runs(params.raw, explanations, drawn, compared)
+    return BelieveInputs(benchmark, methods, drawn, runs)
+
+
 if __name__ == "__main__":
-    run_stage(main, "images", "explanations", "trust", "curves", "report", "metrics",
-              "provenance")
+    run_stage(main, "images", "explanations", "trust", "benchmark", "curves", "report",
+              "metrics", "provenance")

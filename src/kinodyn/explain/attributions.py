@@ -25,6 +25,7 @@ from torch import nn
 from kinodyn.explain.gradcam import (
     grad_cam,
     grad_cam_sequence,
+    hires_cam,
 )
 from kinodyn.explain.maps import display_maps
 from kinodyn.explain.rows import row_scores
@@ -39,7 +40,8 @@ Target = int | torch.Tensor | None
 
 
 def gradcam_maps(
-    model: nn.Module, inputs: torch.Tensor, target: Target = None, batch_size: int = 2048
+    model: nn.Module, inputs: torch.Tensor, target: Target = None, batch_size: int = 2048,
+    method: Literal["gradcam", "hirescam"] = "gradcam",
 ) -> np.ndarray:
     """The paper's Grad-CAM display maps: ``(N, L, M)`` float32 in [0, 1].
 
@@ -47,15 +49,18 @@ def gradcam_maps(
     ``(N, T, 3, L, M)``: :func:`kinodyn.explain.gradcam.grad_cam_sequence`. Then the stage's
     own chain, :func:`kinodyn.explain.maps.display_maps` (ReLU, upsample, mean over the ``T``
     frames, normalisation). ``target`` None explains each sample's predicted class.
+    ``method`` ``"hirescam"``: HiResCAM's maps through the same chain.
     """
     size = (int(inputs.shape[-2]), int(inputs.shape[-1]))
     if inputs.dim() == 5:
-        signed = grad_cam_sequence(model, inputs, target=target, batch_size=batch_size).signed
+        signed = grad_cam_sequence(model, inputs, target=target, batch_size=batch_size,
+                                   method=method).signed
     elif inputs.dim() == 4:
         layer = getattr(model, "target_layer", None)
         if not isinstance(layer, nn.Module):
             raise TypeError(f"{type(model).__name__} has no target_layer module for Grad-CAM")
-        signed = grad_cam(model, inputs, layer, target=target, batch_size=batch_size).signed
+        explainer = hires_cam if method == "hirescam" else grad_cam
+        signed = explainer(model, inputs, layer, target=target, batch_size=batch_size).signed
     else:
         raise ValueError(
             f"inputs must be (N, 3, L, M) or (N, T, 3, L, M), got {tuple(inputs.shape)}"
@@ -66,6 +71,11 @@ def gradcam_maps(
 def gradcam_rows(model: nn.Module, inputs: torch.Tensor, target: Target = None) -> np.ndarray:
     """:func:`row_scores` of :func:`gradcam_maps`: ``(N, L)`` float64."""
     return row_scores(gradcam_maps(model, inputs, target))
+
+
+def hirescam_rows(model: nn.Module, inputs: torch.Tensor, target: Target = None) -> np.ndarray:
+    """:func:`row_scores` of HiResCAM's display maps (:func:`gradcam_maps`): ``(N, L)``."""
+    return row_scores(gradcam_maps(model, inputs, target, method="hirescam"))
 
 
 def _predicted(model: nn.Module, inputs: torch.Tensor) -> torch.Tensor:

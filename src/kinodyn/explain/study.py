@@ -21,6 +21,7 @@ import torch
 from kinodyn.data.features import layout_from_params
 from kinodyn.explain.attributions import (
     gradcam_rows,
+    hirescam_rows,
     integrated_gradients_rows,
     neutral_image,
     occlusion_rows,
@@ -91,6 +92,7 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
     target = predict_logits(model, images).argmax(1)
     rows = {
         "Grad-CAM": gradcam_rows(model, images, target),
+        "HiResCAM": hirescam_rows(model, images, target),
         "Integrated Gradients": integrated_gradients_rows(model, images, target,
                                                           baseline=neutral),
         "Occlusion": occlusion_rows(model, images, target, neutral),

@@ -10,7 +10,7 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from kinodyn.data.features import layout_from_params
+from kinodyn.data.features import PAPER_FEATURES, layout_from_params
 from kinodyn.learn.registry import names
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
@@ -109,6 +109,8 @@ def validate_params(params: dict[str, Any]) -> None:
             raise ConfigError(f"gradcam.methods must be a non-empty list of distinct names "
                               f"from {', '.join(GRADCAM_METHODS)}, got {methods!r}")
         _integer(params, "gradcam.batch_size", 1)
+    if "explain_benchmark" in params:
+        _check_explain_benchmark(params)
     if "aggregate" in params:
         _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")
     if "diff" in params:
@@ -138,3 +140,41 @@ def _check_trust(params: dict[str, Any]) -> None:
     _number(params, "trust.max_rank_correlation", lambda v: -1 <= v <= 1, "in [-1, 1]")
     _integer(params, "trust.label_randomisation_epochs", 1)
     _integer(params, "trust.label_randomisation_samples", 1)
+
+
+#: Methods of the ground-truth benchmark (kinodyn.explain.groundtruth): the pipeline's CAMs
+#: first, then the input-level ones and the random baseline.
+BENCHMARK_METHODS: tuple[str, ...] = ("paper", "hirescam", "released", "integrated_gradients",
+                                      "occlusion", "random")
+
+
+def _check_explain_benchmark(params: dict[str, Any]) -> None:
+    """The benchmark's sizes, its label rule and planted window on the paper's features."""
+    key = "explain_benchmark"
+    _integer(params, f"{key}.seed", 0)
+    n_trials = _integer(params, f"{key}.n_trials", 2)
+    test_trials = _integer(params, f"{key}.test_trials", 1)
+    if test_trials >= n_trials:
+        raise ConfigError(f"{key}.test_trials must be below {key}.n_trials ({n_trials}), "
+                          f"got {test_trials}")
+    _integer(params, f"{key}.epochs", 1)
+    _number(params, f"{key}.learning_rate", lambda v: v > 0, "a number > 0")
+    _choice(params, f"{key}.label.feature", PAPER_FEATURES.names)
+    _number(params, f"{key}.label.threshold", lambda v: v >= 0, "a number >= 0")
+    _integer(params, f"{key}.label.horizon", 1)
+    _choice(params, f"{key}.planted.row", PAPER_FEATURES.names)
+    start = _integer(params, f"{key}.planted.start", 0)
+    width = _integer(params, f"{key}.planted.width", 1)
+    block_size = _get(params, "encode.block_size")
+    if start + width > block_size:
+        raise ConfigError(f"{key}.planted.start + width must be <= encode.block_size "
+                          f"({block_size}), got {start} + {width}")
+    _number(params, f"{key}.planted.amplitude", lambda v: v > 0, "a number > 0")
+    _number(params, f"{key}.shortcut.agreement", lambda v: 0.5 <= v <= 1, "in [0.5, 1]")
+    _number(params, f"{key}.shortcut.contrast", lambda v: 0 < v <= 0.5, "in (0, 0.5]")
+    _integer(params, f"{key}.max_samples", 1)
+    _integer(params, f"{key}.ig_steps", 1)
+    methods = _names(params, f"{key}.methods", BENCHMARK_METHODS)
+    if not methods or len(set(methods)) != len(methods):
+        raise ConfigError(f"{key}.methods must be a non-empty list of distinct names from "
+                          f"{', '.join(BENCHMARK_METHODS)}, got {methods!r}")

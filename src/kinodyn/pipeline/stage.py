@@ -20,7 +20,7 @@ from kinodyn.pipeline.vocabulary import Params, read_params
 DEVICE = "cpu"
 #: The stages upstream of the report, whose dvc.lock entries the report's provenance records.
 REPORTED_STAGES: tuple[str, ...] = ("simulate", "ingest", "scale", "encode", "label", "train",
-                                    "gradcam", "trust")
+                                    "gradcam", "trust", "explain_benchmark")
 
 
 def setup_logging() -> None:

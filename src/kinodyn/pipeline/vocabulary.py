@@ -76,6 +76,44 @@ class GradcamParams:
 
 
 @dataclass(frozen=True)
+class ExplainBenchmarkParams:
+    """conf/explain_benchmark/ (docs/pipeline.md item 18)."""
+
+    seed: int
+    n_trials: int
+    test_trials: int
+    epochs: int
+    learning_rate: float
+    label_feature: str
+    label_threshold: float
+    label_horizon: int
+    planted_row: str
+    planted_start: int
+    planted_width: int
+    amplitude: float
+    agreement: float
+    contrast: float
+    max_samples: int
+    ig_steps: int
+    methods: tuple[str, ...]
+
+
+def explain_benchmark_params(section: dict[str, Any]) -> ExplainBenchmarkParams:
+    """The explain_benchmark section (checked by :func:`validate_params`) as its dataclass."""
+    label, planted, shortcut = section["label"], section["planted"], section["shortcut"]
+    return ExplainBenchmarkParams(
+        seed=int(section["seed"]), n_trials=int(section["n_trials"]),
+        test_trials=int(section["test_trials"]), epochs=int(section["epochs"]),
+        learning_rate=float(section["learning_rate"]), label_feature=label["feature"],
+        label_threshold=float(label["threshold"]), label_horizon=int(label["horizon"]),
+        planted_row=planted["row"], planted_start=int(planted["start"]),
+        planted_width=int(planted["width"]), amplitude=float(planted["amplitude"]),
+        agreement=float(shortcut["agreement"]), contrast=float(shortcut["contrast"]),
+        max_samples=int(section["max_samples"]), ig_steps=int(section["ig_steps"]),
+        methods=tuple(section["methods"]))
+
+
+@dataclass(frozen=True)
 class SimulationParams:
     seed: int
     n_trials: int
@@ -94,6 +132,7 @@ class Params:
     gradcam: GradcamParams | None
     simulation: SimulationParams | None
     raw: dict[str, Any]
+    explain_benchmark: ExplainBenchmarkParams | None = None
 
 
 def _dataset(section: dict[str, Any]) -> DatasetParams:
@@ -134,4 +173,6 @@ def read_params(raw: dict[str, Any]) -> Params:
             seed=int(simulation["seed"]), n_trials=int(simulation["n_trials"]),
             held_out=simulation["held_out"]),
         raw=raw,
+        explain_benchmark=None if "explain_benchmark" not in raw else
+        explain_benchmark_params(raw["explain_benchmark"]),
     )

@@ -16,6 +16,7 @@ import pandas as pd
 from kinodyn.data.features import FeatureLayout
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import write_text
+from kinodyn.report.believe import BelieveInputs, believe_metrics, believe_section
 from kinodyn.report.evaluation import (
     OUTCOME_CONVENTION,
     f1_per_class,
@@ -47,13 +48,16 @@ def write_report(
     out_dir: Path,
     trust: dict[str, Any] | None = None,
     provenance: dict[str, Any] | None = None,
+    believe: BelieveInputs | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics
     (:func:`kinodyn.report.metrics.report_metrics`, which computes them without writing).
 
     ``curves`` maps run name to its per-epoch records (the train stage's TSV rows);
     ``trust`` is the trust stage's study (:mod:`kinodyn.explain.study`), reported when given;
-    ``provenance`` (:func:`kinodyn.pipeline.provenance.stable_provenance`) closes the report.
+    ``provenance`` (:func:`kinodyn.pipeline.provenance.stable_provenance`) closes the report;
+    ``believe`` (the ground-truth benchmark, :mod:`kinodyn.report.believe`) adds "Which
+    explanation to believe" and ``explain_benchmark`` to the metrics.
     """
     numbers = report_metrics(runs, params, trust, provenance)
     figures = out_dir / "figures"
@@ -65,6 +69,9 @@ def write_report(
     lines += _heldout(numbers, figures)
     if trust is not None and trust.get("models"):
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
+    if believe is not None:
+        lines += believe_section(believe, trust, numbers.model_runs, numbers.layout, figures)
+        numbers.metrics["explain_benchmark"] = believe_metrics(believe)
     if provenance is not None:
         lines += _provenance(provenance)
     write_text(out_dir / "report.md", "\n".join(lines))

@@ -1,0 +1,111 @@
+"""Every explanation method as a cell map at input resolution, and its scores against known
+true cells (docs/pipeline.md item 18).
+
+Methods (``explain_benchmark.methods``): the class-activation maps of :mod:`kinodyn.explain.
+gradcam` (``paper``, ``hirescam``, ``released``; the last conv's ``(L, M - 6)`` maps upsampled
+along width to ``(L, M)``), captum's Integrated Gradients (``integrated_gradients``; baseline
+the mean training image, summed over the colour channels) and occlusion (``occlusion``: captum
+``Occlusion`` of one cell, all 3 channels, replaced by the mean training image; the drop of the
+target logit). ``random`` is the baseline: uniform random maps. Every map explains the
+predicted class and is signed (positive: evidence for it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from captum.attr import IntegratedGradients, Occlusion
+from torch import nn
+
+from kinodyn.explain.gradcam import grad_cam, hires_cam, released_grad_cam, upsample_width
+from kinodyn.learn.models import eval_mode
+from kinodyn.pipeline.schema import BENCHMARK_METHODS
+from kinodyn.report.evaluation import main_feature
+
+#: The share of cells kept, k = 1, 2, ..., 100 %.
+KEPT_PERCENTS = np.arange(1, 101)
+
+
+def _cam(model: nn.Module, images: torch.Tensor, method: str) -> torch.Tensor:
+    layer = model.target_layer
+    if method == "released":
+        maps = released_grad_cam(model, images, layer).maps
+    else:
+        maps = (hires_cam if method == "hirescam" else grad_cam)(model, images, layer).signed
+    return upsample_width(maps, tuple(images.shape[-2:]))
+
+
+def _predicted(model: nn.Module, images: torch.Tensor) -> torch.Tensor:
+    with eval_mode(model), torch.no_grad():
+        return model(images).argmax(dim=1)
+
+
+def input_attributions(model: nn.Module, images: torch.Tensor, method: str,
+                       neutral: torch.Tensor, ig_steps: int) -> torch.Tensor:
+    """Integrated Gradients or one-cell occlusion of the predicted class, summed over the
+    channels: ``images`` ``(N, 3, L, M)``, ``neutral`` ``(3, L, M)`` -> ``(N, L, M)``."""
+    target = _predicted(model, images)
+    baselines = neutral.expand_as(images).contiguous()
+    with eval_mode(model):
+        if method == "integrated_gradients":
+            attributions = IntegratedGradients(model).attribute(
+                images, baselines=baselines, target=target, n_steps=ig_steps)
+        else:
+            with torch.no_grad():
+                attributions = Occlusion(model).attribute(
+                    images, sliding_window_shapes=(3, 1, 1), baselines=baselines,
+                    target=target, perturbations_per_eval=16)
+    return attributions.sum(dim=1).detach()
+
+
+def method_maps(model: nn.Module, images: torch.Tensor, methods: Sequence[str],
+                neutral: torch.Tensor, ig_steps: int,
+                rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Each method's signed cell map ``(N, L, M)`` float64 of ``images`` ``(N, 3, L, M)``."""
+    maps: dict[str, np.ndarray] = {}
+    for method in methods:
+        if method == "random":
+            maps[method] = rng.random((len(images), *images.shape[-2:]))
+        elif method in ("integrated_gradients", "occlusion"):
+            maps[method] = input_attributions(model, images, method, neutral,
+                                              ig_steps).to(torch.float64).numpy()
+        elif method in ("paper", "hirescam", "released"):
+            maps[method] = _cam(model, images, method).to(torch.float64).numpy()
+        else:
+            raise ValueError(f"unknown method {method!r}; one of {', '.join(BENCHMARK_METHODS)}")
+    return maps
+
+
+def top_row_precision(maps: np.ndarray, row: int) -> float:
+    """Share of the samples whose main feature (:func:`~kinodyn.report.evaluation.main_feature`
+    of the ReLU'd map ``(N, L, M)``) is ``row``; a map with no positive cell names none."""
+    return float((main_feature(np.maximum(maps, 0.0)) == row).mean())
+
+
+def _ranked(maps: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Per sample, the flat cell indices from the highest value down ``(N, L * M)``; ties are
+    ordered by one seeded random permutation (not by position, which would favour row 0)."""
+    flat = maps.reshape(len(maps), -1)
+    tiebreak = rng.permutation(flat.shape[1])
+    return np.stack([np.lexsort((tiebreak, -sample)) for sample in flat])
+
+
+def area_under_precision_recall(maps: np.ndarray, truth: np.ndarray,
+                                rng: np.random.Generator) -> dict[str, float]:
+    """Ismail et al. (2020): keep each sample's top k % cells, k = 1..100; precision = true
+    cells kept / cells kept, recall = true cells kept / true cells. Returns the mean over
+    samples of the mean over k of each (``aup``, ``aur``: the areas under the curves on
+    k in (0, 1], by the right Riemann sum of step 1 %).
+
+    ``maps`` ``(N, L, M)``, ``truth`` ``(L, M)`` bool with at least one true cell.
+    """
+    n_cells = truth.size
+    n_true = int(truth.sum())
+    if n_true == 0:
+        raise ValueError("truth has no true cell")
+    hits = truth.reshape(-1)[_ranked(maps, rng)].cumsum(axis=1)  # (N, L * M)
+    kept = -(-KEPT_PERCENTS * n_cells // 100)  # ceil(k % of the cells), exact in integers
+    found = hits[:, kept - 1]  # (N, 100)
+    return {"aup": float((found / kept).mean()), "aur": float((found / n_true).mean())}
