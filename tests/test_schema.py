@@ -62,6 +62,14 @@ def test_committed_params_are_valid():
     ("gradcam.methods", ["paper", "paper"], "gradcam.methods must be a non-empty list of "
      "distinct names from paper, hirescam, released, got ['paper', 'paper']"),
     ("gradcam.methods", [], "gradcam.methods must be a non-empty list of distinct names"),
+    ("explain_benchmark.planted.width", 9, "explain_benchmark.planted.start + width must be "
+     "<= encode.block_size (10), got 3 + 9"),
+    ("explain_benchmark.shortcut.agreement", 0.4, "explain_benchmark.shortcut.agreement must "
+     "be in [0.5, 1], got 0.4"),
+    ("explain_benchmark.test_trials", 6, "explain_benchmark.test_trials must be below "
+     "explain_benchmark.n_trials (6), got 6"),
+    ("explain_benchmark.methods", ["lime"], "explain_benchmark.methods must be a list of names "
+     "from paper, hirescam, released, integrated_gradients, occlusion, random, got ['lime']"),
     ("aggregate.threshold", 1.5, "aggregate.threshold must be in [0, 1], got 1.5"),
     ("diff.tolerance", -0.1, "diff.tolerance must be a number >= 0, got -0.1"),
     ("simulation.n_trials", 2, "simulation.n_trials must be an integer >= 3, got 2"),

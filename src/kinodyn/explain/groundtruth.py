@@ -44,20 +44,21 @@ def _predicted(model: nn.Module, images: torch.Tensor) -> torch.Tensor:
 
 def input_attributions(model: nn.Module, images: torch.Tensor, method: str,
                        neutral: torch.Tensor, ig_steps: int) -> torch.Tensor:
-    """Integrated Gradients or one-cell occlusion of the predicted class, summed over the
-    channels: ``images`` ``(N, 3, L, M)``, ``neutral`` ``(3, L, M)`` -> ``(N, L, M)``."""
+    """Integrated Gradients (summed over the channels) or one-cell occlusion (the target
+    logit's drop when the cell's 3 channels are neutral) of the predicted class:
+    ``images`` ``(N, 3, L, M)``, ``neutral`` ``(3, L, M)`` -> ``(N, L, M)``."""
     target = _predicted(model, images)
     baselines = neutral.expand_as(images).contiguous()
     with eval_mode(model):
         if method == "integrated_gradients":
-            attributions = IntegratedGradients(model).attribute(
-                images, baselines=baselines, target=target, n_steps=ig_steps)
-        else:
-            with torch.no_grad():
-                attributions = Occlusion(model).attribute(
-                    images, sliding_window_shapes=(3, 1, 1), baselines=baselines,
-                    target=target, perturbations_per_eval=16)
-    return attributions.sum(dim=1).detach()
+            return IntegratedGradients(model).attribute(
+                images, baselines=baselines, target=target, n_steps=ig_steps).sum(dim=1).detach()
+        with torch.no_grad():
+            attributions = Occlusion(model).attribute(
+                images, sliding_window_shapes=(3, 1, 1), baselines=baselines, target=target,
+                perturbations_per_eval=16)
+    # captum gives every channel of the occluded cell the cell's whole drop: read one
+    return attributions[:, 0].detach()
 
 
 def method_maps(model: nn.Module, images: torch.Tensor, methods: Sequence[str],

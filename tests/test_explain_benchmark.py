@@ -1,0 +1,137 @@
+"""The ground-truth benchmark (docs/pipeline.md item 18): its scores on hand-built maps and
+models, its tasks, the report's computed recommendation and (slow) the stage's own numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from kinodyn.explain.benchmark import (
+    Blocks,
+    _marker,
+    planted_task,
+    run_benchmark,
+    with_marker,
+)
+from kinodyn.explain.groundtruth import (
+    area_under_precision_recall,
+    method_maps,
+    top_row_precision,
+)
+from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
+from kinodyn.report.believe import drawn_method, ground_truth_table, recommended
+
+SETTINGS = ExplainBenchmarkParams(
+    seed=0, n_trials=6, test_trials=2, epochs=4, learning_rate=1e-3, label_feature="p_y",
+    label_threshold=8e-5, label_horizon=5, planted_row="F_y", planted_start=3, planted_width=4,
+    amplitude=1.0, agreement=0.95, contrast=0.5, max_samples=512, ig_steps=16,
+    methods=("paper", "hirescam", "released", "integrated_gradients", "occlusion", "random"))
+
+
+def test_top_row_precision_counts_main_features_and_empty_maps_name_none() -> None:
+    maps = np.array([[[0.0, 0.1], [0.2, 0.9]],     # main feature: row 1
+                     [[0.5, 0.0], [0.1, 0.4]],     # row 0
+                     [[-1.0, -2.0], [-0.5, -3.0]]])  # no positive cell: none
+    assert top_row_precision(maps, 1) == pytest.approx(1 / 3)
+    assert top_row_precision(maps, 0) == pytest.approx(1 / 3)
+
+
+def test_area_under_precision_recall_hand_computed() -> None:
+    """4 cells, one true. Ranked first: kept = 1, 2, 3, 4 cells for k in 1-25, 26-50, 51-75,
+    76-100 %, so AUP = (1 + 1/2 + 1/3 + 1/4) / 4 and AUR = 1. Ranked last: found only when all
+    4 are kept (k = 76..100): AUP = 25 * 1/4 / 100, AUR = 25 / 100."""
+    truth = np.array([[True, False], [False, False]])
+    rng = np.random.default_rng(0)
+    first = area_under_precision_recall(np.array([[[4.0, 3.0], [2.0, 1.0]]]), truth, rng)
+    assert first["aup"] == pytest.approx((1 + 1 / 2 + 1 / 3 + 1 / 4) / 4)
+    assert first["aur"] == pytest.approx(1.0)
+    last = area_under_precision_recall(np.array([[[-1.0, 3.0], [2.0, 1.0]]]), truth, rng)
+    assert last["aup"] == pytest.approx(0.0625)
+    assert last["aur"] == pytest.approx(0.25)
+    with pytest.raises(ValueError, match="no true cell"):
+        area_under_precision_recall(np.zeros((1, 2, 2)), np.zeros((2, 2), bool), rng)
+
+
+class Linear(nn.Module):
+    """logit_1 = sum of w * x over every input cell, logit_0 = 0."""
+
+    def __init__(self, weight: torch.Tensor) -> None:
+        super().__init__()
+        self.weight = nn.Parameter(weight)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        one = (x * self.weight).flatten(1).sum(1)
+        return torch.stack([torch.zeros_like(one), one], dim=1)
+
+
+def test_integrated_gradients_and_occlusion_of_a_linear_model_are_weight_times_input() -> None:
+    """For a linear logit both equal sum_c w_c (x_c - baseline_c) per cell: here w = 1 on
+    channel 0, 2 on channel 1, 0 on channel 2, x = 1, baseline 0 -> 3 in every cell."""
+    weight = torch.zeros(3, 2, 3)
+    weight[0], weight[1] = 1.0, 2.0
+    model = Linear(weight)
+    images = torch.ones(2, 3, 2, 3)
+    maps = method_maps(model, images, ["integrated_gradients", "occlusion", "random"],
+                       torch.zeros(3, 2, 3), 8, np.random.default_rng(0))
+    np.testing.assert_allclose(maps["integrated_gradients"], np.full((2, 2, 3), 3.0), rtol=1e-5)
+    np.testing.assert_allclose(maps["occlusion"], np.full((2, 2, 3), 3.0), rtol=1e-6)
+    assert maps["random"].shape == (2, 2, 3)
+    with pytest.raises(ValueError, match="unknown method 'guided'"):
+        method_maps(model, images, ["guided"], torch.zeros(3, 2, 3), 8,
+                    np.random.default_rng(0))
+
+
+def test_planted_task_writes_a_signed_zigzag_of_the_rows_spread() -> None:
+    rng = np.random.default_rng(1)
+    values = rng.random((40, 10, 9))
+    blocks = Blocks(values, np.zeros(40, np.int64), np.arange(40) < 30)
+    planted, labels, truth = planted_task(blocks, SETTINGS, np.random.default_rng(2))
+    row = 4  # F_y
+    spread = values[:30, :, row].std()
+    delta = planted - values
+    sign = 2 * labels - 1
+    np.testing.assert_allclose(delta[:, 3:7, row],
+                               spread * sign[:, None] * np.array([1, -1, 1, -1])[None, :])
+    delta[:, 3:7, row] = 0
+    assert not delta.any()  # every other cell untouched
+    assert truth.sum() == 4 and truth[row, 3:7].all()
+    assert 0 < labels.mean() < 1
+
+
+def test_marker_row_and_its_agreement() -> None:
+    labels = np.array([0, 1, 1, 0])
+    marked = with_marker(np.zeros((4, 10, 9)), labels, 0.25)
+    assert marked.shape == (4, 10, 10)
+    np.testing.assert_array_equal(marked[:, 0, 9], [0.25, 0.75, 0.75, 0.25])
+    assert (marked[:, :, 9] == marked[:, :1, 9]).all()  # constant over the block
+    many = np.random.default_rng(0).integers(0, 2, 20000)
+    agree = (_marker(many, 0.95, np.random.default_rng(1)) == many).mean()
+    assert agree == pytest.approx(0.95, abs=0.01)
+
+
+def _benchmark(scores: dict[str, tuple[float, float, float, float]]) -> dict:
+    return {"planted": {"methods": {m: {"top_row_precision": s[0], "aup": s[1], "aur": s[2]}
+                                    for m, s in scores.items()}},
+            "shortcut": {"methods": {m: {"detection_rate": s[3]} for m, s in scores.items()}}}
+
+
+def test_the_recommendation_is_computed_from_the_numbers() -> None:
+    benchmark = _benchmark({"random": (1.0, 1.0, 1.0, 1.0), "paper": (0.4, 0.1, 0.5, 0.0),
+                            "released": (0.8, 0.2, 0.6, 0.2), "hirescam": (0.6, 0.2, 0.6, 0.2)})
+    table = ground_truth_table(benchmark)
+    assert list(table["method"]) == ["paper", "hirescam", "released", "random"]  # baseline last
+    assert table["score"].tolist() == pytest.approx([0.25, 0.4, 0.45, 1.0])
+    assert recommended(table) == "released"  # the random baseline never is
+    assert drawn_method(benchmark, ("paper", "hirescam")) == "hirescam"
+    assert drawn_method(benchmark, ("paper",)) is None
+
+
+@pytest.mark.slow
+def test_benchmark_is_solvable_and_the_shortcut_is_used() -> None:
+    result = run_benchmark(SETTINGS, 10, "seismic")
+    assert result["planted"]["test_accuracy"] >= 0.95
+    assert result["shortcut"]["accuracy_drop"] >= 0.1
+    methods = result["planted"]["methods"]
+    assert methods["hirescam"]["top_row_precision"] > methods["random"]["top_row_precision"]
