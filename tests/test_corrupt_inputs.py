@@ -19,7 +19,7 @@ from kinodyn.config import compose_params
 from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.experiment import run_specs
 from kinodyn.learn.training import seeded_model
-from kinodyn.pipeline.artifacts import read_npz, write_npz, write_tsv
+from kinodyn.pipeline.artifacts import read_npz, write_json, write_npz, write_tsv
 from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.vocabulary import Params, read_params
 from stages import aggregate, encode, gradcam, label, scale, train, trust
@@ -57,6 +57,7 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Params, Path]:
     gradcam.main(params, out / "images", out / "labels.parquet", out / "models",
                  out / "explanations")
     (out / "trust.json").write_text('{"models": {}}\n')
+    write_json(out / "explain_benchmark.json", BENCHMARK)
     return params, out
 
 
@@ -104,6 +105,16 @@ def no_metadata_checkpoint(path: Path) -> str:
 
 
 CHECKPOINT = "models/c1-s0.safetensors"
+#: A stage explain_benchmark result of two methods (its shape, not its numbers, matters here).
+BENCHMARK = {
+    "planted": {"row": "F_y", "window": [3, 7], "test_accuracy": 1.0, "n_test": 10,
+                "n_explained": 10,
+                "methods": {m: {"top_row_precision": 0.5, "aup": 0.1, "aur": 0.5}
+                            for m in ("paper", "random")}},
+    "shortcut": {"marker_row": 9, "agreement": 0.95, "test_accuracy_marker_as_train": 0.9,
+                 "test_accuracy_marker_random": 0.7, "accuracy_drop": 0.2,
+                 "test_label_share_1": 0.5,
+                 "methods": {m: {"detection_rate": 0.1} for m in ("paper", "random")}}}
 IMAGES = "images/random.npz"
 
 
@@ -123,7 +134,8 @@ def call(stage: str, params: Params, d: Path) -> None:
         "trust": lambda: trust.main(params, d / "images", d / "labels.parquet", d / "models",
                                     d / "out" / "trust.json"),
         "aggregate": lambda: aggregate.main(params, d / "images", d / "explanations",
-                                            d / "trust.json", d / "curves", d / "out" / "report",
+                                            d / "trust.json", d / "explain_benchmark.json",
+                                            d / "curves", d / "out" / "report",
                                             d / "out" / "metrics.json",
                                             d / "out" / "provenance.json"),
     }
@@ -153,6 +165,8 @@ CASES = [
     ("gradcam", IMAGES, without("train_images")), ("trust", IMAGES, without("test_images")),
     ("train", IMAGES, without("train_images")),
     ("aggregate", "trust.json", garbage), ("aggregate", "trust.json", missing),
+    ("aggregate", "explain_benchmark.json", garbage),
+    ("aggregate", "explain_benchmark.json", missing),
     ("aggregate", "curves/c1-s0.tsv", foreign_table), ("aggregate", "curves/c1-s0.tsv", missing),
 ]
 

@@ -188,9 +188,12 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None,
 def _redrawn(inputs: BelieveInputs, paper_runs: dict[str, list[RunResult]],
              layout: FeatureLayout, figures: Path) -> list[str]:
     """Fig. 5 for the drawn method beside the paper's Grad-CAM, per compared model."""
-    if inputs.drawn is None or not inputs.drawn_runs:
+    if inputs.drawn is None:
         return ["\nFig. 5 is not redrawn: `gradcam.methods` lists no method besides the "
                 "paper's Grad-CAM.\n"]
+    if not inputs.drawn_runs:
+        return ["\nFig. 5 is not redrawn: the report compares no models "
+                "(`aggregate.compared`).\n"]
     title = TITLES.get(inputs.drawn, inputs.drawn)
     grids, totals = {}, {}
     for model, runs in inputs.drawn_runs.items():
