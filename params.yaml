@@ -150,7 +150,7 @@ explain_benchmark:
   shortcut:
     agreement: 0.95
     contrast: 0.5
-  max_samples: 512
+  max_samples: 256
   ig_steps: 16
   methods:
   - paper

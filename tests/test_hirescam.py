@@ -16,7 +16,12 @@ from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import read_trial
 from kinodyn.data.labels import binary_labels, inhibited_blocks
 from kinodyn.data.scaling import fit_minmax
-from kinodyn.explain.gradcam import grad_cam, grad_cam_sequence, hires_cam
+from kinodyn.explain.gradcam import (
+    grad_cam,
+    grad_cam_and_hires_cam,
+    grad_cam_sequence,
+    hires_cam,
+)
 from kinodyn.explain.maps import cam_map
 from kinodyn.learn.models import EventNetC, EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
@@ -131,3 +136,19 @@ def test_cam_map_methods_and_unknown_method() -> None:
                                           "hirescam, released, got 'guided'"):
         cam_map(model, x, "guided", False, 2)
     assert np.isfinite(hires.numpy()).all()
+
+
+def test_one_pass_gives_grad_cam_and_hirescam_exactly_as_apart() -> None:
+    model = seeded_model("eventnet_c", 9, BLOCK, seed=4)
+    x = torch.rand(6, 3, 9, BLOCK, generator=torch.Generator().manual_seed(2))
+    paper, hires = grad_cam_and_hires_cam(model, x, model.target_layer, batch_size=4)
+    torch.testing.assert_close(paper.signed, grad_cam(model, x, model.target_layer).signed)
+    torch.testing.assert_close(hires.signed, hires_cam(model, x, model.target_layer).signed)
+    torch.manual_seed(0)
+    lstm = EventNetCLSTM(n_features=4, block_size=6, hidden_channels=8, n_layers=2)
+    sequences = torch.rand(5, 3, 3, 4, 6)
+    paper, hires = grad_cam_and_hires_cam(lstm, sequences, None, batch_size=2)
+    torch.testing.assert_close(paper.signed, grad_cam_sequence(lstm, sequences).signed)
+    torch.testing.assert_close(hires.signed,
+                               grad_cam_sequence(lstm, sequences, method="hirescam").signed)
+    assert torch.equal(paper.logits, hires.logits)

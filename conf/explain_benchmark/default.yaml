@@ -26,6 +26,6 @@ shortcut:
   agreement: 0.95
   contrast: 0.5
 # test samples explained (a seeded choice) and Integrated Gradients' steps
-max_samples: 512
+max_samples: 256
 ig_steps: 16
 methods: [paper, hirescam, released, integrated_gradients, occlusion, random]

@@ -246,10 +246,25 @@ def grad_cam_sequence(
     timestep), so ``signed`` is ``(N, T, L, M)``; the paper displays its mean over T.
     Mode, inputs and parameter gradients are handled as in :func:`grad_cam`.
     """
-    if len(sequences) == 0:
-        raise ValueError("Grad-CAM needs at least one input")
     if method not in ("gradcam", "hirescam"):
         raise ValueError(f"method must be gradcam or hirescam, got {method!r}")
+    combine = _hires_terms if method == "hirescam" else _sum_over_channels
+    return GradCamResult(*_sequence_terms(model, sequences, target, score, batch_size, combine))
+
+
+def _sequence_terms(
+    model: nn.Module,
+    sequences: torch.Tensor,
+    target: int | torch.Tensor | None,
+    score: str,
+    batch_size: int,
+    combine: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """:func:`_channel_terms` for a recurrent model, per timestep: maps ``(N, T, ...)`` of
+    ``combine(d score / d h_t, h_t)``, logits, predicted and target; one forward and one
+    backward per batch."""
+    if len(sequences) == 0:
+        raise ValueError("Grad-CAM needs at least one input")
     forward_with_hidden = getattr(model, "forward_with_hidden", None)
     if forward_with_hidden is None:
         raise TypeError(f"{type(model).__name__} has no forward_with_hidden(x) method")
@@ -263,17 +278,45 @@ def grad_cam_sequence(
             gradients = torch.autograd.grad(selected, hidden, allow_unused=True)
             step_maps = []
             for state, gradient in zip(hidden, gradients, strict=True):
-                if gradient is None:
-                    step_maps.append(state.new_zeros(state.shape[0], *state.shape[2:]))
-                    continue
-                terms = _hires_terms if method == "hirescam" else _sum_over_channels
-                step_maps.append(terms(gradient, state.detach()))
+                # a step the output does not read has a zero gradient, so zero maps
+                step_gradient = torch.zeros_like(state) if gradient is None else gradient
+                step_maps.append(combine(step_gradient, state.detach()))
             maps.append(torch.stack(step_maps, dim=1))
             logits_parts.append(logits.detach())
             predicted_parts.append(predicted)
             target_parts.append(chosen)
-    return GradCamResult(torch.cat(maps), torch.cat(logits_parts), torch.cat(predicted_parts),
-                         torch.cat(target_parts))
+    return (torch.cat(maps), torch.cat(logits_parts), torch.cat(predicted_parts),
+            torch.cat(target_parts))
+
+
+def _both_terms(gradient: torch.Tensor, activation: torch.Tensor) -> torch.Tensor:
+    """Grad-CAM's and HiResCAM's maps of one gradient, stacked: ``(..., 2, h, w)``."""
+    return torch.stack([_sum_over_channels(gradient, activation),
+                        _hires_terms(gradient, activation)], dim=-3)
+
+
+def grad_cam_and_hires_cam(
+    model: nn.Module,
+    inputs: torch.Tensor,
+    layer: nn.Module | None = None,
+    batch_size: int = 2048,
+) -> tuple[GradCamResult, GradCamResult]:
+    """:func:`grad_cam` and :func:`hires_cam` (logit score, predicted class) from ONE forward
+    and backward pass: they differ only in how the same gradient meets the activation.
+
+    ``inputs`` ``(N, 3, L, M)`` with ``layer`` (EventNetC's ``target_layer``), or sequences
+    ``(N, T, 3, L, M)`` with ``layer`` None (:func:`grad_cam_sequence`, both per frame).
+    """
+    if layer is None:
+        maps, logits, predicted, chosen = _sequence_terms(model, inputs, None, "logit",
+                                                          batch_size, _both_terms)
+        pair = (maps[:, :, 0], maps[:, :, 1])
+    else:
+        maps, logits, predicted, chosen = _channel_terms(model, inputs, layer, None, "logit",
+                                                         batch_size, _both_terms)
+        pair = (maps[:, 0], maps[:, 1])
+    return (GradCamResult(pair[0], logits, predicted, chosen),
+            GradCamResult(pair[1], logits, predicted, chosen))
 
 
 def relu(maps: torch.Tensor) -> torch.Tensor:

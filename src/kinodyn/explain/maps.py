@@ -15,6 +15,7 @@ import torch
 from kinodyn.explain.gradcam import (
     GradCamResult,
     grad_cam,
+    grad_cam_and_hires_cam,
     grad_cam_sequence,
     hires_cam,
     normalise_per_sample,
@@ -83,6 +84,22 @@ def cam_map(model: torch.nn.Module, x: torch.Tensor, method: str, sequence: bool
     return result.signed, result.logits, result.predicted
 
 
+def _family(model: torch.nn.Module, x: torch.Tensor, methods: tuple[str, ...], sequence: bool,
+            batch_size: int) -> list[tuple[str, torch.Tensor, torch.Tensor, torch.Tensor]]:
+    """(method, raw map, logits, predicted) of each method, in ``methods``' order; ``paper`` and
+    ``hirescam`` together share one pass (:func:`grad_cam_and_hires_cam`)."""
+    computed: dict[str, tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = {}
+    if {"paper", "hirescam"} <= set(methods):
+        pair = grad_cam_and_hires_cam(model, x, None if sequence else model.target_layer,
+                                      batch_size)
+        for name, result in zip(("paper", "hirescam"), pair, strict=True):
+            computed[name] = (result.signed, result.logits, result.predicted)
+    for method in methods:
+        if method not in computed:
+            computed[method] = cam_map(model, x, method, sequence, batch_size)
+    return [(method, *computed[method]) for method in methods]
+
+
 def explain_run(
     spec: RunSpec, images_dir: Path, labels: pd.DataFrame, checkpoint: Path, out: Path,
     methods: tuple[str, ...] = ("paper",), batch_size: int = 2048,
@@ -93,8 +110,8 @@ def explain_run(
     ``sum_k w_k A_k`` from the logit (ReLU comes later, in aggregation); ``"hirescam"`` the
     signed ``sum_k dS/dA_k * A_k`` from the logit; ``"released"`` the authors' code,
     ``sum_k ReLU(w_k A_k)`` from the softmax probability (for the ConvLSTM only the probability
-    score differs). Writes ``out`` (npz) with, per side: ``<side>_raw_map_<method>`` for each
-    method and ``<side>_raw_map`` = the first method's (the paper's figures), each ``(N, L, w)``
+    score differs). Writes ``out`` (npz) with, per side: ``<side>_raw_map``, the first method's
+    map (the paper's figures), and ``<side>_raw_map_<method>`` for each other one, ``(N, L, w)``
     (CNN: the last conv's ``w = M - 6`` columns) or ``(N, 3, L, M)`` (ConvLSTM: one map per
     frame), ``_logits`` ``(N, 2)``, ``_predicted``, ``_label``, ``_trial``, ``_block``,
     ``_image_index`` ``(N,)``.
@@ -110,11 +127,12 @@ def explain_run(
         inputs = side_inputs(encoded[f"{side}_images"], side_labels(labels, spec.split, side),
                              spec.architecture)
         x = torch.from_numpy(inputs.x)
-        for index, method in enumerate(methods):
-            raw_map, logits, predicted = cam_map(model, x, method, sequence, batch_size)
-            arrays[f"{side}_raw_map_{method}"] = raw_map.numpy().astype(np.float32)
-            if index == 0:
-                arrays[f"{side}_raw_map"] = arrays[f"{side}_raw_map_{method}"]
+        for index, (method, raw_map, logits, predicted) in enumerate(
+                _family(model, x, methods, sequence, batch_size)):
+            if index:
+                arrays[f"{side}_raw_map_{method}"] = raw_map.numpy().astype(np.float32)
+            else:
+                arrays[f"{side}_raw_map"] = raw_map.numpy().astype(np.float32)
                 arrays[f"{side}_logits"] = logits.numpy().astype(np.float32)
                 arrays[f"{side}_predicted"] = predicted.numpy().astype(np.int64)
         arrays.update({

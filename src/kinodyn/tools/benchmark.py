@@ -32,11 +32,13 @@ from kinodyn.data.encoding import color_table
 from kinodyn.data.features import layout_from_params
 from kinodyn.data.ingest import ingest
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks
-from kinodyn.explain.gradcam import grad_cam
+from kinodyn.explain.benchmark import run_benchmark
+from kinodyn.explain.gradcam import grad_cam, grad_cam_and_hires_cam, grad_cam_sequence
 from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
 from kinodyn.pipeline.artifacts import write_json
 from kinodyn.pipeline.stage import setup_logging
+from kinodyn.pipeline.vocabulary import explain_benchmark_params
 
 logger = logging.getLogger("kinodyn.benchmark")
 
@@ -115,6 +117,8 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
     record("Grad-CAM, EventNetC", len(x) / seconds, "samples/s", 5000, "at least",
            f"{len(x)} samples, batched")
 
+    results += explanation_benchmarks(params, x, repeats)
+
     # interleaved, one epoch at a time, after one warm-up epoch each: median seconds per epoch
     reference_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
     ours_model = seeded_model("eventnet_c", 9, block_size, seed=0).to(device)
@@ -134,6 +138,36 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
            "reference = 1.25 x the tight loop above; interleaved epochs, median")
     results += convlstm_benchmarks(len(x), block_size, device, repeats)
     return results
+
+
+def explanation_benchmarks(params: dict[str, Any], x: torch.Tensor,
+                           repeats: int) -> list[dict[str, Any]]:
+    """What the explanation-method family (issue 14) adds to the cutting pipeline: the
+    gradcam stage's HiResCAM (shared with Grad-CAM's pass), the explain_benchmark stage.
+
+    ``x`` ``(N, 3, L, M)`` real images. The ConvLSTM is timed on ``N // 8`` random sequences
+    (its time does not depend on the values). Target: the whole addition at most 60 s.
+    """
+    settings = explain_benchmark_params(params["explain_benchmark"])
+    block_size, colormap = params["encode"]["block_size"], params["encode"]["colormap"]
+    stage = median_seconds(lambda: run_benchmark(settings, block_size, colormap), 1)
+    rows = [_row("explain_benchmark stage (both tasks, every method)", stage, "s", 45.0,
+                 "at most", "simulated trials; the issue-14 budget is 60 s in all")]
+    model = seeded_model("eventnet_c", 9, block_size, seed=0)
+    lstm = seeded_model("eventnet_clstm", 9, block_size, seed=0)
+    sequences = torch.rand(max(len(x) // 8, 32), 3, *x.shape[1:],
+                           generator=torch.Generator().manual_seed(0))
+    for name, net, inputs, layer in (("EventNetC", model, x, model.target_layer),
+                                     ("EventNetCLSTM", lstm, sequences, None)):
+        alone = median_seconds(
+            lambda n=net, i=inputs, la=layer: grad_cam(n, i, la, batch_size=256) if la
+            is not None else grad_cam_sequence(n, i, batch_size=256), repeats)
+        both = median_seconds(lambda n=net, i=inputs, la=layer: grad_cam_and_hires_cam(
+            n, i, la, batch_size=256), repeats)
+        rows.append(_row(f"Grad-CAM + HiResCAM in one pass, {name}", both / alone, "x Grad-CAM",
+                         1.2, "at most", f"{len(inputs)} samples: {alone:.2f} s alone, "
+                         f"{both:.2f} s with HiResCAM"))
+    return rows
 
 
 def convlstm_forward_macs(model: EventNetCLSTM, length: int) -> int:
