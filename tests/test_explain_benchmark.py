@@ -20,6 +20,7 @@ from kinodyn.explain.groundtruth import (
     method_maps,
     top_row_precision,
 )
+from kinodyn.explain.quantus_metrics import cell_noise, infidelity, sparseness
 from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
 from kinodyn.report.believe import drawn_method, ground_truth_table, recommended
 
@@ -135,3 +136,37 @@ def test_benchmark_is_solvable_and_the_shortcut_is_used() -> None:
     assert result["shortcut"]["accuracy_drop"] >= 0.1
     methods = result["planted"]["methods"]
     assert methods["hirescam"]["top_row_precision"] > methods["random"]["top_row_precision"]
+
+
+def test_quantus_sparseness_is_the_gini_index_hand_computed() -> None:
+    """Gini of sorted a_1..a_n: sum (2i - n - 1) a_i / (n sum a): one cell of four -> 3/4;
+    (1, 2, 3, 4) -> (-3 - 2 + 3 + 12) / 40 = 1/4; their mean 1/2. Quantus adds 1e-7 to the
+    sum."""
+    one = np.array([[0.0, 0.0], [0.0, 1.0]])
+    assert sparseness(np.stack([one, one])) == pytest.approx(0.75, abs=1e-6)
+    ramp = np.array([[1.0, 2.0], [3.0, 4.0]])
+    assert sparseness(np.stack([one, ramp])) == pytest.approx(0.5, abs=1e-6)
+
+
+def test_captum_infidelity_of_a_linear_model_hand_computed() -> None:
+    """logit_1 = sum_c sum_cells w_cell x, w = (1, 2, 3, 4) on every channel. Perturbation I = 1
+    everywhere: f(x) - f(x - I) = 3 (1 + 2 + 3 + 4) = 30. The map w gives I . a = 30 (each
+    cell's value on its 3 channels): infidelity 0. A zero map gives (0 - 30)^2 = 900; the map
+    w / 2 gives (15 - 30)^2 = 225 unless normalised (then its scale is fitted: 0)."""
+    cell = torch.tensor([[1.0, 2.0], [3.0, 4.0]])
+    model = Linear(cell[None].repeat(3, 1, 1))
+    images = torch.rand(2, 3, 2, 2, generator=torch.Generator().manual_seed(0))
+
+    def ones(inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return torch.ones_like(inputs), inputs - 1
+
+    w = np.repeat(cell.numpy()[None], 2, 0)
+    targets = np.array([1, 1])
+    assert infidelity(model, images, targets, w, ones, 2, False) == pytest.approx(0.0, abs=1e-6)
+    assert infidelity(model, images, targets, 0 * w, ones, 2, False) == pytest.approx(900.0)
+    assert infidelity(model, images, targets, w / 2, ones, 2, False) == pytest.approx(225.0)
+    assert infidelity(model, images, targets, w / 2, ones, 2, True) == pytest.approx(0.0,
+                                                                                  abs=1e-6)
+    assert model.training  # mode restored
+    noise, perturbed = cell_noise(0.1, 0)(images)
+    assert torch.equal(noise[:, 0], noise[:, 2]) and torch.allclose(perturbed, images - noise)

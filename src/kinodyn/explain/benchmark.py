@@ -39,6 +39,7 @@ from kinodyn.explain.groundtruth import (
     method_maps,
     top_row_precision,
 )
+from kinodyn.explain.quantus_metrics import cell_noise, infidelity, sparseness
 from kinodyn.learn.training import TrainConfig, predict_logits, seeded_model, train_classifier
 from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
 
@@ -132,6 +133,14 @@ def _explained(test: np.ndarray, settings: ExplainBenchmarkParams,
     return np.sort(rng.choice(test, settings.max_samples, replace=False))
 
 
+def standard_metrics(model: torch.nn.Module, images: torch.Tensor, predicted: np.ndarray,
+                     maps: np.ndarray, seed: int) -> dict[str, float]:
+    """Quantus' sparseness of the maps ``(N, L, M)`` and captum's infidelity of the predicted
+    class's logit under Gaussian noise of 0.1 per cell (lower: more faithful)."""
+    return {"sparseness": sparseness(maps),
+            "infidelity": infidelity(model, images, predicted, maps, cell_noise(0.1, seed))}
+
+
 def run_benchmark(settings: ExplainBenchmarkParams, block_size: int,
                   colormap: str) -> dict[str, Any]:
     """Both tasks, their models and every method's scores (a JSON-ready mapping)."""
@@ -150,8 +159,12 @@ def run_benchmark(settings: ExplainBenchmarkParams, block_size: int,
     neutral = neutral_image(torch.from_numpy(images[blocks.train]))
     maps = method_maps(model, torch.from_numpy(images[explained]), settings.methods, neutral,
                        settings.ig_steps, rng)
+    explained_images = torch.from_numpy(images[explained])
+    predicted = predict_logits(model, explained_images).argmax(1).numpy()
     planted = {m: {"top_row_precision": top_row_precision(v, truth.any(axis=1).argmax()),
-                   **area_under_precision_recall(v, truth, rng)} for m, v in maps.items()}
+                   **area_under_precision_recall(v, truth, rng),
+                   **standard_metrics(model, explained_images, predicted, v, settings.seed)}
+               for m, v in maps.items()}
     # shortcut
     marker_row = len(PAPER_FEATURES)
     train_marker = _marker(blocks.labels, settings.agreement, rng)

@@ -35,6 +35,8 @@ TITLES: dict[str, str] = {"paper": "Grad-CAM", "hirescam": "HiResCAM",
                           "occlusion": "Occlusion", "random": "random map"}
 #: The ground-truth columns whose mean is the score.
 SCORE_COLUMNS: tuple[str, ...] = ("top-row precision", "AUP", "AUR", "shortcut detection")
+#: The standard metrics (kinodyn.explain.quantus_metrics) shown beside them, not scored.
+STANDARD_COLUMNS: dict[str, str] = {"sparseness": "sparseness", "infidelity": "infidelity"}
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,9 @@ def ground_truth_table(benchmark: dict[str, Any]) -> pd.DataFrame:
                "AUP": scores["aup"], "AUR": scores["aur"],
                "shortcut detection": shortcut[method]["detection_rate"]}
         row["score"] = float(np.mean([row[c] for c in SCORE_COLUMNS]))
+        for key, column in STANDARD_COLUMNS.items():  # reported, not scored
+            if key in scores:
+                row[column] = scores[key]
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -113,7 +118,8 @@ def believe_metrics(inputs: BelieveInputs) -> dict[str, Any]:
         "recommended": recommended(table),
         "methods": {r["method"]: {"top_row_precision": r["top-row precision"], "aup": r["AUP"],
                                   "aur": r["AUR"], "shortcut_detection_rate":
-                                  r["shortcut detection"], "score": r["score"]}
+                                  r["shortcut detection"], "score": r["score"],
+                                  **{k: r[c] for k, c in STANDARD_COLUMNS.items() if c in r}}
                     for r in table.to_dict(orient="records")},
     }
 
@@ -163,7 +169,11 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None,
              "Top-row precision: share of samples whose map's main feature is the planted row. "
              "AUP, AUR: areas under precision and recall of the true cells as the top k % of "
              "cells are kept, k = 1..100 (Ismail et al. 2020). Shortcut detection: share of "
-             "samples whose main feature is the marker row. Score: the mean of the four.\n"]
+             "samples whose main feature is the marker row. Score: the mean of the four. "
+             "Beside them, not scored, on the planted-cause samples: sparseness (Quantus, the "
+             "Gini index of |map|; 1 = one cell) and infidelity (captum: the squared error of "
+             "the map, optimally scaled, dotted with Gaussian cell noise of 0.1 as a predictor "
+             "of the logit's change; lower is more faithful).\n"]
     shown = table.copy()
     shown["method"] = [TITLES.get(m, m) + (" (baseline)" if m == "random" else "")
                        for m in shown["method"]]
