@@ -306,6 +306,7 @@ stages:
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/groundtruth.py
       - src/kinodyn/explain/maps.py
+      - src/kinodyn/explain/quantus_metrics.py
       - src/kinodyn/explain/rows.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py

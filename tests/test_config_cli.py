@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "301bd483c16a987a325a40f4d472e00eb9c769fd491d6035c03e1e4257c573f0")
+        "94d01e51c984d4c2355ed23fd0802ecb4ae0ad4e8c8e74886e3c35bbe12b2778")
 
 
 def test_override_keys_and_merging():
