@@ -178,6 +178,11 @@ def test_the_good_inputs_pass_every_stage(built: tuple[Params, Path], tmp_path: 
     for stage in ("scale", "encode", "label", "gradcam", "aggregate"):
         call(stage, params, inputs)
     assert (inputs / "out" / "report" / "report.md").is_file()
+    # gradcam.methods [paper, hirescam]: raw_map is the paper's, raw_map_hirescam beside it
+    arrays = read_npz(inputs / "out" / "explanations" / "c1-s0.npz")
+    assert {"test_raw_map", "test_raw_map_hirescam", "train_raw_map_hirescam"} <= set(arrays)
+    assert "test_raw_map_paper" not in arrays
+    assert arrays["test_raw_map_hirescam"].shape == arrays["test_raw_map"].shape
 
 
 @pytest.mark.parametrize(("stage", "name", "spoil"), CASES,

@@ -170,3 +170,27 @@ def test_captum_infidelity_of_a_linear_model_hand_computed() -> None:
     assert model.training  # mode restored
     noise, perturbed = cell_noise(0.1, 0)(images)
     assert torch.equal(noise[:, 0], noise[:, 2]) and torch.allclose(perturbed, images - noise)
+
+
+def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
+    from kinodyn.data.features import PAPER_FEATURES
+    from kinodyn.report.believe import BelieveInputs, believe_metrics, believe_section
+
+    benchmark = _benchmark({"paper": (0.4, 0.1, 0.5, 0.0), "hirescam": (0.6, 0.2, 0.6, 0.2),
+                            "occlusion": (0.9, 0.2, 0.7, 0.3), "random": (0.1, 0.0, 0.5, 0.1)})
+    benchmark["planted"].update(row="F_y", window=[3, 7], test_accuracy=0.99, n_test=100,
+                                n_explained=50)
+    benchmark["shortcut"].update(agreement=0.95, test_accuracy_marker_as_train=0.9,
+                                 test_accuracy_marker_random=0.6, accuracy_drop=0.3)
+    trust = {"models": {"c1": {
+        "method_agreement": [{"methods": "Grad-CAM vs Occlusion", "top_feature_agreement": 0.4},
+                             {"methods": "Grad-CAM vs HiResCAM", "top_feature_agreement": 0.5}],
+        "deletion": [{"method": "Grad-CAM", "top_row_drop": 0.15, "random_row_drop": 0.03}]}}}
+    inputs = BelieveInputs(benchmark, ("paper",), None, None)
+    text = "\n".join(believe_section(inputs, trust, {}, PAPER_FEATURES, tmp_path))
+    assert "**The numbers recommend Occlusion**: the highest score, 0.525, against 0.250" in text
+    assert "| Grad-CAM | 0.400 | 0.100 | 0.500 | 0.000 | 0.250 |" in text  # paper's row first
+    assert "| EventNetC1 | Grad-CAM | 0.150 | 0.030 | 0.400 |" in text
+    assert "Fig. 5 is not redrawn: `gradcam.methods` lists no method besides" in text
+    metrics = believe_metrics(inputs)
+    assert metrics["recommended"] == "occlusion" and metrics["shortcut_accuracy_drop"] == 0.3
