@@ -167,7 +167,8 @@ def test_captum_infidelity_of_a_linear_model_hand_computed() -> None:
     assert infidelity(model, images, targets, w / 2, ones, 2, False) == pytest.approx(225.0)
     assert infidelity(model, images, targets, w / 2, ones, 2, True) == pytest.approx(0.0,
                                                                                   abs=1e-6)
-    assert np.isnan(infidelity(model, images, targets, 0 * w, ones, 2, True))  # no scale
+    # a zero map has no scale to fit: factor 0, it predicts no change
+    assert infidelity(model, images, targets, 0 * w, ones, 2, True) == pytest.approx(900.0)
     assert model.training  # mode restored
     noise, perturbed = cell_noise(0.1, 0)(images)
     assert torch.equal(noise[:, 0], noise[:, 2]) and torch.allclose(perturbed, images - noise)

@@ -60,7 +60,7 @@ def infidelity(model: nn.Module, images: torch.Tensor, targets: np.ndarray, maps
     """Mean captum infidelity ``E[(I . a - (f(x) - f(x - I)))^2]`` of the target logit, the
     map ``(N, L, M)`` shared by the 3 channels of ``images`` ``(N, 3, L, M)``. ``normalize``
     rescales the map by its best factor first (so the map's scale does not count; an all-zero
-    map, which has none, is left out of the mean); lower is more faithful. The model's mode is
+    map gets factor 0 and predicts no change); lower is more faithful. The model's mode is
     restored."""
     attributions = torch.from_numpy(np.asarray(maps, dtype=np.float32))[:, None]
     attributions = attributions.expand_as(images).contiguous()
@@ -68,5 +68,4 @@ def infidelity(model: nn.Module, images: torch.Tensor, targets: np.ndarray, maps
         values = captum_infidelity(model, perturb, images, attributions,
                                    target=torch.as_tensor(targets, dtype=torch.long),
                                    n_perturb_samples=n_perturb_samples, normalize=normalize)
-    finite = values[torch.isfinite(values)]  # an all-zero map has no scale to fit: NaN
-    return float(finite.mean()) if len(finite) else float("nan")
+    return float(values.mean())
