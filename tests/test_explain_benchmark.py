@@ -20,7 +20,13 @@ from kinodyn.explain.groundtruth import (
     method_maps,
     top_row_precision,
 )
-from kinodyn.explain.quantus_metrics import cell_noise, infidelity, sparseness
+from kinodyn.explain.quantus_metrics import (
+    cell_noise,
+    infidelity,
+    max_sensitivity,
+    sparseness,
+    uniform_noise,
+)
 from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
 from kinodyn.report.believe import drawn_method, ground_truth_table, recommended
 
@@ -196,3 +202,17 @@ def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
     assert "Fig. 5 is not redrawn: `gradcam.methods` lists no method besides" in text
     metrics = believe_metrics(inputs)
     assert metrics["recommended"] == "occlusion" and metrics["shortcut_accuracy_drop"] == 0.3
+
+
+def test_captum_max_sensitivity_hand_computed() -> None:
+    """e(x) = 2 x (channel 0), x = 1, d = 0.1 everywhere: ||2 d|| / ||2 x|| = 0.1 for every
+    perturbation; an explanation that ignores x does not move: 0."""
+    images = torch.ones(2, 3, 2, 2)
+
+    def shift(x: torch.Tensor) -> torch.Tensor:
+        return x + 0.1
+
+    assert max_sensitivity(lambda x: 2 * x[:, 0], images, shift, 3) == pytest.approx(0.1)
+    assert max_sensitivity(lambda x: torch.ones(len(x), 2, 2), images, shift, 3) == 0.0
+    noisy = uniform_noise(0.02, 0)(images)
+    assert (noisy - images).abs().max() <= 0.02 and not torch.equal(noisy, images)

@@ -39,7 +39,13 @@ from kinodyn.explain.groundtruth import (
     method_maps,
     top_row_precision,
 )
-from kinodyn.explain.quantus_metrics import cell_noise, infidelity, sparseness
+from kinodyn.explain.quantus_metrics import (
+    cell_noise,
+    infidelity,
+    max_sensitivity,
+    sparseness,
+    uniform_noise,
+)
 from kinodyn.learn.training import TrainConfig, predict_logits, seeded_model, train_classifier
 from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
 
@@ -133,12 +139,31 @@ def _explained(test: np.ndarray, settings: ExplainBenchmarkParams,
     return np.sort(rng.choice(test, settings.max_samples, replace=False))
 
 
+#: Samples (the first of those explained) whose max-sensitivity is measured: each costs
+#: ``SENSITIVITY_PERTURBATIONS`` explanations more.
+SENSITIVITY_SAMPLES = 64
+SENSITIVITY_PERTURBATIONS = 4
+
+
 def standard_metrics(model: torch.nn.Module, images: torch.Tensor, predicted: np.ndarray,
-                     maps: np.ndarray, seed: int) -> dict[str, float]:
-    """Quantus' sparseness of the maps ``(N, L, M)`` and captum's infidelity of the predicted
-    class's logit under Gaussian noise of 0.1 per cell (lower: more faithful)."""
+                     maps: np.ndarray, method: str, neutral: torch.Tensor,
+                     settings: ExplainBenchmarkParams) -> dict[str, float]:
+    """Quantus' sparseness of the maps ``(N, L, M)``, captum's infidelity of the predicted
+    class's logit under Gaussian noise of 0.1 per cell (lower: more faithful) and captum's
+    max-sensitivity under uniform noise of 0.02 per element (lower: steadier), on the first
+    :data:`SENSITIVITY_SAMPLES` samples."""
+    rng = np.random.default_rng(settings.seed)
+
+    def explain(x: torch.Tensor) -> torch.Tensor:
+        return torch.from_numpy(method_maps(model, x, [method], neutral, settings.ig_steps,
+                                            rng)[method])
+
+    few = images[:SENSITIVITY_SAMPLES]
     return {"sparseness": sparseness(maps),
-            "infidelity": infidelity(model, images, predicted, maps, cell_noise(0.1, seed))}
+            "infidelity": infidelity(model, images, predicted, maps,
+                                     cell_noise(0.1, settings.seed)),
+            "max_sensitivity": max_sensitivity(explain, few, uniform_noise(0.02, settings.seed),
+                                               SENSITIVITY_PERTURBATIONS)}
 
 
 def run_benchmark(settings: ExplainBenchmarkParams, block_size: int,
@@ -163,7 +188,8 @@ def run_benchmark(settings: ExplainBenchmarkParams, block_size: int,
     predicted = predict_logits(model, explained_images).argmax(1).numpy()
     planted = {m: {"top_row_precision": top_row_precision(v, truth.any(axis=1).argmax()),
                    **area_under_precision_recall(v, truth, rng),
-                   **standard_metrics(model, explained_images, predicted, v, settings.seed)}
+                   **standard_metrics(model, explained_images, predicted, v, m, neutral,
+                                       settings)}
                for m, v in maps.items()}
     # shortcut
     marker_row = len(PAPER_FEATURES)

@@ -36,7 +36,8 @@ TITLES: dict[str, str] = {"paper": "Grad-CAM", "hirescam": "HiResCAM",
 #: The ground-truth columns whose mean is the score.
 SCORE_COLUMNS: tuple[str, ...] = ("top-row precision", "AUP", "AUR", "shortcut detection")
 #: The standard metrics (kinodyn.explain.quantus_metrics) shown beside them, not scored.
-STANDARD_COLUMNS: dict[str, str] = {"sparseness": "sparseness", "infidelity": "infidelity"}
+STANDARD_COLUMNS: dict[str, str] = {"sparseness": "sparseness", "infidelity": "infidelity",
+                                    "max_sensitivity": "max-sensitivity"}
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,9 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None,
              "Beside them, not scored, on the planted-cause samples: sparseness (Quantus, the "
              "Gini index of |map|; 1 = one cell) and infidelity (captum: the squared error of "
              "the map, optimally scaled, dotted with Gaussian cell noise of 0.1 as a predictor "
-             "of the logit's change; lower is more faithful).\n"]
+             "of the logit's change; lower is more faithful) and max-sensitivity (captum: the "
+             "largest relative change of the map under uniform input noise of 0.02, on 64 "
+             "samples; lower is steadier).\n"]
     shown = table.copy()
     shown["method"] = [TITLES.get(m, m) + (" (baseline)" if m == "random" else "")
                        for m in shown["method"]]
