@@ -18,6 +18,7 @@ stages:
       - src/kinodyn/data/simulated_files.py
       - src/kinodyn/data/simulator.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/errors.py
@@ -45,6 +46,7 @@ stages:
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/rawformat.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -82,6 +84,7 @@ stages:
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -113,6 +116,7 @@ stages:
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -146,6 +150,7 @@ stages:
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
@@ -177,8 +182,12 @@ stages:
       - src/kinodyn/data/features.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -217,8 +226,12 @@ stages:
       - src/kinodyn/explain/maps.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -259,9 +272,13 @@ stages:
       - src/kinodyn/explain/study.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/reduced.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -288,7 +305,7 @@ stages:
       - ${processed}/trust.json
 
   explain_benchmark:
-    # the ground-truth benchmark of the explanation methods (docs/pipeline.md item 18): it
+    # the ground-truth benchmark of the explanation methods (docs/pipeline.md item 19): it
     # simulates its own pushing trials, so it needs no data of the dataset, only its image size
     cmd: python -m stages.explain_benchmark --out ${processed}/explain_benchmark.json
     deps:
@@ -310,8 +327,12 @@ stages:
       - src/kinodyn/explain/rows.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -348,8 +369,12 @@ stages:
       - src/kinodyn/explain/maps.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
+      - src/kinodyn/learn/ensemble.py
+      - src/kinodyn/learn/ensemble_forward.py
+      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
+      - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
@@ -367,8 +392,11 @@ stages:
       - src/kinodyn/report/believe.py
       - src/kinodyn/report/evaluation.py
       - src/kinodyn/report/figures.py
+      - src/kinodyn/report/intervals.py
       - src/kinodyn/report/markdown.py
       - src/kinodyn/report/metrics.py
+      - src/kinodyn/report/runs.py
+      - src/kinodyn/report/uncertainty.py
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json

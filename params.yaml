@@ -196,3 +196,6 @@ aggregate:
       test:
       - 0.97
       - 0.95
+  bootstrap:
+    resamples: 2000
+    seed: 0

@@ -11,16 +11,16 @@ from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
-from kinodyn.report.metrics import load_inputs
+from kinodyn.report.runs import load_inputs
 
 
 def main(params: Params, images: Path, explanations: Path, trust: Path, benchmark: Path,
          curves: Path, report: Path, metrics: Path, provenance: Path) -> None:
     """Write the report folder, the metrics and the provenance (with the git revision)."""
-    raw = params.raw  # the report records the composition as such (its digest, its settings)
-    runs, visual, histories = load_inputs(raw, images, explanations, curves)
+    raw = params.raw  # the provenance records the composition as such (its text, its digest)
+    runs, visual, histories = load_inputs(params, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
-    written = write_report(runs, raw, visual, histories, report, trust=read_json(trust),
+    written = write_report(runs, params, visual, histories, report, trust=read_json(trust),
                            provenance=stable_provenance(raw, lock, DEVICE, upstream),
                            believe=believe_inputs(params, read_json(benchmark), explanations))
     write_json(metrics, written)
@@ -30,11 +30,11 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, benchmar
 def believe_inputs(params: Params, benchmark: dict[str, Any],
                    explanations: Path) -> BelieveInputs:
     """The benchmark and the compared models' runs of the method Fig. 5 is redrawn for."""
-    assert params.gradcam is not None  # the stage's params (dvc.yaml)
+    assert params.gradcam is not None and params.aggregate is not None  # the stage's params
     methods = params.gradcam.methods
     drawn = drawn_method(benchmark, methods)
-    compared = list(params.raw["aggregate"]["compared"])
-    runs = None if drawn is None else load_method_runs(params.raw, explanations, drawn, compared)
+    compared = params.aggregate.compared
+    runs = None if drawn is None else load_method_runs(params, explanations, drawn, compared)
     return BelieveInputs(benchmark, methods, drawn, runs)
 
 

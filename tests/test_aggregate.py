@@ -4,18 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import PROJECT_ROOT
 
+from kinodyn.config import compose_params
 from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.pipeline.artifacts import read_json, write_json
+from kinodyn.pipeline.vocabulary import read_params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.metrics import (
-    RunResult,
-    SideResult,
     choose_transition,
     score_table,
     utilisation_of,
 )
+from kinodyn.report.runs import RunResult, SideResult
 
 
 def side(labels, predicted, main_rows, trial="t/01"):
@@ -69,13 +71,10 @@ def test_transition_is_the_first_covered_zero_to_one_switch():
         choose_transition({"c1": first}, [-4, 0], "auto", "auto")  # b - 4 < 0 not covered
 
 
-PARAMS = {"dataset": {"name": "toy", "features": PAPER_FEATURES.to_params()},
-              "encode": {"block_size": 10, "colormap": "seismic"},
-              "label": {"feature": "p_z", "threshold": 5e-5, "horizon": 3, "heldout_horizon": 2},
-              "train": {"seeds": [0, 1], "selection": "validation", "validation_fraction": 0.2},
-              "aggregate": {"threshold": 0.7, "compared": ["c1", "c2"], "heldout": [],
-                            "transition": {"trial": "auto", "block": "auto",
-                                           "offsets": [-1, 0, 1]}, "paper_f1": {}}}
+# the cutting composition with the hand-made runs' settings: two seeds, C1 and C2 compared
+PARAMS = read_params(compose_params(PROJECT_ROOT / "conf", [
+    "dataset=cutting", "dataset.name=toy", "train.seeds=[0,1]", "aggregate.compared=[c1,c2]",
+    "aggregate.heldout=[]", "aggregate.transition.offsets=[-1,0,1]", "~aggregate.paper_f1"]))
 
 
 def test_report_is_byte_stable(tmp_path):
@@ -99,6 +98,11 @@ def test_report_is_byte_stable(tmp_path):
                                "figures/utilisation_test.png", "figures/training_c1.png"}
     report = outputs[0]["report.md"].decode()
     assert "| EventNetC1 | random | 2 | 1.00 ± 0.00 | 1.00 ± 0.00 | 0.88 ± 0.18 |" in report
+    # one test trial, so only the seeds resample: F1_0 of seed 0 is 0.75, of seed 1 is 1.0,
+    # a resample's mean is 0.75, 0.875 or 1.0 -> the interval is [0.75, 1.0]
+    assert "| 0.88 ± 0.18 | [0.75, 1.00] | [0.75, 1.00] | 4 / 4 / 0 / 0 | 8 |" in report
+    scores = read_json(tmp_path / "metrics_a.json")["scores"]["c1"]
+    assert scores["test_f1_0"]["ci95"] == scores["test_f1_1"]["ci95"] == [0.75, 1.0]
 
 
 def test_perfect_models_have_undefined_distances_not_nan(tmp_path):
@@ -115,3 +119,18 @@ def test_perfect_models_have_undefined_distances_not_nan(tmp_path):
         {"models": "EventNetC1 vs EventNetC2", "TP": 0.0, "TN": 0.0, "FP": None, "FN": None}]
     report = (tmp_path / "report" / "report.md").read_text()
     assert "| EventNetC1 vs EventNetC2 | 0.00 | 0.00 | n/a | n/a |" in report
+
+
+def test_the_authors_protocol_is_marked_optimistic(tmp_path):
+    runs = [run(m, s, [0, 0, 0, 1, 1, 1, 1, 0]) for m in ("c1", "c2") for s in (0, 1)]
+    params = read_params(compose_params(PROJECT_ROOT / "conf", [
+        "+experiment=authors_protocol", "train.seeds=[0,1]", "aggregate.compared=[c1,c2]",
+        "aggregate.heldout=[]", "aggregate.transition.offsets=[-1,0,1]"]))
+    visual = {"random": np.full((8, 3, 9, 10), 0.5, dtype=np.float32)}
+    metrics = write_report(runs, params, visual, {}, tmp_path / "report")
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert report.startswith("# Kinodynamic images: results on the real "
+                             "cutting_authors_protocol data\n\n> **OPTIMISTIC.** Each run kept "
+                             "the epoch of best macro-F1 on the *test* trials")
+    assert "**Model selection (OPTIMISTIC).**" in report
+    assert metrics["OPTIMISTIC"].startswith("the test set chose each run's epoch")

@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "94d01e51c984d4c2355ed23fd0802ecb4ae0ad4e8c8e74886e3c35bbe12b2778")
+        "ba191b4ccf6d9e16d2241fbc26939e7e0ec1a8430fa4425690f220988a315460")
 
 
 def test_override_keys_and_merging():

@@ -1,4 +1,4 @@
-"""The ground-truth benchmark (docs/pipeline.md item 18): its scores on hand-built maps and
+"""The ground-truth benchmark (docs/pipeline.md item 19): its scores on hand-built maps and
 models, its tasks, the report's computed recommendation and (slow) the stage's own numbers."""
 
 from __future__ import annotations

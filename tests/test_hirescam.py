@@ -1,5 +1,5 @@
 """HiResCAM: the logit's decomposition on real images, captum agreement, the ConvLSTM per frame,
-and the gradcam stage's methods (docs/pipeline.md item 17)."""
+and the gradcam stage's methods (docs/pipeline.md item 18)."""
 
 from __future__ import annotations
 
@@ -34,7 +34,8 @@ def real_images(real_data: Path, n: int = 384) -> tuple[torch.Tensor, torch.Tens
     """The first ``n`` images of the real cutting trial 06_05/02 as the pipeline encodes them
     (relative blocks, min-max scaled on the trial's own rows, seismic), and their labels
     (|Δp_z| <= 0.05 mm three blocks ahead: the cutting rule)."""
-    trial = read_trial(real_data / "cutting_datasets" / "train" / "06_05" / "02", "06_05/02")
+    trial = read_trial(real_data / "cutting_datasets" / "train" / "06_05" / "02", "06_05/02",
+                       PAPER_FEATURES)
     blocks = relative_blocks(trial.features, BLOCK, PAPER_FEATURES.relative_rows)
     scaler = fit_minmax(blocks.reshape(-1, blocks.shape[2]), PAPER_FEATURES.block_names)
     images = encode_images(scaler.transform(blocks), color_table("seismic"))

@@ -1,5 +1,5 @@
 # The ground-truth benchmark of the explanation methods (stage explain_benchmark,
-# docs/pipeline.md item 18): simulated pushing trials, whatever the dataset, so it runs
+# docs/pipeline.md item 19): simulated pushing trials, whatever the dataset, so it runs
 # offline; blocks of encode.block_size drawn with encode.colormap, as the dataset's images.
 seed: 0
 n_trials: 6

@@ -1,5 +1,5 @@
 # The class-activation methods computed by stage gradcam, one raw map each (docs/pipeline.md
-# items 14 and 17). The FIRST is what the paper's figures use and compare with the paper:
+# items 14 and 18). The FIRST is what the paper's figures use and compare with the paper:
 # `paper`, Grad-CAM as the paper states it (differentiate the logit, map = ReLU(sum_k w_k A_k)).
 # `hirescam`: sum_k dS/dA_k * A_k cell by cell, the logit's own decomposition for EventNetC;
 # `released`: the authors' code (softmax probability, sum_k ReLU(w_k A_k)). Each method is one

@@ -1,5 +1,5 @@
 """The ground-truth benchmark of the explanation methods (stage explain_benchmark,
-docs/pipeline.md item 18): two tasks built from simulated pushing trials whose cause is known,
+docs/pipeline.md item 19): two tasks built from simulated pushing trials whose cause is known,
 a model trained on each, and every method scored against the truth
 (:mod:`kinodyn.explain.groundtruth`).
 

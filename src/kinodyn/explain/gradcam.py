@@ -13,7 +13,7 @@ HiResCAM (Draelos & Carin 2020, :func:`hires_cam`) multiplies the gradient and t
 cell by cell, ``sum_k dS/dA_k * A_k``, instead of averaging the gradient over positions. When
 the layer feeds a linear classifier through a flatten (EventNetC's ``conv3``), dS/dA is the
 classifier's weight row, so the map of class c sums exactly to ``logit_c - bias_c``: the model's
-own decomposition of its logit over the cells (docs/pipeline.md item 17).
+own decomposition of its logit over the cells (docs/pipeline.md item 18).
 """
 
 from __future__ import annotations
@@ -238,7 +238,7 @@ def grad_cam_sequence(
     cell by cell. Only the last frame's map is the model's decomposition: the classifier reads
     ``h_T`` alone, linearly, so the last frame's HiResCAM (logit score) sums to ``logit -
     bias``; an earlier ``h_t`` reaches the logit through the recurrence's gates, which are not
-    linear, so its map sums to no such quantity (docs/pipeline.md item 17).
+    linear, so its map sums to no such quantity (docs/pipeline.md item 18).
 
     ``model`` must have ``forward_with_hidden(x) -> (logits (B, C), [h_t (B, K, L, M)] * T)``
     (as :class:`kinodyn.learn.models.EventNetCLSTM`); ``sequences`` ``(N, T, 3, L, M)``. For each

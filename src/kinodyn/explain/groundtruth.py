@@ -1,5 +1,5 @@
 """Every explanation method as a cell map at input resolution, and its scores against known
-true cells (docs/pipeline.md item 18).
+true cells (docs/pipeline.md item 19).
 
 Methods (``explain_benchmark.methods``): the class-activation maps of :mod:`kinodyn.explain.
 gradcam` (``paper``, ``hirescam``, ``released``; the last conv's ``(L, M - 6)`` maps upsampled

@@ -33,7 +33,7 @@ from kinodyn.pipeline.errors import ArtifactError, ConfigError
 logger = logging.getLogger(__name__)
 
 #: The class-activation methods of ``gradcam.methods``: the paper's Grad-CAM, HiResCAM, the
-#: released code's variant (docs/pipeline.md items 14 and 17).
+#: released code's variant (docs/pipeline.md items 14 and 18).
 CAM_METHODS: tuple[str, ...] = ("paper", "hirescam", "released")
 
 

@@ -10,13 +10,13 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from kinodyn.data.features import PAPER_FEATURES, layout_from_params
+from kinodyn.data.features import PAPER_FEATURES, FeatureLayout, layout_from_params
+from kinodyn.learn.protocols import PROTOCOLS
 from kinodyn.learn.registry import names
 from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
 
 _DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
-SELECTIONS: tuple[str, ...] = ("validation", "last")
 GRADCAM_METHODS: tuple[str, ...] = ("paper", "hirescam", "released")
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 
@@ -50,6 +50,47 @@ def _choice(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[st
 
 def validate_params(params: dict[str, Any]) -> None:
     """Check every section that is present; raise ConfigError on the first violation."""
+    layout, splits = _check_dataset(params)
+    colormap(_get(params, "encode.colormap"))
+    check_block_size(_get(params, "encode.block_size"))
+    label_feature = _get(params, "label.feature")
+    if label_feature not in layout.names:
+        raise ConfigError(f"label.feature must be one of dataset.features' names "
+                          f"({', '.join(layout.names)}), got {label_feature!r}")
+    _number(params, "label.threshold", lambda v: v >= 0, "a number >= 0")
+    _integer(params, "label.horizon", 1)
+    _integer(params, "label.heldout_horizon", 1)
+    if "models" in params:
+        _check_models(params, splits)
+    if "trust" in params:
+        _check_trust(params)
+    if "train" in params:
+        seeds = _get(params, "train.seeds")
+        if not isinstance(seeds, list) or not seeds or not all(
+                isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+            raise ConfigError(f"train.seeds must be a non-empty list of integers >= 0, "
+                              f"got {seeds!r}")
+        _integer(params, "train.batch_size", 1)
+        _integer(params, "train.workers", 1)
+        _choice(params, "train.selection", PROTOCOLS)
+        _number(params, "train.validation_fraction", lambda v: 0 < v < 1, "in (0, 1)")
+    if "gradcam" in params:
+        _check_gradcam(params)
+    if "explain_benchmark" in params:
+        _check_explain_benchmark(params)
+    if "aggregate" in params:
+        _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")
+        _integer(params, "aggregate.bootstrap.resamples", 1)
+        _integer(params, "aggregate.bootstrap.seed", 0)
+    if "diff" in params:
+        _number(params, "diff.tolerance", lambda v: v >= 0, "a number >= 0")
+    if "simulation" in params:
+        _integer(params, "simulation.seed", 0)
+        _integer(params, "simulation.n_trials", 3)
+
+
+def _check_dataset(params: dict[str, Any]) -> tuple[FeatureLayout, list[str]]:
+    """The dataset section; returns its feature layout and the names of its splits."""
     name = _get(params, "dataset.name")
     if not isinstance(name, str) or not _DATASET_NAME.fullmatch(name):
         raise ConfigError(f"dataset.name must be a letter or digit followed by letters, digits, "
@@ -70,54 +111,21 @@ def validate_params(params: dict[str, Any]) -> None:
         raise ConfigError(f"dataset.generalization_split must be null (no generalization_train/ "
                           f"and generalization_test/ folders) or a split name other than random "
                           f"and loo_<object>, got {generalization!r}")
-    colormap(_get(params, "encode.colormap"))
-    check_block_size(_get(params, "encode.block_size"))
-    label_feature = _get(params, "label.feature")
-    if label_feature not in layout.names:
-        raise ConfigError(f"label.feature must be one of dataset.features' names "
-                          f"({', '.join(layout.names)}), got {label_feature!r}")
-    _number(params, "label.threshold", lambda v: v >= 0, "a number >= 0")
-    _integer(params, "label.horizon", 1)
-    _integer(params, "label.heldout_horizon", 1)
-    if "models" in params:
-        splits = ["random", *([generalization] if generalization else []),
-                  *(f"loo_{o}" for o in objects)]
-        models = params["models"]
-        if not isinstance(models, dict) or not models:
-            raise ConfigError("models must map at least one model key to its settings")
-        for key in models:
-            _choice(params, f"models.{key}.architecture", names("model"))
-            _choice(params, f"models.{key}.split", splits)
-            _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
-            _integer(params, f"models.{key}.epochs", 1)
-            _choice(params, f"models.{key}.precision", PRECISIONS)
-    if "trust" in params:
-        _check_trust(params)
-    if "train" in params:
-        seeds = _get(params, "train.seeds")
-        if not isinstance(seeds, list) or not seeds or not all(
-                isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
-            raise ConfigError(f"train.seeds must be a non-empty list of integers >= 0, "
-                              f"got {seeds!r}")
-        _integer(params, "train.batch_size", 1)
-        _integer(params, "train.workers", 1)
-        _choice(params, "train.selection", SELECTIONS)
-        _number(params, "train.validation_fraction", lambda v: 0 < v < 1, "in (0, 1)")
-    if "gradcam" in params:
-        methods = _names(params, "gradcam.methods", GRADCAM_METHODS)
-        if not methods or len(set(methods)) != len(methods):
-            raise ConfigError(f"gradcam.methods must be a non-empty list of distinct names "
-                              f"from {', '.join(GRADCAM_METHODS)}, got {methods!r}")
-        _integer(params, "gradcam.batch_size", 1)
-    if "explain_benchmark" in params:
-        _check_explain_benchmark(params)
-    if "aggregate" in params:
-        _number(params, "aggregate.threshold", lambda v: 0 <= v <= 1, "in [0, 1]")
-    if "diff" in params:
-        _number(params, "diff.tolerance", lambda v: v >= 0, "a number >= 0")
-    if "simulation" in params:
-        _integer(params, "simulation.seed", 0)
-        _integer(params, "simulation.n_trials", 3)
+    return layout, ["random", *([generalization] if generalization else []),
+                    *(f"loo_{o}" for o in objects)]
+
+
+def _check_models(params: dict[str, Any], splits: list[str]) -> None:
+    """Each configured model: a registered architecture, a split of the dataset, its settings."""
+    models = params["models"]
+    if not isinstance(models, dict) or not models:
+        raise ConfigError("models must map at least one model key to its settings")
+    for key in models:
+        _choice(params, f"models.{key}.architecture", names("model"))
+        _choice(params, f"models.{key}.split", splits)
+        _number(params, f"models.{key}.learning_rate", lambda v: v > 0, "a number > 0")
+        _integer(params, f"models.{key}.epochs", 1)
+        _choice(params, f"models.{key}.precision", PRECISIONS)
 
 
 def _names(params: dict[str, Any], key: str, allowed: tuple[str, ...] | list[str]) -> list[str]:
@@ -146,6 +154,15 @@ def _check_trust(params: dict[str, Any]) -> None:
 #: first, then the input-level ones and the random baseline.
 BENCHMARK_METHODS: tuple[str, ...] = ("paper", "hirescam", "released", "integrated_gradients",
                                       "occlusion", "random")
+
+
+def _check_gradcam(params: dict[str, Any]) -> None:
+    """gradcam.methods: distinct class-activation methods, the first the paper's figures'."""
+    methods = _names(params, "gradcam.methods", GRADCAM_METHODS)
+    if not methods or len(set(methods)) != len(methods):
+        raise ConfigError(f"gradcam.methods must be a non-empty list of distinct names "
+                          f"from {', '.join(GRADCAM_METHODS)}, got {methods!r}")
+    _integer(params, "gradcam.batch_size", 1)
 
 
 def _check_explain_benchmark(params: dict[str, Any]) -> None:

@@ -1,5 +1,5 @@
 """Report section "Which explanation to believe": the explanation methods side by side, ground
-truth first (stage explain_benchmark, docs/pipeline.md item 18), then the real models' deletion
+truth first (stage explain_benchmark, docs/pipeline.md item 19), then the real models' deletion
 test (stage trust), the method the numbers recommend and Fig. 5 redrawn for it beside the
 paper's Grad-CAM.
 
@@ -18,15 +18,17 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout, layout_from_params
+from kinodyn.data.features import FeatureLayout
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import run_specs
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.schema import BENCHMARK_METHODS
+from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.figures import plot_utilisation_grid
 from kinodyn.report.markdown import figure_link, markdown_table
-from kinodyn.report.metrics import RunResult, SideResult, utilisation_of
+from kinodyn.report.metrics import utilisation_of
+from kinodyn.report.runs import RunResult, SideResult
 
 #: How the report names each method (the trust study's names where it has them).
 TITLES: dict[str, str] = {"paper": "Grad-CAM", "hirescam": "HiResCAM",
@@ -89,11 +91,10 @@ def drawn_method(benchmark: dict[str, Any], cam_methods: tuple[str, ...]) -> str
     return recommended(ground_truth_table(benchmark), tuple(cam_methods[1:]))
 
 
-def load_method_runs(params: dict[str, Any], explanations: Path, method: str,
-                     models: list[str]) -> dict[str, list[RunResult]]:
+def load_method_runs(params: Params, explanations: Path, method: str,
+                     models: tuple[str, ...]) -> dict[str, list[RunResult]]:
     """The runs of ``models`` with ``method``'s display maps (``test_raw_map_<method>``)."""
-    layout = layout_from_params(params["dataset"]["features"])
-    size = (len(layout), int(params["encode"]["block_size"]))
+    size = (len(params.dataset.layout), params.encode.block_size)
     runs: dict[str, list[RunResult]] = {}
     for spec in run_specs(params):
         if spec.model not in models:
@@ -155,7 +156,7 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None,
     best = recommended(table)
     lines = ["\n## Which explanation to believe\n",
              "First against a known truth (stage explain_benchmark: SIMULATED pushing trials, "
-             "one EventNetC per task, docs/pipeline.md item 18), then on this dataset's models "
+             "one EventNetC per task, docs/pipeline.md item 19), then on this dataset's models "
              "(the trust study's deletion test).\n",
              f"**Ground truth.** *Planted cause*: labels drawn at random and written as a "
              f"zigzag into row {planted['row']}, columns {planted['window'][0]} .. "
