@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from kinodyn.pipeline.artifacts import read_json, read_parquet, write_json
 from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.aggregate import write_report
+from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
 from kinodyn.report.runs import load_inputs
 from kinodyn.report.timeline import timeline_section
 
 
-def main(params: Params, images: Path, explanations: Path, trust: Path, curves: Path,
-         rows: Path, report: Path, metrics: Path, provenance: Path) -> None:
+def main(params: Params, images: Path, explanations: Path, trust: Path, benchmark: Path,
+         curves: Path, rows: Path, report: Path, metrics: Path, provenance: Path) -> None:
     """Write the report folder, the metrics and the provenance (with the git revision)."""
     raw = params.raw  # the provenance records the composition as such (its text, its digest)
     runs, visual, histories = load_inputs(params, images, explanations, curves)
@@ -23,11 +25,23 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, curves: 
                                            report / "figures")
     written = write_report(runs, params, visual, histories, report, trust=read_json(trust),
                            provenance=stable_provenance(raw, lock, DEVICE, upstream),
+                           believe=believe_inputs(params, read_json(benchmark), explanations),
                            timeline=timeline)
     write_json(metrics, {**written, **lead_time})
     write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 
 
+def believe_inputs(params: Params, benchmark: dict[str, Any],
+                   explanations: Path) -> BelieveInputs:
+    """The benchmark and the compared models' runs of the method Fig. 5 is redrawn for."""
+    assert params.gradcam is not None and params.aggregate is not None  # the stage's params
+    methods = params.gradcam.methods
+    drawn = drawn_method(benchmark, methods)
+    compared = params.aggregate.compared
+    runs = None if drawn is None else load_method_runs(params, explanations, drawn, compared)
+    return BelieveInputs(benchmark, methods, drawn, runs)
+
+
 if __name__ == "__main__":
-    run_stage(main, "images", "explanations", "trust", "curves", "rows", "report", "metrics",
-              "provenance")
+    run_stage(main, "images", "explanations", "trust", "benchmark", "curves", "rows",
+              "report", "metrics", "provenance")

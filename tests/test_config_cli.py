@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "301bd483c16a987a325a40f4d472e00eb9c769fd491d6035c03e1e4257c573f0")
+        "ba191b4ccf6d9e16d2241fbc26939e7e0ec1a8430fa4425690f220988a315460")
 
 
 def test_override_keys_and_merging():

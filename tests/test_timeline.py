@@ -1,4 +1,4 @@
-"""Lead time and false alarms (docs/pipeline.md item 18) on hand-made trials, and the report's
+"""Lead time and false alarms (docs/pipeline.md item 20) on hand-made trials, and the report's
 timeline section on a small synthetic run."""
 
 from __future__ import annotations

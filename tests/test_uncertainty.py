@@ -1,4 +1,4 @@
-"""The cluster bootstrap: known answers on hand-made trials (docs/pipeline.md item 17)."""
+"""The cluster bootstrap: known answers on hand-made trials (docs/pipeline.md item 19)."""
 
 from __future__ import annotations
 

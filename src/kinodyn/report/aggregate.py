@@ -18,6 +18,7 @@ from kinodyn.learn.protocols import OPTIMISTIC
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.vocabulary import Params, TransitionParams
+from kinodyn.report.believe import BelieveInputs, believe_metrics, believe_section
 from kinodyn.report.evaluation import (
     OUTCOME_CONVENTION,
     f1_per_class,
@@ -50,6 +51,7 @@ def write_report(
     out_dir: Path,
     trust: dict[str, Any] | None = None,
     provenance: dict[str, Any] | None = None,
+    believe: BelieveInputs | None = None,
     timeline: list[str] | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics
@@ -58,6 +60,8 @@ def write_report(
     ``curves`` maps run name to its per-epoch records (the train stage's TSV rows);
     ``trust`` is the trust stage's study (:mod:`kinodyn.explain.study`), reported when given;
     ``provenance`` (:func:`kinodyn.pipeline.provenance.stable_provenance`) closes the report;
+    ``believe`` (the ground-truth benchmark, :mod:`kinodyn.report.believe`) adds "Which
+    explanation to believe" and ``explain_benchmark`` to the metrics.
     ``timeline`` (:func:`kinodyn.report.timeline.timeline_section`'s lines) precedes it.
     """
     numbers = report_metrics(runs, params, trust, provenance)
@@ -72,6 +76,9 @@ def write_report(
     lines += _heldout(numbers, figures)
     if trust is not None and trust.get("models"):
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
+    if believe is not None:
+        lines += believe_section(believe, trust, numbers.model_runs, numbers.layout, figures)
+        numbers.metrics["explain_benchmark"] = believe_metrics(believe)
     lines += timeline or []
     if provenance is not None:
         lines += _provenance(provenance)
@@ -152,7 +159,7 @@ def _scores(numbers: ReportNumbers, curves: dict[str, list[dict[str, Any]]],
     lines = ["## Table I: F1 scores\n",
              "Seed mean ± standard deviation; the paper's value in parentheses. The 95 % "
              "intervals resample whole test trials and the seeds (a cluster bootstrap, "
-             f"{numbers.resamples} resamples; docs/pipeline.md item 17): the samples of one "
+             f"{numbers.resamples} resamples; docs/pipeline.md item 19): the samples of one "
              "trial are consecutive blocks, so the trial, not the sample, is what would change "
              "on other data.\n",
              markdown_table(numbers.table)]

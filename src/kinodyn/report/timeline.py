@@ -1,4 +1,4 @@
-"""When the model saw it coming: lead time and false alarms (docs/pipeline.md item 18), and the
+"""When the model saw it coming: lead time and false alarms (docs/pipeline.md item 20), and the
 timeline figure of one trial (raw signals, P(C = 1) with the true label, the main feature of
 each block, the moment the prediction switched against the moment the inhibition happened).
 
@@ -62,7 +62,7 @@ def block_ends(stamp_ns: np.ndarray, block_size: int) -> np.ndarray:
 
 def trial_lead(block: np.ndarray, label: np.ndarray, predicted: np.ndarray, horizon: int,
                ends_ns: np.ndarray) -> TrialLead:
-    """Lead time and alarms of one trial (docs/pipeline.md item 18)."""
+    """Lead time and alarms of one trial (docs/pipeline.md item 20)."""
     block, label, predicted = (np.asarray(a, dtype=np.int64) for a in (block, label, predicted))
     rises = np.flatnonzero((label[1:] == 1) & (label[:-1] == 0)) + 1
     onset = warned = None
@@ -234,7 +234,7 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
     lines.append("Lead time: blocks (and seconds) from the first correct C = 1 prediction to "
                  "the block whose own displacement shows the inhibition; false alarms: "
                  "predictions that switch to C = 1 while no inhibition is due within H blocks "
-                 "(docs/pipeline.md item 18). Over every test trial, first seed:\n")
+                 "(docs/pipeline.md item 20). Over every test trial, first seed:\n")
     drawn: list[str] = []
     for key in compared:
         run = firsts[key]
