@@ -43,6 +43,7 @@ stages:
       - src/kinodyn/data/features.py
       - src/kinodyn/data/descriptions.py
       - src/kinodyn/data/ingest.py
+      - src/kinodyn/data/plausibility.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/rawformat.py
       - src/kinodyn/learn/__init__.py
@@ -413,6 +414,7 @@ stages:
       - src/kinodyn/report/metrics.py
       - src/kinodyn/report/runs.py
       - src/kinodyn/report/timeline.py
+      - src/kinodyn/report/trust.py
       - src/kinodyn/report/uncertainty.py
       - ${interim}/rows.parquet
       - ${processed}/images

@@ -18,7 +18,8 @@ from rawfactory import (
 )
 
 from kinodyn.data.features import PAPER_FEATURES, layout_from_params
-from kinodyn.data.ingest import ingest, seq_gaps
+from kinodyn.data.ingest import ingest
+from kinodyn.data.plausibility import seq_gaps
 from kinodyn.pipeline.errors import ConfigError, RawDataError
 
 OPTIONS = {"objects": OBJECTS, "unknown_object_fold": "zucchini"}

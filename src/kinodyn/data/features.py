@@ -22,7 +22,7 @@ from kinodyn.pipeline.errors import ConfigError
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 _FIELDS = ("name", "file", "column", "group", "relative", "symbol")
 #: Keys a feature may have: ``bounds``, ``[low, high]``, the values ingest accepts (see
-#: :func:`kinodyn.data.ingest.check_plausible`; absent: a bound from the data's own spread).
+#: :func:`kinodyn.data.plausibility.check_plausible`; absent: a bound from the data's own spread).
 _OPTIONAL = ("bounds",)
 
 
