@@ -73,6 +73,27 @@ class Trial:
     line_numbers: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+def _header_names(header: str, header_line: int, trial: str, name: str,
+                  value_columns: Sequence[str]) -> list[str]:
+    """The header's column names, checked: the time column first, no name twice, every
+    needed column there."""
+    if not header.startswith(TIME_COLUMN):
+        raise RawDataError(
+            trial, name, f"header line absent: expected a first line starting with "
+            f"'{TIME_COLUMN}', found {header[:60]!r}", line=header_line)
+    names = header.split(",")
+    duplicated = sorted({column for column in names if names.count(column) > 1})
+    if duplicated:
+        raise RawDataError(trial, name, "column name appears more than once in the header",
+                           line=header_line, column=duplicated[0])
+    for column in [TIME_COLUMN, SEQ_COLUMN, STAMP_COLUMN, *value_columns]:
+        if column not in names:
+            raise RawDataError(
+                trial, name, f"column is missing from the header (it has {', '.join(names)})",
+                line=header_line, column=column)
+    return names
+
+
 # One pass over the file, on purpose: each check names the line and column it failed on.
 def read_topic(path: Path, trial: str, value_columns: Sequence[str]) -> Topic:
     """Parse one ``rostopic echo -p`` CSV file.
@@ -92,21 +113,8 @@ def read_topic(path: Path, trial: str, value_columns: Sequence[str]) -> Topic:
     if not numbered:
         raise RawDataError(trial, name, "file is empty")
     header_line, header = numbered[0]
-    if not header.startswith(TIME_COLUMN):
-        raise RawDataError(
-            trial, name, f"header line absent: expected a first line starting with "
-            f"'{TIME_COLUMN}', found {header[:60]!r}", line=header_line)
-    names = header.split(",")
-    duplicated = sorted({column for column in names if names.count(column) > 1})
-    if duplicated:
-        raise RawDataError(trial, name, "column name appears more than once in the header",
-                           line=header_line, column=duplicated[0])
+    names = _header_names(header, header_line, trial, name, value_columns)
     needed = [TIME_COLUMN, SEQ_COLUMN, STAMP_COLUMN, *value_columns]
-    for column in needed:
-        if column not in names:
-            raise RawDataError(
-                trial, name, f"column is missing from the header (it has {', '.join(names)})",
-                line=header_line, column=column)
     body = numbered[1:]
     if not body:
         raise RawDataError(trial, name, "file has a header but no data rows", line=header_line)

@@ -178,6 +178,24 @@ def epoch_note(record: EpochRecord) -> str:
     return note + (f" val_macro_f1 {macro_f1:.4f}" if macro_f1 is not None else "")
 
 
+def _fit_epoch(model: nn.Module, optimiser: torch.optim.Optimizer, train_x: torch.Tensor,
+               train_y: torch.Tensor, order: torch.Tensor, config: TrainConfig) -> float:
+    """One epoch of Adam steps over ``train_x[order]`` in batches of ``config.batch_size``
+    (the model in train mode); returns the summed (not averaged) training loss."""
+    model.train()
+    loss_sum = torch.zeros((), dtype=torch.float64)
+    for start in range(0, len(order), config.batch_size):
+        batch = order[start : start + config.batch_size]
+        optimiser.zero_grad(set_to_none=True)
+        with training_autocast(config.precision, train_x.device):
+            logits = model(train_x[batch])
+        loss = functional.cross_entropy(logits.float(), train_y[batch])
+        loss.backward()
+        optimiser.step()
+        loss_sum += loss.detach() * len(batch)
+    return float(loss_sum.item())
+
+
 def train_classifier(
     model: nn.Module,
     train_x: torch.Tensor,
@@ -218,11 +236,9 @@ def train_classifier(
             )
 
     was_training = model.training
-    device = train_x.device
     generator = torch.Generator().manual_seed(config.seed)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
     n_samples = len(train_x)
-    batch_size = config.batch_size
     history: list[EpochRecord] = []
     best_state: dict[str, torch.Tensor] | None = None
     best_f1 = -math.inf
@@ -232,19 +248,9 @@ def train_classifier(
                                                   logger) as progress:
             for epoch in range(1, config.epochs + 1):
                 started = time.perf_counter()
-                model.train()
                 order = torch.randperm(n_samples, generator=generator)
-                loss_sum = torch.zeros((), dtype=torch.float64)
-                for start in range(0, n_samples, batch_size):
-                    batch = order[start : start + batch_size]
-                    optimiser.zero_grad(set_to_none=True)
-                    with training_autocast(config.precision, device):
-                        logits = model(train_x[batch])
-                    loss = functional.cross_entropy(logits.float(), train_y[batch])
-                    loss.backward()
-                    optimiser.step()
-                    loss_sum += loss.detach() * len(batch)
-                record: EpochRecord = {"epoch": epoch, "train_loss": loss_sum.item() / n_samples}
+                loss_sum = _fit_epoch(model, optimiser, train_x, train_y, order, config)
+                record: EpochRecord = {"epoch": epoch, "train_loss": loss_sum / n_samples}
                 if has_validation:
                     assert val_x is not None and val_y is not None
                     record.update(validation_record(predict_logits(model, val_x), val_y))
