@@ -407,6 +407,7 @@ stages:
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/aggregate.py
       - src/kinodyn/report/believe.py
+      - src/kinodyn/report/dvcplots.py
       - src/kinodyn/report/evaluation.py
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/intervals.py
@@ -446,3 +447,15 @@ stages:
     metrics:
       - reports/${dataset.name}/metrics.json:
           cache: false
+    # the compared models' test confusion and utilisation as DVC plots (kinodyn.report.dvcplots)
+    plots:
+      - reports/${dataset.name}/plots/confusion:
+          cache: false
+          template: confusion
+          x: actual
+          y: predicted
+      - reports/${dataset.name}/plots/utilisation:
+          cache: false
+          template: bar_horizontal
+          x: share
+          y: feature

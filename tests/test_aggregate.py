@@ -134,3 +134,22 @@ def test_the_authors_protocol_is_marked_optimistic(tmp_path):
                              "the epoch of best macro-F1 on the *test* trials")
     assert "**Model selection (OPTIMISTIC).**" in report
     assert metrics["OPTIMISTIC"].startswith("the test set chose each run's epoch")
+
+
+def test_dvc_plots_of_the_compared_models(tmp_path):
+    runs = [run(m, s, [0, 0, 1, 1, 1, 0, 1, 0]) for m in ("c1", "c2") for s in (0, 1)]
+    visual = {"random": np.full((8, 3, 9, 10), 0.5, dtype=np.float32)}
+    write_report(runs, PARAMS, visual, {}, tmp_path / "report")
+    plots = tmp_path / "report" / "plots"
+    assert sorted(p.relative_to(plots).as_posix() for p in plots.rglob("*.json")) == [
+        "confusion/c1.json", "confusion/c2.json", "utilisation/c1.json", "utilisation/c2.json"]
+    # seed 0 of c1: true 0,0,0,1,1,1,1,0 predicted 0,0,1,1,1,0,1,0
+    confusion = read_json(plots / "confusion" / "c1.json")
+    assert confusion[2] == {"actual": "continues", "predicted": "inhibited"}
+    assert confusion[5] == {"actual": "inhibited", "predicted": "continues"}
+    assert len(confusion) == 8
+    bars = {r["feature"]: r["share"] for r in read_json(plots / "utilisation" / "c1.json")}
+    assert len(bars) == 4 * 9  # every outcome x feature row
+    # both seeds: TP = samples 0, 1, 7 -> rows 2, 2, 2; TN = samples 3, 4, 6 -> rows 8, 8, 5
+    assert bars["TP: Δp_z"] == 1.0 and bars["TP: u_z"] == 0.0
+    assert bars["TN: u_z"] == pytest.approx(2 / 3) and bars["TN: F_z"] == pytest.approx(1 / 3)

@@ -154,6 +154,9 @@ def test_dvc_sees_the_dvclive_curves(smoke_project):
     assert curve in plots, sorted(plots)
     values = json.dumps(plots[curve])
     assert '"step"' in values and '"val_macro_f1"' in values
+    # the report's confusion and utilisation bars (stage aggregate) are DVC plots too
+    assert {"reports/smoke/plots/confusion/p.json",
+            "reports/smoke/plots/utilisation/p.json"} <= set(plots), sorted(plots)
     shown = json.loads(dvc(smoke_project, "exp", "show", "--json"))
     workspace = next(entry for entry in shown if entry["rev"] == "workspace")
     live = workspace["data"]["metrics"]["reports/smoke/live/metrics.json"]["data"]

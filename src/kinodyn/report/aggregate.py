@@ -18,6 +18,7 @@ from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.vocabulary import Params, TransitionParams
 from kinodyn.report.believe import BelieveInputs, believe_metrics, believe_section
+from kinodyn.report.dvcplots import write_dvc_plots
 from kinodyn.report.evaluation import (
     OUTCOME_CONVENTION,
 )
@@ -78,6 +79,10 @@ def write_report(
         lines += believe_section(believe, trust, numbers.model_runs, numbers.layout, figures)
         numbers.metrics["explain_benchmark"] = believe_metrics(believe)
     lines += timeline or []
+    compared = numbers.compared
+    write_dvc_plots(out_dir / "plots", {m: numbers.model_runs[m][0] for m in compared},
+                    {m: numbers.utilisation[m]["test"][0] for m in compared},
+                    numbers.layout.symbol_of)
     if provenance is not None:
         lines += _provenance(provenance)
     write_text(out_dir / "report.md", "\n".join(lines))
