@@ -9,17 +9,21 @@ vars:
 
 stages:
   simulate:
-    cmd: python -m stages.simulate --root data/raw
+    cmd: python -m stages.simulate --root data/raw --contact data/raw/pushing_contact.npz
     deps:
       - stages/simulate.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/rawformat.py
+      - src/kinodyn/data/friction.py
+      - src/kinodyn/data/sensors.py
       - src/kinodyn/data/simulated_files.py
       - src/kinodyn/data/simulator.py
+      - src/kinodyn/data/trajectories.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
@@ -31,6 +35,7 @@ stages:
     outs:
       - data/raw/pushing_datasets
       - data/raw/pushing_descriptions.csv
+      - data/raw/pushing_contact.npz
 
   ingest:
     cmd: >-
@@ -294,10 +299,13 @@ stages:
       --curves reports/${dataset.name}/training --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
       --provenance reports/${dataset.name}/provenance.json
+      --contact data/raw/pushing_contact.npz
     deps:
       - stages/aggregate.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
       - src/kinodyn/data/features.py
+      - src/kinodyn/data/labels.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/maps.py
@@ -319,6 +327,7 @@ stages:
       - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/aggregate.py
+      - src/kinodyn/report/contact.py
       - src/kinodyn/report/evaluation.py
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/intervals.py
@@ -330,6 +339,7 @@ stages:
       - ${processed}/explanations
       - ${processed}/trust.json
       - reports/${dataset.name}/training
+      - data/raw/pushing_contact.npz
     # every section the report records the hash of (its provenance), and the overrides it
     # names, so the report reruns when any of them changes
     params:

@@ -3,6 +3,11 @@ simulation:
   seed: 0
   n_trials: 48
   held_out: felt
+  kp: 1.0
+  command_delay_s: 0.04
+  force_noise_n: 0.038
+  force_noise_rho: 0.36
+  force_bias_n: 0.45
 diff:
   tolerance: 0.0
 dataset:

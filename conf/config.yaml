@@ -26,6 +26,20 @@ simulation:
   seed: 0
   n_trials: 48
   held_out: felt
+  # The robot, fitted on the authors' real cutting trials (../shared/data, 43 described trials)
+  # by `python -m kinodyn.tools.calibrate` (kinodyn.data.calibration; docs/pipeline.md item 23).
+  # Kp (1/s): Ka f_ref = Kp (p - p_d) - dp_d/dt on y, median of the 42 trials fitting with
+  # R² >= 0.99 (median R² 0.99996).
+  kp: 1.0
+  # Pure delay of the command (s, whole 5 ms ticks); with the pusher's 20 ms lag the simulated
+  # command-to-velocity delay is 62 ms, the real one 62 ms (median of the 6 trials where the
+  # delay model fits with R² >= 0.99 and unit gain; median R² 0.99936).
+  command_delay_s: 0.04
+  # Force sensor: residual noise sigma (N) and its lag-1 autocorrelation (medians over the
+  # trials), per-trial bias sigma (N, spread of the first 20 rows' mean across trials).
+  force_noise_n: 0.038
+  force_noise_rho: 0.36
+  force_bias_n: 0.45
 # `python -m kinodyn.diff` (and CI) fail when a metric moves by more than this.
 diff:
   tolerance: 0.0

@@ -1,34 +1,50 @@
-"""Stage simulate: the pushing trials (SIMULATED), written in the authors' raw file format."""
+"""Stage simulate: the pushing trials (SIMULATED), written in the authors' raw file format,
+and their frictionless replay (``--contact``) for the report's share of contact inhibition."""
 
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 from kinodyn.data.simulated_files import (
+    CONTACT_FILE,
     DATASET_FOLDER,
+    DEFAULT_PUSH,
     DESCRIPTIONS_FILE,
     write_pushing_dataset,
 )
+from kinodyn.data.simulator import PushParams
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.vocabulary import Params, SimulationParams
 
 
-def main(params: Params, root: Path) -> None:
-    """Write ``root``/pushing_datasets/ and ``root``/pushing_descriptions.csv (simulation.*)."""
+def push_params(settings: SimulationParams) -> PushParams:
+    """The simulator's parameters: its defaults with the calibrated ``simulation.*`` values."""
+    return replace(DEFAULT_PUSH, kp=settings.kp, command_delay_s=settings.command_delay_s,
+                   force_noise_n=settings.force_noise_n,
+                   force_noise_rho=settings.force_noise_rho,
+                   force_bias_n=settings.force_bias_n)
+
+
+def main(params: Params, root: Path, contact: Path) -> None:
+    """Write ``root``/pushing_datasets/, ``root``/pushing_descriptions.csv and ``contact``
+    (the frictionless replay, :func:`kinodyn.data.simulated_files.contact_table`)."""
     settings = params.simulation
     assert settings is not None  # the stage's params (dvc.yaml)
     staging = root / ".simulate.tmp"
     shutil.rmtree(staging, ignore_errors=True)
     write_pushing_dataset(staging, seed=settings.seed, n_trials=settings.n_trials,
-                          held_out=settings.held_out)
-    for name in (DATASET_FOLDER, DESCRIPTIONS_FILE):  # both complete: move them into place
-        target = root / name
-        if target.is_dir():
+                          held_out=settings.held_out, params=push_params(settings),
+                          replay=True)
+    for name, target in ((DATASET_FOLDER, root / DATASET_FOLDER),
+                         (DESCRIPTIONS_FILE, root / DESCRIPTIONS_FILE), (CONTACT_FILE, contact)):
+        if target.is_dir():  # every one complete: move them into place
             shutil.rmtree(target)
+        target.parent.mkdir(parents=True, exist_ok=True)
         (staging / name).replace(target)
     staging.rmdir()
 
 
 if __name__ == "__main__":
-    run_stage(main, "root")
+    run_stage(main, "root", "contact")

@@ -1,11 +1,13 @@
 """The pushing simulator: its physics, its trajectory and the dataset it writes.
 
 Numbers in the assertions come from the module's parameters (kinodyn.data.simulator docstring):
-Ka = 0.005 m/(s N), Kp = 2 1/s, contact stiffness 5000 N/m, g = 9.81 m/s^2.
+Ka = 0.005 m/(s N), Kp = 1 1/s (fitted on the real trials), contact stiffness 2500 N/m,
+g = 9.81 m/s^2.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +16,7 @@ from rawfactory import HEADERS
 
 from kinodyn.data import simulated_files as files
 from kinodyn.data import simulator as sim
+from kinodyn.data import trajectories as traj
 from kinodyn.data.blocks import relative_blocks, trial_blocks
 from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import IngestResult, ingest, read_topic
@@ -25,6 +28,23 @@ HEAVY_KG = sim.BOX_MASS_KG + 0.645  # 0.835 kg
 ROUGHNESS: tuple[str, ...] = ("crafting_paper", "gouache_paper", "felt", "cork", "sandpaper")
 THRESHOLD_M = 8e-5  # the paper's pushing threshold, 0.08 mm on y
 Y = 1
+N_BLOCKS = sim.N_ROWS // 10 - 1  # 399 relative blocks
+#: Hand-checkable physics: a uniform track (no friction field), no force bias or drift.
+EXACT = replace(sim.PushParams(), friction_spatial=0.0, friction_repetition=0.0,
+                force_bias_n=0.0, force_drift_n_per_s=0.0)
+
+
+def steady(speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """A constant commanded push (m/s) for the whole trial, relative to its start."""
+    time = np.arange(sim.N_ROWS) / 200
+    return speed * time, np.full(sim.N_ROWS, speed)
+
+
+def hold(distance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Push ``distance`` (m) in 1 s at constant speed, then hold."""
+    time = np.arange(sim.N_ROWS) / 200
+    speed = np.where(time < 1.0, distance, 0.0)
+    return np.minimum(time, 1.0) * distance, speed
 
 
 def static_limit(mass_kg: float, surface: str) -> float:
@@ -63,74 +83,115 @@ def test_surface_table_is_ordered_and_static_exceeds_kinetic() -> None:
 
 
 def test_a_push_below_static_friction_never_moves_the_box() -> None:
-    # Three pushes of 2 mm each: at the final rest the controller's spring Kp/Ka = 400 N/m
-    # and the contact spring 5000 N/m share D = 6 mm, so F = k_c Kp D / (Kp + Ka k_c)
-    # = 5000 * 2 * 0.006 / 27 = 2.222 N, far below mu_s m g = 0.8 * 0.835 * 9.81 = 6.553 N.
-    small = sim.draw_trial(HEAVY_KG, "sandpaper", 0, amplitudes_m=(0.002, 0.002, 0.002))
-    large = sim.draw_trial(HEAVY_KG, "sandpaper", 0, amplitudes_m=(0.03, 0.03, 0.03))
-    result = sim.simulate_specs([small, large])
-    box = result["box"][0]
-    assert np.all(box == box[0])  # exactly, not approximately
-    assert result["stuck"][0].all()
-    assert np.all(result["box_velocity"][0] == 0.0)
-    assert result["contact_force"][0].max() < static_limit(HEAVY_KG, "sandpaper") / 2
-    final_force = result["contact_force"][0, -100:].mean()  # the last 0.5 s of rest
-    assert final_force == pytest.approx(5000 * 2 * 0.006 / 27, abs=0.01)
-    # the same trial pushed 3 x 3 cm does move the box, by centimetres
-    assert result["box"][1, -1] - result["box"][1, 0] > 0.05
-    assert not result["stuck"][1].all()
+    # Push 6 mm and hold: at rest the controller's spring Kp/Ka = 200 N/m and the contact
+    # spring 2500 N/m share D = 6 mm, so F = k_c Kp D / (Kp + Ka k_c) = 2500 * 0.006 / 13.5
+    # = 1.111 N, far below mu_s m g = 0.8 * 0.835 * 9.81 = 6.553 N. No bias: it would move
+    # the rest force by Ka b / (Kp + Ka k_c) k_c.
+    desired = hold(0.006)
+    result = sim.simulate_specs([sim.draw_trial(HEAVY_KG, "sandpaper", 0, EXACT)], desired,
+                                EXACT)
+    assert np.all(result["box"][0] == result["box"][0, 0])  # exactly, not approximately
+    assert result["stuck"][0].all() and np.all(result["box_velocity"][0] == 0.0)
+    # the last 10 s; the sensor noise (0.038 N, correlated) leaves a few mN on the mean
+    assert result["contact_force"][0, -2000:].mean() == pytest.approx(2500 * 0.006 / 13.5,
+                                                                      rel=5e-3)
 
 
-def test_heavier_boxes_and_rougher_surfaces_inhibit_more_blocks() -> None:
-    specs = [sim.draw_trial(sim.BOX_MASS_KG + grams / 1000, surface, 0)
-             for grams in sim.ADDED_MASSES_G for surface in ROUGHNESS]
-    result = sim.simulate_specs(specs)
-    counts = np.array([inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
-                       for i in range(len(specs))]).reshape(4, 5)  # mass x roughness
-    n_blocks = sim.N_ROWS // 10 - 1  # 399
-    assert np.all(np.diff(counts, axis=0) > 0), counts  # heavier: strictly more, every surface
-    assert np.all(np.diff(counts, axis=1) >= 0), counts  # rougher: never fewer
-    assert np.all(np.diff(counts[1:], axis=1) > 0), counts  # with added weight: strictly more
-    assert counts[-1, -1] - counts[0, 0] > 0.15 * n_blocks, counts
-    assert np.all((counts >= 0.2 * n_blocks) & (counts <= 0.6 * n_blocks)), counts
+def test_the_first_breakaway_is_at_static_friction() -> None:
+    # A steady 5 mm/s push on the heavy box on a uniform track (no field, no bias): the box
+    # stays stuck until the contact force reaches mu_s m g = 0.8 * 0.835 * 9.81 = 6.553 N.
+    result = sim.simulate_specs([sim.draw_trial(HEAVY_KG, (0.80, 0.55), 0, EXACT)],
+                                steady(0.005), EXACT)
+    first = int(np.argmin(result["stuck"][0]))  # first row after the break-away
+    assert first > 0 and result["stuck"][0, :first].all()
+    peak = result["contact_force"][0, : first + 1].max()
+    assert peak == pytest.approx(0.80 * HEAVY_KG * 9.81, rel=0.02)
+    assert result["contact_force"][0, : first - 1].max() <= 0.80 * HEAVY_KG * 9.81
 
 
-def test_the_desired_trajectory_has_three_phases_from_rest_to_rest() -> None:
-    amplitudes = (0.02, 0.03, 0.045)
-    p_d, v_d = sim.desired_trajectory(amplitudes, start_m=-0.2)
-    assert p_d.shape == v_d.shape == (4000,)  # 20 s at 200 Hz
-    bounds = sim.phase_bounds()
-    assert bounds == [(200, 1200), (1500, 2500), (2800, 3800)]  # rests 1, 1.5, 1.5, 1 s
-    moving = np.zeros(4000, dtype=bool)
-    for (first, last), amplitude in zip(bounds, amplitudes, strict=True):
-        assert v_d[first] == 0.0 and v_d[last] == 0.0  # exactly at rest at both ends
-        assert np.all(v_d[first + 1 : last] > 0.0)
-        assert p_d[last] - p_d[first] == pytest.approx(amplitude, abs=1e-15)
-        assert v_d[(first + last) // 2] == pytest.approx(amplitude / 4.25, rel=1e-12)  # cruise
-        moving[first + 1 : last] = True
-    assert np.all(v_d[~moving] == 0.0)
-    assert p_d[0] == -0.2 and p_d[-1] == pytest.approx(-0.2 + 0.095, abs=1e-15)
-    # p_d is the integral of v_d (trapezoid rule, 5 ms steps)
-    np.testing.assert_allclose(np.diff(p_d), (v_d[1:] + v_d[:-1]) / 2 / 200, atol=2e-9)
+def test_steady_sliding_force_and_lag_with_equal_coefficients() -> None:
+    # mu_s = mu_k = 0.55: after the break-away the box slides at the commanded 5 mm/s, the
+    # contact force is mu_k m g = 0.55 * 0.835 * 9.81 = 4.5052 N and the pusher lags p_d by
+    # Ka mu_k m g / Kp = 0.005 * 4.5052 / 1.0 = 22.53 mm (u = v_d - Kp e + Ka f_s = v_d).
+    result = sim.simulate_specs([sim.draw_trial(HEAVY_KG, (0.55, 0.55), 0, EXACT)],
+                                steady(0.005), EXACT)
+    later = slice(2000, None)  # the last 10 s (the lag settles with 1 / Kp = 1 s)
+    force = 0.55 * HEAVY_KG * 9.81
+    assert result["contact_force"][0, later].mean() == pytest.approx(force, rel=0.01)
+    lag = result["p_d"][0, later] - result["p_true"][0, later, Y]
+    assert lag.mean() == pytest.approx(0.005 * force / 1.0, rel=0.01)
+    assert not result["stuck"][0, later].any()
 
 
 def test_stick_slip_emerges_only_when_static_exceeds_kinetic_friction() -> None:
-    # A constant 5 mm/s commanded push for 20 s on the heavy box.
-    time = np.arange(sim.N_ROWS) / 200
-    desired = (0.005 * time, np.full(sim.N_ROWS, 0.005))
-    specs = [sim.draw_trial(HEAVY_KG, (0.80, 0.55), 0), sim.draw_trial(HEAVY_KG, (0.55, 0.55), 0)]
-    result = sim.simulate_specs(specs, desired=desired)
-    later = slice(400, None)  # after the first 2 s (the initial breakaway)
-    stuck, velocity = result["stuck"], result["box_velocity"]
+    specs = [sim.draw_trial(HEAVY_KG, (0.80, 0.55), 0, EXACT),
+             sim.draw_trial(HEAVY_KG, (0.55, 0.55), 0, EXACT)]
+    result = sim.simulate_specs(specs, steady(0.005), EXACT)
+    stuck = result["stuck"]
     toggles = np.count_nonzero(np.diff(stuck.astype(np.int8), axis=1), axis=1)
-    # mu_s > mu_k: the box stops dead and moves again, over and over, during the push
-    assert np.count_nonzero(np.diff(stuck[0, later].astype(np.int8)) == 1) >= 10
-    assert np.any(velocity[0, later] == 0.0) and np.any(velocity[0, later] > 1e-3)
-    # mu_s == mu_k: one breakaway, then it slides without ever sticking again
-    assert toggles[1] == 1
-    assert np.all(velocity[1, later] > 0.0) and not stuck[1, later].any()
-    # both boxes travelled with the push (centimetres)
+    assert toggles[0] >= 3  # mu_s > mu_k: the box stops dead and moves again
+    assert toggles[1] == 1  # mu_s == mu_k: one break-away, then it slides on
     assert np.all(result["box"][:, -1] - result["box"][:, 0] > 0.05)
+
+
+def test_labels_converge_between_5_and_20_substeps() -> None:
+    specs = [sim.draw_trial(sim.BOX_MASS_KG + grams / 1000, surface, [0, index])
+             for index, (grams, surface) in enumerate(
+                 (g, s) for g in (370, 645) for s in ROUGHNESS)]
+    fractions = []
+    for substeps in (5, 20):
+        params = replace(sim.PushParams(), substeps=substeps)
+        result = sim.simulate_specs(specs, params=params)
+        counts = [inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
+                  for i in range(len(specs))]
+        fractions.append(sum(counts) / (len(specs) * N_BLOCKS))
+    assert fractions[0] > 0.1  # something to converge
+    assert abs(fractions[0] - fractions[1]) <= 0.01, fractions
+
+
+def test_the_contact_causes_the_inhibition() -> None:
+    # default trial 11: combination 11, 645 g (11 mod 4 = 3) on sandpaper (11 mod 5 = 1)
+    spec = sim.draw_trial(HEAVY_KG, "sandpaper", [0, 11])
+    result = sim.simulate_specs([spec, sim.frictionless(spec)])
+    real, free = (inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
+                  for i in range(2))
+    assert free <= 0.05 * N_BLOCKS, free  # the short rests and ramp ends only
+    assert real >= 5 * free, (real, free)
+
+
+def test_heavier_boxes_stall_longer_and_surfaces_matter_for_them() -> None:
+    specs = [sim.draw_trial(sim.BOX_MASS_KG + grams / 1000, surface, 0)
+             for grams in (0, 645) for surface in ROUGHNESS]
+    result = sim.simulate_specs(specs)
+    counts = np.array([inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
+                       for i in range(len(specs))]).reshape(2, 5)  # mass x roughness
+    assert np.all(counts[1] >= counts[0]), counts
+    assert counts[1, -1] >= 3 * counts[1, 0], counts  # sandpaper against crafting paper
+
+
+def test_the_drawn_trajectory_has_three_phases_from_rest_to_rest() -> None:
+    phases = traj.draw_phases(np.random.default_rng(0))
+    other = traj.draw_phases(np.random.default_rng(1))
+    assert phases != other  # drawn per trial
+    p_d, v_d = sim.desired_trajectory(phases, start_m=-0.2)
+    assert p_d.shape == v_d.shape == (4000,)  # 20 s at 200 Hz
+    moving = np.zeros(4000, dtype=bool)
+    assert 0.05 * 200 <= phases[0].first <= 0.12 * 200 + 1
+    for phase in phases:
+        assert v_d[phase.first] == 0.0 and v_d[phase.last] == 0.0  # exactly at rest
+        assert np.all(v_d[phase.first + 1 : phase.last] > 0.0)
+        assert p_d[phase.last] - p_d[phase.first] == pytest.approx(phase.length_m, abs=1e-15)
+        middle = (phase.first + phase.last) // 2
+        assert v_d[middle] == pytest.approx(phase.speed, rel=1e-12)  # cruise
+        assert 0.004 <= phase.speed <= 0.010
+        moving[phase.first + 1 : phase.last] = True
+    assert np.all(v_d[~moving] == 0.0)
+    for before, after in zip(phases, phases[1:], strict=False):
+        assert 0 <= after.first - before.last <= 0.15 * 200 + 1  # short pauses
+    assert p_d[-1] == pytest.approx(-0.2 + sum(p.length_m for p in phases), abs=1e-15)
+    # p_d is the integral of v_d (trapezoid rule, 5 ms steps)
+    # to the rule's error h^3 max|v_d"| / 12 = 0.005^3 * 0.01 (pi / 0.15)^2 / 2 / 12 < 5e-8 m
+    np.testing.assert_allclose(np.diff(p_d), (v_d[1:] + v_d[:-1]) / 2 / 200, atol=5e-8)
 
 
 def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> None:
@@ -150,7 +211,9 @@ def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> No
                         "field.wrench.force.z")),
         ("f_ref.txt", ("field.vector.x", "field.vector.y", "field.vector.z")))}
     for topic in topics.values():
-        assert np.all(np.diff(topic.stamp_ns) == 5_000_000)  # 200 Hz
+        spacing = np.diff(topic.stamp_ns)  # 5 ms ticks, each stamp jittered by U(-1, 1) ms
+        assert np.all((spacing >= 3_000_000) & (spacing <= 7_000_000))
+        assert abs(spacing.mean() - 5_000_000) < 2_000 and spacing.std() > 500_000
         assert np.all(np.diff(topic.time_ns) > 0)
         assert np.all((topic.time_ns - topic.stamp_ns >= 40_000)
                       & (topic.time_ns - topic.stamp_ns < 400_000))
@@ -159,12 +222,17 @@ def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> No
     # trial 05_10/04 is combination 3: added mass 645 g (3 mod 4), surface gouache (3 mod 5)
     p, f = topics["positions.txt"].values, topics["forces.txt"].values
     assert np.all(np.abs(p) < 0.5)
-    assert 0.02 < p[-1, Y] - p[0, Y] < 0.135  # three pushes of 2 to 4.5 cm, minus the lag
-    assert np.all(np.abs(p[:, [0, 2]] - p[0, [0, 2]]) < 1e-3)  # x, z: noise and coupling
-    limit = static_limit(HEAVY_KG, "gouache_paper")  # 3.11 N
-    assert limit - 0.1 < np.abs(f[:, Y]).max() < 1.1 * limit + 0.15
-    assert np.all(f[2000:3000, Y] < 0)  # pushing along +y is resisted: f_s,y < 0
-    assert np.all(np.abs(f[:, [0, 2]]) < 0.5)
+    # 20 s at 4 to 10 mm/s, less the final lag (Ka mu_k m g / Kp < 23 mm)
+    assert 0.05 < p[-1, Y] - p[0, Y] < 0.20
+    # x, z: the admittance follows the sensor bias (sigma 0.45 N), drift and coupling:
+    # Ka (3 sigma + drift + coupling) / Kp = 0.005 * (1.35 + 0.3 + 0.2) / 1 < 10 mm
+    assert np.all(np.abs(p[:, [0, 2]] - p[0, [0, 2]]) < 1e-2)
+    # pushing along +y is resisted: f_s,y falls by about mu m g (3.11 N static) from its bias
+    resisted = np.median(f[:20, Y]) - np.median(f[2000:3000, Y])
+    assert 0.5 * static_limit(HEAVY_KG, "gouache_paper") < resisted
+    assert resisted < 1.5 * static_limit(HEAVY_KG, "gouache_paper")
+    # x, z: bias, drift (< 0.2 N in 20 s), noise and 3 % coupling of < 4 N
+    assert np.all(np.abs(f[:, [0, 2]] - np.median(f[:20, [0, 2]], axis=0)) < 0.6)
 
 
 def test_real_headers_match(dataset: Path, real_data: Path) -> None:
@@ -208,8 +276,8 @@ def test_descriptions_file_is_read_and_has_the_extra_columns(dataset: Path) -> N
                         "Z decrements (m);Object;Surface;Added mass (g);Mass (g)")
     assert lines[-1] == "" and len(lines) == 50 and b"\n" not in data.replace(b"\r\n", b"")
     # trial 0: combination 0 = 0 g on cork; trial 3: 645 g on gouache paper
-    assert lines[1] == "05_10/01;0,005;5;0;0;0;cork;cork;0;190"
-    assert lines[4] == "05_10/04;0,005;5;0;0;0;gouache_paper;gouache paper;645;835"
+    assert lines[1] == "05_10/01;0,005;6,5;0;0;0;cork;cork;0;190"
+    assert lines[4] == "05_10/04;0,005;6,5;0;0;0;gouache_paper;gouache paper;645;835"
 
 
 def test_ingest_reads_the_dataset_into_every_split(ingested: IngestResult) -> None:
@@ -235,10 +303,14 @@ def test_ingested_rows_obey_the_controller_law_and_label_well(ingested: IngestRe
     # f_ref = (Kp (p - p_d) - dp_d/dt) / Ka on y, with p_d from the trial's drawn amplitudes
     frame = rows[rows["trial"] == "05_10/04"]
     spec = sim.draw_trial(HEAVY_KG, "gouache_paper", [0, 3])
-    p_d, v_d = sim.desired_trajectory(spec.amplitudes_m, spec.start_m[Y])
-    expected = (2.0 * (frame["p_y"].to_numpy() - p_d) - v_d) / 0.005
+    p_d, v_d = sim.desired_trajectory(spec.phases, spec.start_m[Y])
+    expected = (1.0 * (frame["p_y"].to_numpy() - p_d) - v_d) / 0.005
     np.testing.assert_allclose(frame["u_y"].to_numpy(), expected, rtol=0, atol=1e-8)
-    # about a third to a half of all blocks are inhibited (rests and stalls)
+    # the blocks the dataset labels inhibited are the simulator's own count
     blocks = trial_blocks(rows, ingested.trials["trial"].tolist(), 10, PAPER_FEATURES)
-    fraction = float(np.mean(np.abs(blocks.values[:, -1, Y]) <= THRESHOLD_M))
-    assert 0.2 <= fraction <= 0.6
+    inhibited = int(np.count_nonzero(np.abs(blocks.values[:, -1, Y]) <= THRESHOLD_M))
+    specs = [sim.draw_trial(sim.BOX_MASS_KG + t.added_mass_g / 1000, t.surface, [0, t.index])
+             for t in files.trial_layout(48, 0, "felt")]
+    result = sim.simulate_specs(specs)
+    assert inhibited == sum(inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
+                            for i in range(48))

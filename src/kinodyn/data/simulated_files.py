@@ -20,6 +20,7 @@ from kinodyn.data.rawformat import (
     VECTOR_HEADER,
     WRENCH_HEADER,
 )
+from kinodyn.data.sensors import stamp_jitter_ns
 from kinodyn.data.simulator import (
     ADDED_MASSES_G,
     BOX_MASS_KG,
@@ -32,8 +33,10 @@ from kinodyn.data.simulator import (
     SURFACES,
     PushParams,
     draw_trial,
+    frictionless,
     simulate_specs,
 )
+from kinodyn.pipeline.artifacts import write_npz
 
 logger = logging.getLogger(__name__)
 
@@ -42,6 +45,10 @@ DEFAULT_PUSH = PushParams()
 
 DATASET_FOLDER = "pushing_datasets"
 DESCRIPTIONS_FILE = "pushing_descriptions.csv"
+#: The frictionless replay beside the trials (:func:`write_pushing_dataset` with ``replay``).
+CONTACT_FILE = "pushing_contact.npz"
+#: Half-width of the uniform jitter of each row's stamp (s): kinodyn.data.sensors.
+STAMP_JITTER_S = 0.001
 DEFAULT_HELD_OUT = "felt"
 TEST_FRACTION = 0.25
 FIRST_DAY = datetime.date(2020, 10, 5)
@@ -141,7 +148,8 @@ def trial_files(result: dict[str, np.ndarray], row: int, trial: DatasetTrial,
     """The bytes of ``positions.txt``, ``forces.txt``, ``f_ref.txt`` and ``joint_states.txt``.
 
     Timestamps: stamp of row k = trial start (10:00 UTC of its day + 90 s per trial) + k * 5 ms
-    + a per-file offset; ``%time`` = stamp + a latency from ``default_rng([seed, index, 2])``;
+    + a jitter ``U(-1, 1) ms`` (the same on every file, :mod:`kinodyn.data.sensors`) + a
+    per-file offset; ``%time`` = stamp + a latency; both from ``default_rng([seed, index, 2])``;
     ``field.header.seq`` counts up from a drawn start, the same on every file. The joint states
     (:func:`joint_states`, the paper's nine features do not use them) draw their noise and
     latencies from ``default_rng([seed, index, 3])``, so the other three files are what they
@@ -153,19 +161,21 @@ def trial_files(result: dict[str, np.ndarray], row: int, trial: DatasetTrial,
     start_s = int(midnight.timestamp()) + 10 * 3600 + 90 * (trial.index % N_COMBINATIONS)
     start_ns = start_s * 1_000_000_000
     seq = rng.integers(*SEQ_RANGE) + np.arange(N_ROWS, dtype=np.int64)
+    ticks = start_ns + ROW_NS * np.arange(N_ROWS, dtype=np.int64)
+    ticks = ticks + stamp_jitter_ns(rng, N_ROWS, STAMP_JITTER_S)
     files = {}
     for name, header, values, suffix in (
         ("positions.txt", VECTOR_HEADER, result["p"][row], ""),
         ("forces.txt", WRENCH_HEADER, result["f_s"][row], ",0.0,0.0,0.0"),
         ("f_ref.txt", VECTOR_HEADER, result["f_r"][row], ""),
     ):
-        stamps = start_ns + STAMP_OFFSET_NS[name] + ROW_NS * np.arange(N_ROWS, dtype=np.int64)
+        stamps = ticks + STAMP_OFFSET_NS[name]
         times = stamps + rng.integers(*LATENCY_NS, size=N_ROWS)
         files[name] = _vector_text(header, seq, stamps, times, values, suffix)
     joint_rng = np.random.default_rng([seed, trial.index, 3])
     name = "joint_states.txt"
     values = joint_states(result["p_true"][row], joint_rng)
-    stamps = start_ns + STAMP_OFFSET_NS[name] + ROW_NS * np.arange(N_ROWS, dtype=np.int64)
+    stamps = ticks + STAMP_OFFSET_NS[name]
     times = stamps + joint_rng.integers(*LATENCY_NS, size=N_ROWS)
     files[name] = _vector_text(JOINT_HEADER, seq, stamps, times, values)
     return files
@@ -201,6 +211,7 @@ def write_pushing_dataset(
     held_out: str = DEFAULT_HELD_OUT,
     params: PushParams = DEFAULT_PUSH,
     overwrite: bool = False,
+    replay: bool = False,
 ) -> Path:
     """Simulate ``n_trials`` pushing trials and write them in the authors' layout.
 
@@ -208,7 +219,8 @@ def write_pushing_dataset(
     <day>/<trial>/{positions,forces,f_ref,joint_states}.txt`` (each trial in one random-split
     folder and one generalisation folder, byte-identical) and ``root/pushing_descriptions.csv``.
     An existing ``root/pushing_datasets`` is an error unless ``overwrite`` (then it is
-    replaced). Returns the raw directory ``root/pushing_datasets``.
+    replaced). With ``replay`` it also writes ``root/pushing_contact.npz``
+    (:func:`contact_table`). Returns the raw directory ``root/pushing_datasets``.
     """
     if n_trials < 1:
         raise ValueError(f"n_trials must be >= 1, got {n_trials}")
@@ -226,7 +238,7 @@ def write_pushing_dataset(
         logger.warning("split folders %s get no trials (n_trials=%d); ingest will refuse them",
                        ", ".join(empty), n_trials)
     specs = [draw_trial(BOX_MASS_KG + trial.added_mass_g / 1000, trial.surface,
-                        [seed, trial.index], params=params) for trial in layout]
+                        [seed, trial.index], params) for trial in layout]
     result = simulate_specs(specs, params=params)
     for row, trial in enumerate(layout):
         files = trial_files(result, row, trial, seed)
@@ -236,5 +248,20 @@ def write_pushing_dataset(
             for name, data in files.items():
                 (target / name).write_bytes(data)
     (root / DESCRIPTIONS_FILE).write_bytes(descriptions_text(layout, params.ka))
+    if replay:
+        replayed = simulate_specs([frictionless(spec) for spec in specs], params=params)
+        write_npz(root / CONTACT_FILE, contact_table(layout, result, replayed))
     logger.info("wrote %d simulated pushing trials to %s", n_trials, raw_dir)
     return raw_dir
+
+
+def contact_table(layout: Sequence[DatasetTrial], result: dict[str, np.ndarray],
+                  replayed: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The trials and their frictionless replay, for the report's contact share
+    (:mod:`kinodyn.report.contact`): ``trial``, ``surface`` ``(N,)`` str, ``added_mass_g``
+    ``(N,)`` int64, ``p_y`` and ``p_y_frictionless`` ``(N, R)`` float64, the measured y (m)
+    the label reads, with friction (as written to positions.txt) and without."""
+    return {"trial": np.array([t.trial_id for t in layout]),
+            "surface": np.array([t.surface for t in layout]),
+            "added_mass_g": np.array([t.added_mass_g for t in layout], dtype=np.int64),
+            "p_y": result["p"][:, :, 1], "p_y_frictionless": replayed["p"][:, :, 1]}

@@ -86,6 +86,13 @@ def validate_params(params: dict[str, Any]) -> None:
     if "simulation" in params:
         _integer(params, "simulation.seed", 0)
         _integer(params, "simulation.n_trials", 3)
+        _number(params, "simulation.kp", lambda v: v > 0, "a number > 0")
+        _number(params, "simulation.command_delay_s",
+                lambda v: v >= 0 and abs(v * 200 - round(v * 200)) < 1e-9,
+                "a multiple of 0.005 s (one controller tick) >= 0")
+        for key in ("force_noise_n", "force_bias_n"):
+            _number(params, f"simulation.{key}", lambda v: v >= 0, "a number >= 0")
+        _number(params, "simulation.force_noise_rho", lambda v: 0 <= v < 1, "in [0, 1)")
 
 
 def _check_dataset(params: dict[str, Any]) -> tuple[FeatureLayout, list[str]]:

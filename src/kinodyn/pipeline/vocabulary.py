@@ -120,9 +120,18 @@ class AggregateParams:
 
 @dataclass(frozen=True)
 class SimulationParams:
+    """``simulation``: the dataset (seed, trials, held-out surface) and the robot calibrated on
+    the real trials (kinodyn.data.calibration): Kp (1/s), the command's pure delay (s), the
+    force sensor's noise (N), its lag-1 autocorrelation and the per-trial bias (N)."""
+
     seed: int
     n_trials: int
     held_out: str
+    kp: float
+    command_delay_s: float
+    force_noise_n: float
+    force_noise_rho: float
+    force_bias_n: float
 
 
 @dataclass(frozen=True)
@@ -178,6 +187,16 @@ def _aggregate(section: dict[str, Any] | None) -> AggregateParams | None:
                                   seed=int(section["bootstrap"]["seed"])))
 
 
+def _simulation(section: dict[str, Any]) -> SimulationParams:
+    return SimulationParams(
+        seed=int(section["seed"]), n_trials=int(section["n_trials"]),
+        held_out=section["held_out"], kp=float(section["kp"]),
+        command_delay_s=float(section["command_delay_s"]),
+        force_noise_n=float(section["force_noise_n"]),
+        force_noise_rho=float(section["force_noise_rho"]),
+        force_bias_n=float(section["force_bias_n"]))
+
+
 def read_params(raw: dict[str, Any]) -> Params:
     """Check ``raw`` (the composed params) and read it into :class:`Params`."""
     validate_params(raw)
@@ -203,9 +222,7 @@ def read_params(raw: dict[str, Any]) -> Params:
             workers=int(train["workers"])),
         gradcam=None if gradcam is None else GradcamParams(
             variant=gradcam["variant"], batch_size=int(gradcam["batch_size"])),
-        simulation=None if simulation is None else SimulationParams(
-            seed=int(simulation["seed"]), n_trials=int(simulation["n_trials"]),
-            held_out=simulation["held_out"]),
+        simulation=None if simulation is None else _simulation(simulation),
         trust=_trust(raw.get("trust")),
         aggregate=_aggregate(raw.get("aggregate")),
         raw=raw,

@@ -49,13 +49,15 @@ def write_report(
     out_dir: Path,
     trust: dict[str, Any] | None = None,
     provenance: dict[str, Any] | None = None,
+    sections: list[str] | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics
     (:func:`kinodyn.report.metrics.report_metrics`, which computes them without writing).
 
     ``curves`` maps run name to its per-epoch records (the train stage's TSV rows);
     ``trust`` is the trust stage's study (:mod:`kinodyn.explain.study`), reported when given;
-    ``provenance`` (:func:`kinodyn.pipeline.provenance.stable_provenance`) closes the report.
+    ``provenance`` (:func:`kinodyn.pipeline.provenance.stable_provenance`) closes the report;
+    ``sections`` are Markdown lines put before the trust study (e.g. :mod:`kinodyn.report.contact`).
     """
     numbers = report_metrics(runs, params, trust, provenance)
     figures = out_dir / "figures"
@@ -67,6 +69,7 @@ def write_report(
     lines += _transition(numbers, settings.transition, visual_by_split, figures)
     lines += _comparison(numbers)
     lines += _heldout(numbers, figures)
+    lines += sections or []
     if trust is not None and trust.get("models"):
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
     if provenance is not None:
