@@ -27,7 +27,7 @@ simulation:
   n_trials: 48
   held_out: felt
   # The robot, fitted on the authors' real cutting trials (../shared/data, 43 described trials)
-  # by `python -m kinodyn.tools.calibrate` (kinodyn.data.calibration; docs/pipeline.md item 23).
+  # by `python -m kinodyn.tools.calibrate` (kinodyn.data.calibration; docs/pipeline.md item 18).
   # Kp (1/s): Ka f_ref = Kp (p - p_d) - dp_d/dt on y, median of the 42 trials fitting with
   # R² >= 0.99 (median R² 0.99996).
   kp: 1.0

@@ -6,7 +6,7 @@ pushes a box along y inside a track, on five surfaces with stick-slip friction, 
 :mod:`kinodyn.data.simulated_files` writes the trials like the authors' ``rostopic echo -p``
 exports, so :func:`kinodyn.data.ingest.ingest` reads them unchanged. The commanded trajectories
 are :mod:`kinodyn.data.trajectories`, the friction :mod:`kinodyn.data.friction`, the sensors
-:mod:`kinodyn.data.sensors`; docs/pipeline.md item 23 lists every number and its source.
+:mod:`kinodyn.data.sensors`; docs/pipeline.md item 18 lists every number and its source.
 
 Units: SI throughout -- metres, seconds, kilograms, newtons. +y is the pushing direction.
 
