@@ -14,15 +14,16 @@ from kinodyn.report.runs import load_inputs
 
 
 def main(params: Params, images: Path, explanations: Path, trust: Path, curves: Path,
-         report: Path, metrics: Path, provenance: Path, contact: Path) -> None:
+         report: Path, metrics: Path, provenance: Path, contact: Path | None = None) -> None:
     """Write the report folder, the metrics and the provenance (with the git revision);
-    ``contact`` is the simulate stage's frictionless replay (read for simulated data only)."""
+    ``contact`` is the simulate stage's frictionless replay (read for simulated data only;
+    None: no contact section)."""
     raw = params.raw  # the provenance records the composition as such (its text, its digest)
     runs, visual, histories = load_inputs(params, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
     written = write_report(runs, params, visual, histories, report, trust=read_json(trust),
                            provenance=stable_provenance(raw, lock, DEVICE, upstream),
-                           sections=report_section(params, contact))
+                           sections=[] if contact is None else report_section(params, contact))
     write_json(metrics, written)
     write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 

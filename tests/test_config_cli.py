@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "301bd483c16a987a325a40f4d472e00eb9c769fd491d6035c03e1e4257c573f0")
+        "63e04cac27a3932b9dcc9653ddd47fa71c474283a54d7032473804038e97da1f")
 
 
 def test_override_keys_and_merging():

@@ -61,6 +61,10 @@ def test_committed_params_are_valid():
     ("aggregate.threshold", 1.5, "aggregate.threshold must be in [0, 1], got 1.5"),
     ("diff.tolerance", -0.1, "diff.tolerance must be a number >= 0, got -0.1"),
     ("simulation.n_trials", 2, "simulation.n_trials must be an integer >= 3, got 2"),
+    ("simulation.command_delay_s", 0.003, "simulation.command_delay_s must be a multiple of "
+     "0.005 s (one controller tick) >= 0, got 0.003"),
+    ("simulation.kp", 0, "simulation.kp must be a number > 0, got 0"),
+    ("simulation.force_noise_rho", 1.0, "simulation.force_noise_rho must be in [0, 1), got 1.0"),
 ])
 def test_bad_value_is_one_clear_line(key, value, message):
     with pytest.raises(ConfigError) as caught:

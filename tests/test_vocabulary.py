@@ -24,6 +24,9 @@ from kinodyn.pipeline.vocabulary import (
 )
 
 CUTTING = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
+#: The simulation section (conf/config.yaml): the dataset and the robot calibrated on real data.
+CALIBRATED = SimulationParams(seed=0, n_trials=48, held_out="felt", kp=1.0, command_delay_s=0.04,
+                              force_noise_n=0.038, force_noise_rho=0.36, force_bias_n=0.45)
 
 
 def test_cutting_params_read_into_the_vocabulary() -> None:
@@ -34,7 +37,7 @@ def test_cutting_params_read_into_the_vocabulary() -> None:
     assert params.train == TrainParams(seeds=(0, 1, 2), batch_size=32, selection="validation",
                                        validation_fraction=0.2, workers=2)
     assert params.gradcam == GradcamParams(variant="paper", batch_size=256)
-    assert params.simulation == SimulationParams(seed=0, n_trials=48, held_out="felt")
+    assert params.simulation == CALIBRATED
     assert list(params.models or {}) == ["c1", "c2", "clstm", "gen_zucchini", "gen_potato",
                                          "gen_carrot"]
     assert (params.models or {})["c1"] == ModelParams(architecture="eventnet_c", split="random",
@@ -76,7 +79,7 @@ def test_pushing_is_simulated_with_its_own_horizons() -> None:
     assert params.dataset.simulated is True
     assert params.label == LabelParams(feature="p_y", threshold=8e-5, horizon=5,
                                        heldout_horizon=5)
-    assert params.simulation == SimulationParams(seed=0, n_trials=48, held_out="felt")
+    assert params.simulation == CALIBRATED
 
 
 def test_trust_and_aggregate_sections_of_cutting() -> None:
