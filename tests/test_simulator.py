@@ -12,8 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import PROJECT_ROOT
 from rawfactory import HEADERS
 
+from kinodyn.config import compose_params
 from kinodyn.data import simulated_files as files
 from kinodyn.data import simulator as sim
 from kinodyn.data import trajectories as traj
@@ -21,6 +23,9 @@ from kinodyn.data.blocks import relative_blocks, trial_blocks
 from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import IngestResult, ingest, read_topic
 from kinodyn.data.labels import inhibited_blocks
+from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.report.contact import read_contact
+from stages import simulate
 
 LIGHT_KG = sim.BOX_MASS_KG  # 0.190 kg
 HEAVY_KG = sim.BOX_MASS_KG + 0.645  # 0.835 kg
@@ -314,3 +319,20 @@ def test_ingested_rows_obey_the_controller_law_and_label_well(ingested: IngestRe
     result = sim.simulate_specs(specs)
     assert inhibited == sum(inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
                             for i in range(48))
+
+
+def test_the_stage_writes_the_trials_and_their_frictionless_replay(tmp_path: Path) -> None:
+    params = read_params(compose_params(PROJECT_ROOT / "conf", ["dataset=smoke"]))
+    raw = tmp_path / "raw"
+    simulate.main(params, raw, raw / files.CONTACT_FILE)
+    assert sorted(p.name for p in raw.iterdir()) == [
+        files.CONTACT_FILE, files.DATASET_FOLDER, files.DESCRIPTIONS_FILE]
+    table = read_contact(raw / files.CONTACT_FILE)
+    assert table["trial"].tolist() == [f"05_10/{i:02d}" for i in range(1, 7)]
+    assert table["p_y"].shape == table["p_y_frictionless"].shape == (6, 4000)
+    # p_y is what positions.txt holds (12 significant digits)
+    [folder] = (raw / files.DATASET_FOLDER).glob("generalization_*/05_10/02")
+    written = read_topic(folder / "positions.txt", "05_10/02",
+                         ("field.vector.x", "field.vector.y", "field.vector.z"))
+    np.testing.assert_allclose(written.values[:, Y], table["p_y"][1], rtol=1e-11)
+    assert not np.array_equal(table["p_y"], table["p_y_frictionless"])
