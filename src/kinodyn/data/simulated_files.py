@@ -191,7 +191,8 @@ def descriptions_text(layout: Sequence[DatasetTrial], ka: float) -> bytes:
     """``pushing_descriptions.csv``: ``;``-separated, decimal commas, CRLF, one row per trial.
 
     The cutting columns are kept so :func:`kinodyn.data.descriptions.read_descriptions` reads
-    it: Ka, Duration (s) = the length of one pushing phase, sawing range / repetitions / z step
+    it: Ka, Duration (s) = a pushing phase's typical length (6.5 s: the phases are drawn per
+    trial, three in 20 s), sawing range / repetitions / z step
     = 0, Object = the surface name; then Surface (readable name), Added mass (g), Mass (g).
     """
     lines = [DESCRIPTION_HEADER]

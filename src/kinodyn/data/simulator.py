@@ -122,7 +122,7 @@ SURFACE_LABELS: dict[str, str] = {
     "crafting_paper": "smooth crafting paper",
 }
 N_COMBINATIONS = len(ADDED_MASSES_G) * len(SURFACES)  # 20
-#: The length of one pushing phase written to the descriptions (s): 20 s / 3, rounded.
+#: A pushing phase's typical length written to the descriptions (s): 20 s / 3, rounded.
 PHASE_DURATION_S = 6.5
 #: Start of the end effector (m): the track lies along y in front of the robot.
 START_POSITION_M: tuple[float, float, float] = (0.45, -0.20, 0.06)
