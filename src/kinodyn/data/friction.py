@@ -9,11 +9,10 @@ that varies along the track and between repetitions::
 with ``x`` the box's displacement from its start (m), ``r ~ N(1, sigma_r^2)`` one draw per trial
 (the same surface is never quite the same twice: ``sigma_r = 0.08``), ``J = 4`` components of
 wavelength ``lambda_j ~ U(5, 40) mm``, phase ``theta_j ~ U(0, 2 pi)`` and amplitude
-``a_j = sigma_x sqrt(2 / J) |N(0, 1)|``-like so that the field's standard deviation along the
-track is about ``sigma_x = 0.12`` (rough patches and smooth ones a few centimetres apart). The
-numbers are chosen (the authors' surfaces were never measured): spatial variation of 10-15 % and
-repetition-to-repetition variation of 5-10 % are the ranges tribometer studies of paper and
-textile report.
+``a_j = sigma_x sqrt(2 / J) |z_j|``, ``z_j ~ N(0, 1)``, so that the field's standard deviation
+along the track is ``sigma_x = 0.12`` on average (rough patches and smooth ones a few
+centimetres apart). The numbers are chosen, not measured (the authors' surfaces never were):
+plausible magnitudes for paper, felt, cork and sandpaper under a cardboard box.
 
 Sliding friction follows a Stribeck curve (velocity weakening at low speed, the origin of
 stick-slip on real surfaces)::

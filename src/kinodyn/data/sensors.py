@@ -10,7 +10,9 @@ kinodyn.tools.calibrate`` (:mod:`kinodyn.data.calibration`), except where marked
     n_k = rho n_(k-1) + sqrt(1 - rho^2) sigma w_k,  w_k ~ N(0, 1)
           sigma = 0.038 N, rho = 0.36     the real residual noise around an 11-row moving
                                           average, and its lag-1 autocorrelation: white noise
-                                          through a first-order low-pass (corner about 28 Hz)
+                                          through a first-order low-pass (corner
+                                          -ln(rho) / (2 pi dt) = 28 Hz at the real
+                                          5.8 ms, 33 Hz at the simulated 5 ms)
     p_measured = p + N(0, (5e-6 m)^2)     chosen (below the real residual, which the arm's
                                           motion dominates)
 
