@@ -9,18 +9,22 @@ vars:
 
 stages:
   simulate:
-    cmd: python -m stages.simulate --root data/raw
+    cmd: python -m stages.simulate --root data/raw --contact data/raw/pushing_contact.npz
     deps:
       - stages/simulate.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/rawformat.py
+      - src/kinodyn/data/friction.py
+      - src/kinodyn/data/sensors.py
       - src/kinodyn/data/simulated_files.py
       - src/kinodyn/data/simulator.py
+      - src/kinodyn/data/trajectories.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/protocols.py
       - src/kinodyn/learn/registry.py
       - src/kinodyn/pipeline/__init__.py
+      - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/pipeline/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
@@ -32,6 +36,7 @@ stages:
     outs:
       - data/raw/pushing_datasets
       - data/raw/pushing_descriptions.csv
+      - data/raw/pushing_contact.npz
 
   ingest:
     cmd: >-
@@ -329,7 +334,10 @@ stages:
       - src/kinodyn/data/features.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
+      - src/kinodyn/data/friction.py
+      - src/kinodyn/data/sensors.py
       - src/kinodyn/data/simulator.py
+      - src/kinodyn/data/trajectories.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/attributions.py
       - src/kinodyn/explain/benchmark.py
@@ -376,10 +384,13 @@ stages:
       --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
       --provenance reports/${dataset.name}/provenance.json
+      --contact data/raw/pushing_contact.npz
     deps:
       - stages/aggregate.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/blocks.py
       - src/kinodyn/data/features.py
+      - src/kinodyn/data/labels.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/maps.py
@@ -408,6 +419,7 @@ stages:
       - src/kinodyn/report/aggregate.py
       - src/kinodyn/report/believe.py
       - src/kinodyn/report/dvcplots.py
+      - src/kinodyn/report/contact.py
       - src/kinodyn/report/evaluation.py
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/intervals.py
@@ -423,6 +435,7 @@ stages:
       - ${processed}/trust.json
       - ${processed}/explain_benchmark.json
       - reports/${dataset.name}/training
+      - data/raw/pushing_contact.npz
     # every section the report records the hash of (its provenance), and the overrides it
     # names, so the report reruns when any of them changes
     params:

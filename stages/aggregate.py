@@ -11,13 +11,17 @@ from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
+from kinodyn.report.contact import report_section
 from kinodyn.report.runs import load_inputs
 from kinodyn.report.timeline import timeline_section
 
 
 def main(params: Params, images: Path, explanations: Path, trust: Path, benchmark: Path,
-         curves: Path, rows: Path, report: Path, metrics: Path, provenance: Path) -> None:
-    """Write the report folder, the metrics and the provenance (with the git revision)."""
+         curves: Path, rows: Path, report: Path, metrics: Path, provenance: Path,
+         contact: Path | None = None) -> None:
+    """Write the report folder, the metrics and the provenance (with the git revision);
+    ``contact`` is the simulate stage's frictionless replay (read for simulated data only;
+    None: no contact section)."""
     raw = params.raw  # the provenance records the composition as such (its text, its digest)
     runs, visual, histories = load_inputs(params, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
@@ -26,7 +30,8 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, benchmar
     written = write_report(runs, params, visual, histories, report, trust=read_json(trust),
                            provenance=stable_provenance(raw, lock, DEVICE, upstream),
                            believe=believe_inputs(params, read_json(benchmark), explanations),
-                           timeline=timeline)
+                           timeline=timeline,
+                           sections=[] if contact is None else report_section(params, contact))
     write_json(metrics, {**written, **lead_time})
     write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 
@@ -44,4 +49,4 @@ def believe_inputs(params: Params, benchmark: dict[str, Any],
 
 if __name__ == "__main__":
     run_stage(main, "images", "explanations", "trust", "benchmark", "curves", "rows",
-              "report", "metrics", "provenance")
+              "report", "metrics", "provenance", "contact")

@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "ba191b4ccf6d9e16d2241fbc26939e7e0ec1a8430fa4425690f220988a315460")
+        "b068fcd4ac5a6346b502fc5bbce6fcbf2a6ade969a34582a6726dba4cd2e12b2")
 
 
 def test_override_keys_and_merging():

@@ -52,6 +52,7 @@ def write_report(
     provenance: dict[str, Any] | None = None,
     believe: BelieveInputs | None = None,
     timeline: list[str] | None = None,
+    sections: list[str] | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics
     (:func:`kinodyn.report.metrics.report_metrics`, which computes them without writing).
@@ -62,6 +63,7 @@ def write_report(
     ``believe`` (the ground-truth benchmark, :mod:`kinodyn.report.believe`) adds "Which
     explanation to believe" and ``explain_benchmark`` to the metrics.
     ``timeline`` (:func:`kinodyn.report.timeline.timeline_section`'s lines) precedes it.
+    ``sections`` are Markdown lines put before the trust study (e.g. :mod:`kinodyn.report.contact`).
     """
     numbers = report_metrics(runs, params, trust, provenance)
     figures = out_dir / "figures"
@@ -73,6 +75,7 @@ def write_report(
     lines += _transition(numbers, settings.transition, visual_by_split, figures)
     lines += _comparison(numbers)
     lines += _heldout(numbers, figures)
+    lines += sections or []
     if trust is not None and trust.get("models"):
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
     if believe is not None:
