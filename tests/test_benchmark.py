@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from kinodyn.learn.models import EventNetCLSTM
-from kinodyn.tools.benchmark import convlstm_forward_macs, markdown
+from kinodyn.tools.benchmark import markdown
+from kinodyn.tools.measure import convlstm_forward_macs
 
 
 def test_convlstm_macs_by_hand() -> None:

@@ -4,7 +4,6 @@ selection), to float rounding; checkpoints keep the EventNetC layout."""
 from __future__ import annotations
 
 import copy
-from collections.abc import Iterator
 
 import numpy as np
 import pandas as pd
@@ -23,14 +22,8 @@ from kinodyn.pipeline.artifacts import write_npz
 TOLERANCE = 1e-5
 
 
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
+# one torch thread, as the stages run (conftest.py)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _data(n: int, shape: tuple[int, ...], seed: int) -> tuple[torch.Tensor, torch.Tensor]:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import inspect
 import pickle
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -22,15 +21,8 @@ from kinodyn.learn.training import (
     train_classifier,
 )
 
-
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
+# one torch thread, as the stages run (conftest.py)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 # Two trials: A has blocks 0..4 (frames 0..4), B has blocks 0..3 (frames 5..8); frame i is

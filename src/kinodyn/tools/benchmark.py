@@ -9,10 +9,8 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 import os
 import platform
-import shutil
 import statistics
 import subprocess
 import sys
@@ -45,6 +43,13 @@ from kinodyn.tools.benchmark_ensemble import (
     seed_pipelines,
 )
 from kinodyn.tools.latency import latency_benchmarks
+from kinodyn.tools.measure import (
+    benchmark_copy,
+    convlstm_forward_macs,
+    info_row,
+    run_measured,
+    target_row,
+)
 
 logger = logging.getLogger("kinodyn.benchmark")
 
@@ -146,7 +151,7 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
     results += convlstm_benchmarks(len(x), block_size, device, repeats)
     latency_benchmarks(read_params(params), data.rows, members["train"],
                        raw_dir / "test" / members["test"][0], record,
-                       lambda *row: results.append(_info(*row)))
+                       lambda *row: results.append(info_row(*row)))
     return results
 
 
@@ -161,7 +166,7 @@ def explanation_benchmarks(params: dict[str, Any], x: torch.Tensor,
     settings = explain_benchmark_params(params["explain_benchmark"])
     block_size, colormap = params["encode"]["block_size"], params["encode"]["colormap"]
     stage = median_seconds(lambda: run_benchmark(settings, block_size, colormap), 1)
-    rows = [_row("explain_benchmark stage (both tasks, every method)", stage, "s", 45.0,
+    rows = [target_row("explain_benchmark stage (both tasks, every method)", stage, "s", 45.0,
                  "at most", "simulated trials; the issue-14 budget is 60 s in all")]
     model = seeded_model("eventnet_c", 9, block_size, seed=0)
     lstm = seeded_model("eventnet_clstm", 9, block_size, seed=0)
@@ -174,27 +179,10 @@ def explanation_benchmarks(params: dict[str, Any], x: torch.Tensor,
             is not None else grad_cam_sequence(n, i, batch_size=256), repeats)
         both = median_seconds(lambda n=net, i=inputs, la=layer: grad_cam_and_hires_cam(
             n, i, la, batch_size=256), repeats)
-        rows.append(_row(f"Grad-CAM + HiResCAM in one pass, {name}", both / alone, "x Grad-CAM",
-                         1.2, "at most", f"{len(inputs)} samples: {alone:.2f} s alone, "
-                         f"{both:.2f} s with HiResCAM"))
+        rows.append(target_row(f"Grad-CAM + HiResCAM in one pass, {name}", both / alone,
+                               "x Grad-CAM", 1.2, "at most", f"{len(inputs)} samples: "
+                               f"{alone:.2f} s alone, {both:.2f} s with HiResCAM"))
     return rows
-
-
-def convlstm_forward_macs(model: EventNetCLSTM, length: int) -> int:
-    """Multiply-accumulates of one EventNetCLSTM forward pass of one sequence of ``length``.
-
-    Gate convolutions only (the rest is < 1 %): a step from a state computes 4 gates from
-    input and hidden channels, the first step (zero state, :meth:`ConvLSTMCell.first_step`)
-    3 gates from the input channels alone.
-    """
-    positions = model.n_features * model.block_size
-    total = 0
-    for cell in model.cells:
-        kernel = math.prod(cell.gates.kernel_size)
-        hidden = cell.hidden_channels
-        total += cell.in_channels * 3 * hidden * kernel * positions
-        total += (length - 1) * (cell.in_channels + hidden) * 4 * hidden * kernel * positions
-    return total
 
 
 def peak_matmul_flops(dtype: torch.dtype, device: torch.device, repeats: int) -> float:
@@ -229,50 +217,20 @@ def convlstm_benchmarks(n_samples: int, block_size: int, device: torch.device,
     peak32 = peak_matmul_flops(torch.float32, device, repeats)
     peak16 = peak_matmul_flops(torch.bfloat16, device, repeats)
     rows = [
-        _info("EventNetCLSTM training, float32 tight loop", n / loop, "samples/s",
+        info_row("EventNetCLSTM training, float32 tight loop", n / loop, "samples/s",
               f"{train_flops / loop / 1e9:.0f} GFLOP/s in the gate convolutions = "
               f"{train_flops / loop / peak32:.0%} of the float32 matmul peak"),
-        _info("EventNetCLSTM train_classifier, bfloat16 autocast", n / ours, "samples/s",
+        info_row("EventNetCLSTM train_classifier, bfloat16 autocast", n / ours, "samples/s",
               f"{loop / ours:.2f}x the float32 loop; {train_flops / ours / peak16:.0%} of the "
               f"bfloat16 matmul peak"),
-        _info("matmul peak, float32, one thread", peak32 / 1e9, "GFLOP/s", "1024 x 1024"),
-        _info("matmul peak, bfloat16, one thread", peak16 / 1e9, "GFLOP/s", "1024 x 1024"),
+        info_row("matmul peak, float32, one thread", peak32 / 1e9, "GFLOP/s", "1024 x 1024"),
+        info_row("matmul peak, bfloat16, one thread", peak16 / 1e9, "GFLOP/s", "1024 x 1024"),
     ]
     rows.insert(2, convlstm_ensemble_benchmark(n_samples, block_size, device, peak16))
     for row in rows:
         logger.info("%s: %.4g %s (%s)", row["measurement"], row["value"], row["unit"],
                     row["note"])
     return rows
-
-
-def _info(name: str, value: float, unit: str, note: str) -> dict[str, Any]:
-    """A measurement without a target (context for the ones that have one)."""
-    return {"measurement": name, "value": value, "unit": unit, "reference": None,
-            "reference_kind": "", "ratio": None, "met": None, "note": note}
-
-
-def benchmark_copy(project: Path, data: Path, overrides: list[str], copy: Path) -> Path:
-    """A throwaway git copy of ``project``'s tracked files at ``copy``, the authors' data linked
-    in, no dvc.lock (nothing is cached: DVC's cache and run-cache are the copy's own, empty),
-    params composed with ``overrides``."""
-    listed = subprocess.run(["git", "ls-files", "-z"], cwd=project, check=True,
-                            capture_output=True).stdout.decode().split("\0")
-    for name in filter(None, listed):
-        target = copy / name
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(project / name, target)
-    (copy / "data" / "raw").mkdir(parents=True, exist_ok=True)
-    for name in ("cutting_datasets", "dataset_descriptions.csv"):
-        (copy / "data" / "raw" / name).unlink(missing_ok=True)
-        (copy / "data" / "raw" / name).symlink_to(data / name)
-    (copy / "dvc.lock").unlink(missing_ok=True)
-    subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=copy, check=True,
-                   capture_output=True)
-    for command in (["git", "init", "-q"], ["git", "add", "-A"],
-                    ["git", "-c", "user.name=b", "-c", "user.email=b@b", "commit", "-qm",
-                     "benchmark copy"]):
-        subprocess.run(command, cwd=copy, check=True, capture_output=True)
-    return copy
 
 
 def measure_pipeline(project: Path, data: Path, seeds: list[int] | None,
@@ -293,9 +251,10 @@ def measure_pipeline(project: Path, data: Path, seeds: list[int] | None,
                                               "trust.models=[]", "trust.reduced=[]"],
                               Path(folder) / "paper")
         total, peak_mb = run_measured(["dvc", "repro"], copy)
-        results.append(_row("real-data reproduction of the paper's models, empty cache", total,
-                            "s", 300.0, "at most", f"dataset=cutting, seeds {seeds}: "
-                            "C1, C2, CLSTM, Gen x 3, Grad-CAM, report; trust study off"))
+        results.append(target_row("real-data reproduction of the paper's models, empty cache",
+                                  total, "s", 300.0, "at most", f"dataset=cutting, seeds "
+                                  f"{seeds}: C1, C2, CLSTM, Gen x 3, Grad-CAM, report; trust "
+                                  "study off"))
         started = time.perf_counter()
         subprocess.run(["dvc", "repro"], cwd=copy, check=True, capture_output=True)
         no_op = time.perf_counter() - started
@@ -304,17 +263,17 @@ def measure_pipeline(project: Path, data: Path, seeds: list[int] | None,
                                         Path(folder) / "all")
             stages = stage_breakdown(everything)
             peak_mb = max([peak_mb] + [row["peak_mb"] for row in stages])
-            results.append(_info("every stage, trust included, one at a time", sum(
+            results.append(info_row("every stage, trust included, one at a time", sum(
                 row["value"] for row in stages), "s", f"sum of the {len(stages)} stages below "
                 "(each its own dvc call), empty cache"))
             results += [{k: v for k, v in row.items() if k != "peak_mb"} for row in stages]
             seconds, _ = run_measured(["dvc", "repro", "--single-item", "scale"], everything)
-            results.append(_info("DVC cost of one up-to-date stage", seconds, "s",
+            results.append(info_row("DVC cost of one up-to-date stage", seconds, "s",
                                  "dvc repro --single-item scale, nothing to run"))
-        results.append(_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
+        results.append(target_row("peak memory of any stage", peak_mb, "MB", 2048.0, "at most",
                             "largest resident set of a dvc call, its stage process or the "
                             "stage's workers (wait4)"))
-        results.append(_row("no-op dvc repro", no_op, "s", 5.0, "at most",
+        results.append(target_row("no-op dvc repro", no_op, "s", 5.0, "at most",
                             "every stage up to date"))
     return results
 
@@ -326,25 +285,6 @@ def stage_names(project: Path) -> list[str]:
     return [name for name in listed.split() if name]
 
 
-def run_measured(command: list[str], cwd: Path) -> tuple[float, float]:
-    """Run ``command``; ``(wall seconds, peak RSS in MB)`` of it and every process it waited for.
-
-    The peak is ``wait4``'s ``ru_maxrss``: the largest resident set of the child or of any of
-    its descendants that were waited for (the stage processes under ``dvc``).
-    """
-    started = time.perf_counter()
-    process = subprocess.Popen(command, cwd=cwd, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE)
-    assert process.stderr is not None
-    errors = process.stderr.read()
-    _, status, usage = os.wait4(process.pid, 0)
-    seconds = time.perf_counter() - started
-    process.returncode = os.waitstatus_to_exitcode(status)
-    if process.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} failed in {cwd}:\n{errors.decode()[-3000:]}")
-    return seconds, usage.ru_maxrss / 1024
-
-
 def stage_breakdown(copy: Path) -> list[dict[str, Any]]:
     """Every stage of ``copy`` from an empty cache, one ``dvc repro --single-item`` at a time,
     in the graph's order: wall seconds (DVC's own cost for the stage included) and peak RSS
@@ -352,19 +292,10 @@ def stage_breakdown(copy: Path) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     for name in stage_names(copy):
         seconds, peak_mb = run_measured(["dvc", "repro", "--single-item", name], copy)
-        rows.append({**_info(f"stage {name}", seconds, "s", f"peak RSS {peak_mb:.0f} MB"),
+        rows.append({**info_row(f"stage {name}", seconds, "s", f"peak RSS {peak_mb:.0f} MB"),
                      "peak_mb": peak_mb})
         logger.info("stage %s: %.1f s, peak RSS %.0f MB", name, seconds, peak_mb)
     return rows
-
-
-def _row(name: str, value: float, unit: str, reference: float, kind: str,
-         note: str) -> dict[str, Any]:
-    ratio = value / reference
-    met = ratio <= 1 if kind == "at most" else ratio >= 1
-    logger.info("%s: %.3g %s (%s %.3g; ratio %.2f)", name, value, unit, kind, reference, ratio)
-    return {"measurement": name, "value": value, "unit": unit, "reference": reference,
-            "reference_kind": kind, "ratio": ratio, "met": met, "note": note}
 
 
 def markdown(results: list[dict[str, Any]]) -> str:

@@ -15,6 +15,7 @@ import torch
 from kinodyn.learn.ensemble import Member, train_ensemble
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.learn.training import TrainConfig, seeded_model
+from kinodyn.tools import measure
 
 logger = logging.getLogger("kinodyn.benchmark")
 
@@ -59,18 +60,18 @@ def ensemble_benchmarks(x: torch.Tensor, y: torch.Tensor, block_size: int,
                         repeats: int) -> list[dict[str, Any]]:
     """EventNetC1's epoch per member in a three-seed ensemble (the target), and per member in
     the cutting train stage's ensemble (C1, C2 and the three Gen models, 3 seeds each)."""
-    from kinodyn.tools.benchmark import _info, _row  # that module imports this one
-
     three = member_epoch_seconds(x, y, [("c1", 1e-3)], [0, 1, 2], block_size, repeats)
     stage = member_epoch_seconds(x, y, [("c1", 1e-3), ("c2", 5e-4), ("gen_zucchini", 1e-3),
                                         ("gen_potato", 1e-3), ("gen_carrot", 1e-3)],
                                  [0, 1, 2], block_size, repeats)
     return [
-        _row("EventNetC1 epoch per member, three seeds in one ensemble", three, "s/epoch",
-             MEMBER_EPOCH_TARGET_S, "at most", f"{len(x)} samples, batch 32, 1 thread; "
-             "ensemble epoch / 3; median after a warm-up epoch"),
-        _info("EventNetC epoch per member, 15-member ensemble (the cutting train stage's)",
-              stage, "s/epoch", "C1, C2, Gen x 3, seeds 0-2; same samples for every member"),
+        measure.target_row("EventNetC1 epoch per member, three seeds in one ensemble", three,
+                           "s/epoch", MEMBER_EPOCH_TARGET_S, "at most",
+                           f"{len(x)} samples, batch 32, 1 thread; ensemble epoch / 3; "
+                           "median after a warm-up epoch"),
+        measure.info_row("EventNetC epoch per member, 15-member ensemble (the cutting train "
+                         "stage's)", stage, "s/epoch",
+                         "C1, C2, Gen x 3, seeds 0-2; same samples for every member"),
     ]
 
 
@@ -81,19 +82,18 @@ def seed_pipelines(project: Path, data: Path, cutting: list[str],
     as a fresh clone runs it (``default`` overrides; ``[]`` for the real measurement)."""
     import tempfile
 
-    from kinodyn.tools.benchmark import _row, benchmark_copy, run_measured
-
     rows = []
     with tempfile.TemporaryDirectory() as folder:
-        copy = benchmark_copy(project, data, cutting, Path(folder) / "three_seeds")
-        seconds, _ = run_measured(["dvc", "repro"], copy)
-        rows.append(_row("three seeds: real-data pipeline, every stage (trust included), empty "
-                         "cache", seconds, "s", THREE_SEEDS_TARGET_S, "at most",
-                         f"overrides {' '.join(cutting)}; train.seeds as params"))
-        copy = benchmark_copy(project, data, default, Path(folder) / "fresh_clone")
-        seconds, _ = run_measured(["dvc", "repro"], copy)
-        rows.append(_row("fresh clone: dvc repro of the default dataset, empty cache", seconds,
-                         "s", FRESH_CLONE_TARGET_S, "at most",
+        copy = measure.benchmark_copy(project, data, cutting, Path(folder) / "three_seeds")
+        seconds, _ = measure.run_measured(["dvc", "repro"], copy)
+        rows.append(measure.target_row(
+            "three seeds: real-data pipeline, every stage (trust included), empty cache",
+            seconds, "s", THREE_SEEDS_TARGET_S, "at most",
+            f"overrides {' '.join(cutting)}; train.seeds as params"))
+        copy = measure.benchmark_copy(project, data, default, Path(folder) / "fresh_clone")
+        seconds, _ = measure.run_measured(["dvc", "repro"], copy)
+        rows.append(measure.target_row("fresh clone: dvc repro of the default dataset, empty cache",
+                               seconds, "s", FRESH_CLONE_TARGET_S, "at most",
                          f"the tracked files copied, no dvc.lock, no cache; overrides "
                          f"{' '.join(default) or 'none'}"))
     return rows
@@ -104,8 +104,6 @@ def convlstm_ensemble_benchmark(n_samples: int, block_size: int, device: torch.d
     """EventNetCLSTM members trained as one bfloat16 ensemble (3 members, random sequences of
     ``n_samples / 4``): samples per second per member and the share of the bfloat16 matmul
     peak. The train stage does not use it (:data:`kinodyn.learn.experiment.VECTORISED`)."""
-    from kinodyn.tools.benchmark import _info, convlstm_forward_macs
-
     n = max(n_samples // 4, 32)
     generator = torch.Generator().manual_seed(0)
     x = torch.rand(n, 3, 3, 9, block_size, generator=generator).to(device)
@@ -119,7 +117,8 @@ def convlstm_ensemble_benchmark(n_samples: int, block_size: int, device: torch.d
     train_ensemble(members)
     seconds = (time.perf_counter() - started) / len(members)
     model = members[0].model
-    flops = 3 * 2 * convlstm_forward_macs(model, 3) * n  # type: ignore[arg-type]
-    return _info("EventNetCLSTM ensemble of 3, bfloat16, per member", n / seconds, "samples/s",
-                 f"{flops / seconds / peak_bf16:.0%} of the bfloat16 matmul peak; not used "
-                 "by the train stage (slower than the one-model loop above)")
+    flops = 3 * 2 * measure.convlstm_forward_macs(model, 3) * n  # type: ignore[arg-type]
+    return measure.info_row("EventNetCLSTM ensemble of 3, bfloat16, per member", n / seconds,
+                            "samples/s", f"{flops / seconds / peak_bf16:.0%} of the bfloat16 "
+                            "matmul peak; not used by the train stage (slower than the "
+                            "one-model loop above)")
