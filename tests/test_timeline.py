@@ -116,3 +116,13 @@ def test_timeline_section_writes_the_table_and_two_figures(tmp_path: Path) -> No
     for trial in ("06_05_01", "06_05_02"):
         assert imread(tmp_path / "figures" / f"timeline_c1-s0_{trial}.png").shape[:2] == (800,
                                                                                           1000)
+
+
+def test_a_compared_model_that_was_not_trained_is_left_out(tmp_path: Path) -> None:
+    """`aggregate.compared` names clstm, but the runs hold none of it (a user removed the
+    model): the section covers the models that were trained, as every other section does."""
+    params = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
+    params["aggregate"]["compared"] = ["clstm"]
+    rows = pd.DataFrame({"trial": ["06_05/01"] * 30, "stamp_ns": np.arange(30) * 4_000_000})
+    lines, metrics = timeline_section([], read_params(params), rows, tmp_path, tmp_path)
+    assert (lines, metrics) == ([], {"lead_time": {}})

@@ -222,14 +222,16 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
     """The report's section (lead-time table, two test trials' timelines) and its metrics,
     for the first seed of each model of ``aggregate.compared``; ``rows`` is ingest's rows
     table (stamps and raw signals)."""
-    compared = params.aggregate.compared if params.aggregate is not None else ()
+    firsts = {run.spec.model: run for run in reversed(runs)}
+    # as every section: the compared models that were trained (a model may be left out)
+    compared = [m for m in (params.aggregate.compared if params.aggregate is not None else ())
+                if m in firsts]
     if not compared:
         return [], {"lead_time": {}}
     layout, block_size, label = params.dataset.layout, params.encode.block_size, params.label
     grouped = dict(tuple(rows.groupby("trial", sort=False)))
     ends = {trial: block_ends(frame["stamp_ns"].to_numpy(np.int64), block_size)
             for trial, frame in grouped.items()}
-    firsts = {run.spec.model: run for run in reversed(runs)}
     summaries, lines = {}, ["\n## When the model saw it coming\n"]
     lines.append("Lead time: blocks (and seconds) from the first correct C = 1 prediction to "
                  "the block whose own displacement shows the inhibition; false alarms: "
