@@ -126,7 +126,8 @@ def test_data_on_disk_must_be_what_the_run_read(repo, capsys):
     assert main([str(repo / "reports" / "mine")]) == 0
 
 
-@pytest.mark.parametrize("dataset", ["pushing", "cutting", "pushing_joints"])
+@pytest.mark.parametrize("dataset", ["pushing", "cutting", "pushing_joints",
+                                     "cutting_authors_protocol"])
 def test_every_committed_report_leads_back_to_its_run(dataset):
     notes = audit(PROJECT_ROOT / "reports" / dataset)
     assert any(note.startswith("overrides [") for note in notes)
