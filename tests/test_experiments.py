@@ -77,8 +77,10 @@ def test_horizon_experiment_on_the_default_dataset_leaves_ingest(tmp_path):
     project = copy_project(tmp_path / "repo", None)
     dvc(project, "repro", "label")
     subprocess.run(["git", "add", "-A"], cwd=project, check=True, capture_output=True)
-    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm",
-                    "data stages"], cwd=project, check=True, capture_output=True)
+    # --allow-empty: where the committed dvc.lock is this very run's, nothing has changed
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit",
+                    "--allow-empty", "-qm", "data stages"], cwd=project, check=True,
+                   capture_output=True)
     output = dvc(project, "exp", "run", "-S", "label.horizon=4", "label")
     assert "Stage 'simulate' didn't change" in output
     assert "Stage 'ingest' didn't change" in output
