@@ -37,13 +37,19 @@ from kinodyn.explain.sanity import (
     layers_top_down,
     randomisation_frame,
 )
-from kinodyn.learn.experiment import RunSpec, run_specs, side_inputs, side_labels
-from kinodyn.learn.protocols import carves_validation, loop_selection
+from kinodyn.learn.experiment import (
+    RunSpec,
+    every_training_sample,
+    protocol_sides,
+    run_specs,
+    side_inputs,
+    side_labels,
+)
+from kinodyn.learn.protocols import loop_selection
 from kinodyn.learn.reduced import build_reduced
 from kinodyn.learn.training import (
     TrainConfig,
     predict_logits,
-    split_validation_trials,
     train_classifier,
 )
 from kinodyn.pipeline.artifacts import read_npz, read_parquet
@@ -152,18 +158,10 @@ def reduced_network_result(reference: RunSpec, encoded: dict[str, np.ndarray],
 
     The trust stage runs one per reduced network, in parallel processes."""
     torch.set_num_threads(1)
-    rows = side_labels(labels, reference.split, "train")
     frames = encoded["train_images"]
     test = side_inputs(encoded["test_images"], side_labels(labels, reference.split, "test"),
                        reference.architecture)
-    if carves_validation(reference.selection):
-        fit_trials, validation_trials = split_validation_trials(
-            rows["trial"].unique().tolist(), reference.validation_fraction, reference.seed)
-        fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], reference.architecture)
-        validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
-                                 reference.architecture)
-    else:  # the authors' protocol: every training trial, the test side chooses the epoch
-        fit, validation = side_inputs(frames, rows, reference.architecture), test
+    fit, validation, _ = protocol_sides(reference, encoded, labels)
     n_features, block_size = frames.shape[2], frames.shape[3]
     model, result = _train_reduced(name, reference, fit, validation, n_features, block_size)
     cam = grad_cam(model, torch.from_numpy(test.x), model.target_layer)
@@ -200,9 +198,9 @@ def _train_reduced(name: str, reference: RunSpec, fit: Any, validation: Any, n_f
     if reference.selection != "refit":
         return model, result
     model = seeded()
-    every = [torch.from_numpy(np.concatenate([fit.x, validation.x])),
-             torch.from_numpy(np.concatenate([fit.y, validation.y]))]
-    train_classifier(model, *every, None, None, dataclasses.replace(
+    every = every_training_sample(fit, validation)
+    train_classifier(model, torch.from_numpy(every.x), torch.from_numpy(every.y), None, None,
+                     dataclasses.replace(
         config, epochs=result.selected_epoch, selection="last"))
     return model, result
 

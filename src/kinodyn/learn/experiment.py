@@ -13,6 +13,7 @@ import hashlib
 import json
 import logging
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -179,22 +180,11 @@ def prepare_run(spec: RunSpec, images_dir: Path, labels: pd.DataFrame) -> Prepar
     except under the authors' protocol (``selection: test``), which trains on every training
     trial and validates on the test side (:mod:`kinodyn.learn.protocols`).
     """
-    optimistic = not carves_validation(spec.selection)
-    keys = ("train_images", "test_images") if optimistic else ("train_images",)
+    keys = ("train_images",) if carves_validation(spec.selection) else ("train_images",
+                                                                           "test_images")
     arrays = read_npz(images_dir / f"{spec.split}.npz", keys)
     frames = arrays["train_images"]
-    rows = side_labels(labels, spec.split, "train")
-    if optimistic:
-        fit_rows, validation_trials = rows, []
-        validation = side_inputs(arrays["test_images"], side_labels(labels, spec.split, "test"),
-                                 spec.architecture)
-    else:
-        fit_trials, validation_trials = split_validation_trials(
-            rows["trial"].unique().tolist(), spec.validation_fraction, spec.seed)
-        fit_rows = rows[rows["trial"].isin(fit_trials)]
-        validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
-                                 spec.architecture)
-    fit = side_inputs(frames, fit_rows, spec.architecture)
+    fit, validation, validation_trials = protocol_sides(spec, arrays, labels)
     n_features, block_size = int(frames.shape[2]), int(frames.shape[3])
     model = seeded_model(spec.architecture, n_features, block_size, seed=spec.init_seed)
     config = TrainConfig(learning_rate=spec.learning_rate, epochs=spec.epochs,
@@ -204,13 +194,38 @@ def prepare_run(spec: RunSpec, images_dir: Path, labels: pd.DataFrame) -> Prepar
                        config)
 
 
+def protocol_sides(spec: RunSpec, encoded: Mapping[str, np.ndarray], labels: pd.DataFrame,
+                   ) -> tuple[SideInputs, SideInputs, list[str]]:
+    """(fit, validation, validation trials) of ``spec``'s protocol from the split's
+    ``train_images`` (and ``test_images`` for the authors' protocol) ``(N, 3, L, M)``: the
+    training trials less the seeded validation trials, or, under ``selection: test``, every
+    training trial with the test side as validation (no validation trials)."""
+    rows = side_labels(labels, spec.split, "train")
+    frames = encoded["train_images"]
+    if not carves_validation(spec.selection):
+        test = side_inputs(encoded["test_images"], side_labels(labels, spec.split, "test"),
+                           spec.architecture)
+        return side_inputs(frames, rows, spec.architecture), test, []
+    fit_trials, validation_trials = split_validation_trials(
+        rows["trial"].unique().tolist(), spec.validation_fraction, spec.seed)
+    fit = side_inputs(frames, rows[rows["trial"].isin(fit_trials)], spec.architecture)
+    validation = side_inputs(frames, rows[rows["trial"].isin(validation_trials)],
+                             spec.architecture)
+    return fit, validation, validation_trials
+
+
+def every_training_sample(fit: SideInputs, validation: SideInputs) -> SideInputs:
+    """The fit samples then the validation samples: what a refit trains on."""
+    return SideInputs(*(np.concatenate([getattr(fit, name), getattr(validation, name)])
+                        for name in ("x", "y", "trial", "block", "image_index")))
+
+
 def refit_inputs(run: PreparedRun, epochs: int) -> PreparedRun:
     """The second training of ``selection: refit``: every training trial (the fit and the
     validation trials), the run's own initial weights again, ``epochs`` epochs, the last kept;
     no validation data."""
     spec = run.spec
-    every = SideInputs(*(np.concatenate([getattr(run.fit, name), getattr(run.validation, name)])
-                         for name in ("x", "y", "trial", "block", "image_index")))
+    every = every_training_sample(run.fit, run.validation)
     model = seeded_model(spec.architecture, run.n_features, run.block_size, seed=spec.init_seed)
     config = dataclasses.replace(run.config, epochs=epochs, selection="last")
     return PreparedRun(spec, every, run.validation, run.validation_trials, run.n_features,
