@@ -424,6 +424,7 @@ stages:
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/intervals.py
       - src/kinodyn/report/markdown.py
+      - src/kinodyn/report/methods.py
       - src/kinodyn/report/metrics.py
       - src/kinodyn/report/runs.py
       - src/kinodyn/report/timeline.py

@@ -38,13 +38,13 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, benchmar
 
 def believe_inputs(params: Params, benchmark: dict[str, Any],
                    explanations: Path) -> BelieveInputs:
-    """The benchmark and the compared models' runs of the method Fig. 5 is redrawn for."""
+    """The benchmark, the method Fig. 5 is redrawn for, and the compared models' runs with
+    each method's maps besides the paper's."""
     assert params.gradcam is not None and params.aggregate is not None  # the stage's params
     methods = params.gradcam.methods
-    drawn = drawn_method(benchmark, methods)
     compared = params.aggregate.compared
-    runs = None if drawn is None else load_method_runs(params, explanations, drawn, compared)
-    return BelieveInputs(benchmark, methods, drawn, runs)
+    runs = {m: load_method_runs(params, explanations, m, compared) for m in methods[1:]}
+    return BelieveInputs(benchmark, methods, drawn_method(benchmark, methods), runs)
 
 
 if __name__ == "__main__":

@@ -182,7 +182,12 @@ def test_captum_infidelity_of_a_linear_model_hand_computed() -> None:
 
 def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
     from kinodyn.data.features import PAPER_FEATURES
-    from kinodyn.report.believe import BelieveInputs, believe_metrics, believe_section
+    from kinodyn.report.believe import (
+        BelieveInputs,
+        ReportView,
+        believe_metrics,
+        believe_section,
+    )
 
     benchmark = _benchmark({"paper": (0.4, 0.1, 0.5, 0.0), "hirescam": (0.6, 0.2, 0.6, 0.2),
                             "occlusion": (0.9, 0.2, 0.7, 0.3), "random": (0.1, 0.0, 0.5, 0.1)})
@@ -195,7 +200,8 @@ def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
                              {"methods": "Grad-CAM vs HiResCAM", "top_feature_agreement": 0.5}],
         "deletion": [{"method": "Grad-CAM", "top_row_drop": 0.15, "random_row_drop": 0.03}]}}}
     inputs = BelieveInputs(benchmark, ("paper",), None, None)
-    text = "\n".join(believe_section(inputs, trust, {}, PAPER_FEATURES, tmp_path))
+    view = ReportView({}, PAPER_FEATURES, [], None, [], None)
+    text = "\n".join(believe_section(inputs, trust, view, tmp_path))
     assert "**The numbers recommend Occlusion**: the highest score, 0.525, against 0.250" in text
     assert "| Grad-CAM | 0.400 | 0.100 | 0.500 | 0.000 | 0.250 |" in text  # paper's row first
     assert "| EventNetC1 | Grad-CAM | 0.150 | 0.030 | 0.400 |" in text

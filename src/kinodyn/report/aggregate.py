@@ -17,7 +17,7 @@ from kinodyn.learn.protocols import OPTIMISTIC
 from kinodyn.learn.registry import model_title
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.vocabulary import Params, TransitionParams
-from kinodyn.report.believe import BelieveInputs, believe_metrics, believe_section
+from kinodyn.report.believe import BelieveInputs, ReportView, believe_metrics, believe_section
 from kinodyn.report.dvcplots import write_dvc_plots
 from kinodyn.report.evaluation import (
     OUTCOME_CONVENTION,
@@ -29,6 +29,7 @@ from kinodyn.report.figures import (
 )
 from kinodyn.report.intervals import format_interval
 from kinodyn.report.markdown import figure_link, markdown_table
+from kinodyn.report.methods import method_metrics
 from kinodyn.report.metrics import (
     ReportNumbers,
     above_threshold_table,
@@ -79,8 +80,12 @@ def write_report(
     if trust is not None and trust.get("models"):
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
     if believe is not None:
-        lines += believe_section(believe, trust, numbers.model_runs, numbers.layout, figures)
+        lines += believe_section(believe, trust, _view(numbers, settings.transition,
+                                                       visual_by_split), figures)
         numbers.metrics["explain_benchmark"] = believe_metrics(believe)
+        if believe.method_runs:
+            numbers.metrics["methods"] = method_metrics(numbers.model_runs, believe.method_runs,
+                                                        numbers.compared, numbers.layout)
     lines += timeline or []
     compared = numbers.compared
     write_dvc_plots(out_dir / "plots", {m: numbers.model_runs[m][0] for m in compared},
@@ -90,6 +95,16 @@ def write_report(
         lines += _provenance(provenance)
     write_text(out_dir / "report.md", "\n".join(lines))
     return numbers.metrics
+
+
+def _view(numbers: ReportNumbers, settings: TransitionParams,
+          visual_by_split: dict[str, np.ndarray]) -> ReportView:
+    """The report as the side-by-side views of the explanation methods need it."""
+    compared = numbers.compared
+    visual = (visual_by_split[numbers.model_runs[compared[0]][0].spec.split]
+              if compared else None)
+    return ReportView(numbers.model_runs, numbers.layout, compared, numbers.transition,
+                      list(settings.offsets), visual)
 
 
 def _introduction(runs: list[RunResult], params: Params,

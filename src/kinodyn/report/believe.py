@@ -27,6 +27,7 @@ from kinodyn.pipeline.schema import BENCHMARK_METHODS
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.figures import plot_utilisation_grid
 from kinodyn.report.markdown import figure_link, markdown_table
+from kinodyn.report.methods import methods_section
 from kinodyn.report.metrics import utilisation_of
 from kinodyn.report.runs import RunResult, SideResult
 
@@ -45,13 +46,35 @@ STANDARD_COLUMNS: dict[str, str] = {"sparseness": "sparseness", "infidelity": "i
 @dataclass(frozen=True)
 class BelieveInputs:
     """The benchmark's result (explain_benchmark.json), the gradcam stage's methods (the first
-    the paper's) and, for the method drawn beside it, the compared models' runs with that
-    method's display maps (test side only; None when nothing is drawn)."""
+    the paper's), the method Fig. 5 is redrawn for and, per method besides the paper's, the
+    compared models' runs with that method's display maps (test side only; None or empty when
+    the report compares no model)."""
 
     benchmark: dict[str, Any]
     cam_methods: tuple[str, ...]
     drawn: str | None
-    drawn_runs: dict[str, list[RunResult]] | None
+    method_runs: dict[str, dict[str, list[RunResult]]] | None
+
+    @property
+    def drawn_runs(self) -> dict[str, list[RunResult]] | None:
+        """The compared models' runs with the drawn method's maps."""
+        if self.drawn is None or not self.method_runs:
+            return None
+        return self.method_runs.get(self.drawn)
+
+
+@dataclass(frozen=True)
+class ReportView:
+    """What the side-by-side views need of the report: its runs (Grad-CAM maps), the compared
+    models, the transition figure's (trial, block) and offsets, and the test split's visual
+    images ``(B, 3, L, M)``."""
+
+    paper_runs: dict[str, list[RunResult]]
+    layout: FeatureLayout
+    compared: list[str]
+    transition: tuple[Any, Any] | None
+    offsets: list[int]
+    visual: np.ndarray | None
 
 
 def ground_truth_table(benchmark: dict[str, Any]) -> pd.DataFrame:
@@ -146,10 +169,10 @@ def _real_models_table(trust: dict[str, Any] | None) -> pd.DataFrame | None:
     return pd.DataFrame(rows)
 
 
-def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None,
-                    paper_runs: dict[str, list[RunResult]], layout: FeatureLayout,
+def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None, view: ReportView,
                     figures: Path) -> list[str]:
-    """The section's Markdown lines (and its figure, when a method is drawn)."""
+    """The section's Markdown lines (and its figures: Fig. 5 redrawn, and per method besides
+    the paper's the transition figure, :mod:`kinodyn.report.methods`)."""
     benchmark = inputs.benchmark
     planted, shortcut = benchmark["planted"], benchmark["shortcut"]
     table = ground_truth_table(benchmark)
@@ -195,7 +218,11 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None,
                   "predicted class's probability when each method's top row is deleted "
                   "(higher: the row mattered more), and how often its top row is occlusion's:\n",
                   markdown_table(real, float_format="{:.3f}".format)]
-    lines += _redrawn(inputs, paper_runs, layout, figures)
+    lines += _redrawn(inputs, view.paper_runs, view.layout, figures)
+    if inputs.method_runs:
+        lines += methods_section(view.paper_runs, inputs.method_runs, view.compared,
+                                 view.layout, view.transition, view.offsets, view.visual,
+                                 TITLES, figures)
     return lines
 
 

@@ -1,0 +1,136 @@
+"""The explanation methods side by side on this dataset's models: for every method of
+``gradcam.methods`` besides the paper's Grad-CAM, the transition figure (Fig. 4) and the model
+comparison drawn and computed with that method's maps, next to Grad-CAM's, and how often the
+method names the same main feature as Grad-CAM on the same samples.
+
+Predictions do not depend on the method, so only what the maps decide moves: the main feature
+of each sample, the utilisation distributions and their Jensen-Shannon distances.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from kinodyn.data.features import FeatureLayout
+from kinodyn.learn.registry import model_title
+from kinodyn.report.evaluation import OUTCOMES, main_feature
+from kinodyn.report.figures import plot_transition
+from kinodyn.report.markdown import figure_link, markdown_table
+from kinodyn.report.metrics import (
+    aligned,
+    comparison,
+    transition_rows,
+    utilisation_metrics,
+    utilisation_of,
+)
+from kinodyn.report.runs import RunResult
+
+
+def paper_agreement(paper_runs: dict[str, list[RunResult]],
+                    method_runs: dict[str, list[RunResult]]) -> dict[str, float]:
+    """Per model (first seed, test side): the share of samples whose main feature is the same
+    with the method's maps as with Grad-CAM's (a sample with no main feature under both
+    counts as the same)."""
+    shares = {}
+    for model, runs in method_runs.items():
+        pair = {"paper": paper_runs[model][0], "method": runs[0]}
+        rows = aligned(pair)
+        shares[model] = float(np.mean(
+            main_feature(pair["paper"].sides["test"].maps[rows["paper"]])
+            == main_feature(pair["method"].sides["test"].maps[rows["method"]])))
+    return shares
+
+
+def method_metrics(paper_runs: dict[str, list[RunResult]],
+                   method_runs: dict[str, dict[str, list[RunResult]]], compared: list[str],
+                   layout: FeatureLayout) -> dict[str, Any]:
+    """``methods.<method>`` of metrics.json: per model its test utilisation with the method's
+    maps and its main-feature agreement with Grad-CAM; with two or more compared models, the
+    comparison's main-feature agreement and utilisation distances with the method's maps."""
+    metrics: dict[str, Any] = {}
+    for method, runs in method_runs.items():
+        entry: dict[str, Any] = {
+            "utilisation": {m: utilisation_metrics(utilisation_of(r, "test", layout)[0])
+                            for m, r in runs.items()},
+            "main_feature_agreement_with_grad_cam": paper_agreement(paper_runs, runs)}
+        shown = [m for m in compared if m in runs]
+        if len(shown) >= 2:
+            result = comparison(runs, shown, layout)
+            entry["comparison"] = {
+                "agreement": result["agreement"].to_dict(orient="records"),
+                "distance": [{k: None if isinstance(v, float) and np.isnan(v) else v
+                              for k, v in r.items()}
+                             for r in result["distance"].to_dict(orient="records")]}
+        metrics[method] = entry
+    return metrics
+
+
+def side_by_side_table(paper_runs: dict[str, list[RunResult]],
+                       runs: dict[str, list[RunResult]], compared: list[str],
+                       layout: FeatureLayout, title: str) -> pd.DataFrame:
+    """Per pair of compared models: main-feature agreement and the utilisation distance per
+    outcome, with Grad-CAM's maps and with the method's (``title``)."""
+    paper = comparison(paper_runs, compared, layout)
+    other = comparison(runs, compared, layout)
+    rows = []
+    for (_, a), (_, b), (_, da), (_, db) in zip(
+            paper["agreement"].iterrows(), other["agreement"].iterrows(),
+            paper["distance"].iterrows(), other["distance"].iterrows(), strict=True):
+        row: dict[str, Any] = {"models": f"{a['model_a']} vs {a['model_b']}",
+                               "main feature, Grad-CAM": a["main_feature_agreement"],
+                               f"main feature, {title}": b["main_feature_agreement"]}
+        for outcome in OUTCOMES:
+            row[f"JS {outcome}, Grad-CAM / {title}"] = (
+                f"{_number(da[outcome])} / {_number(db[outcome])}")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _number(value: float) -> str:
+    return "n/a" if np.isnan(value) else f"{value:.3f}"
+
+
+def methods_section(paper_runs: dict[str, list[RunResult]],
+                    method_runs: dict[str, dict[str, list[RunResult]]], compared: list[str],
+                    layout: FeatureLayout, transition: tuple[Any, Any] | None,
+                    offsets: list[int], visual: np.ndarray | None, titles: dict[str, str],
+                    figures: Path) -> list[str]:
+    """Markdown lines (and the figures ``transition_<method>.png``) of the side-by-side views.
+
+    ``transition`` is the report's (trial, block) of Fig. 4 and ``visual`` ``(B, 3, L, M)``
+    the test split's visual images (by image index); None: no transition figure.
+    """
+    lines: list[str] = []
+    for method, runs in method_runs.items():
+        title = titles.get(method, method)
+        shown = [m for m in compared if m in runs]
+        if not shown:
+            continue
+        agreement = paper_agreement(paper_runs, runs)
+        lines += [f"\n**{title} beside Grad-CAM on this dataset's models.** How often the two "
+                  "name the same main feature on the same test sample (first seed): "
+                  + ", ".join(f"{model_title(m)} {agreement[m]:.3f}" for m in shown) + ".\n"]
+        if transition is not None and visual is not None:
+            trial, block = transition
+            path = figures / f"transition_{method}.png"
+            first = {m: runs[m][0] for m in shown}
+            plot_transition(transition_rows(first, visual, trial, block, offsets),
+                            [f"b{o:+d}" if o else "b" for o in offsets], path,
+                            feature_names=layout.block_names)
+            lines += [f"\nFig. 4 with {title} (the same trial `{trial}` and blocks as the "
+                      "transition figure above; contours and box from its maps):\n",
+                      figure_link(f"figures/{path.name}", f"transition sequence, {title}")
+                      + "\n"]
+        if len(shown) >= 2:
+            lines += ["\nThe model comparison with each method's maps (first seed; the "
+                      "prediction agreement does not depend on the method): main-feature "
+                      "agreement, and the Jensen-Shannon distance between the models' "
+                      "utilisation per outcome:\n",
+                      markdown_table(side_by_side_table(paper_runs, runs, shown, layout,
+                                                        title),
+                                     float_format="{:.3f}".format)]
+    return lines
