@@ -192,16 +192,16 @@ def _draw_saliency(ax: Axes, saliency: np.ndarray) -> None:
     )
 
 
-def _saliency_legend_handles() -> list[Line2D | Rectangle]:
-    """Legend entries explaining :func:`_draw_saliency`."""
+def _saliency_legend_handles(method: str = "Grad-CAM") -> list[Line2D | Rectangle]:
+    """Legend entries explaining :func:`_draw_saliency` for the maps of ``method``."""
     handles: list[Line2D | Rectangle] = [
         Line2D([], [], color="black", linewidth=width, path_effects=_HALO,
-               label=f"Grad-CAM = {level:g}")
+               label=f"{method} = {level:g}")
         for level, width in zip(GRADCAM_LEVELS, GRADCAM_WIDTHS, strict=True)
     ]
     handles.append(
         Rectangle((0, 0), 1, 1, fill=False, edgecolor="black", linewidth=2.0,
-                  label="Grad-CAM maximum (main feature)")
+                  label=f"{method} maximum (main feature)")
     )
     return handles
 
@@ -243,10 +243,12 @@ def plot_transition(
     block_labels: Sequence[str],
     path: str | os.PathLike[str],
     feature_names: Sequence[str],
+    method: str = "Grad-CAM",
 ) -> None:
     """Write a transition figure (paper Fig. 4): one row per model, one column per block.
 
-    Each cell shows the visual image with the Grad-CAM map over it as contour lines at
+    Each cell shows the visual image with the map of ``method`` (the legend's name for it)
+    over it as contour lines at
     :data:`GRADCAM_LEVELS` and a box around its maximum cell, and is titled with its block
     label, prediction, true class and outcome. Row labels are the feature names, x is the timestep.
     All rows must have K = ``len(block_labels)`` blocks of the same ``(L, M)`` shape. PNG of
@@ -291,7 +293,8 @@ def plot_transition(
                 ax.set_xlabel("timestep")
         axes[r, 0].set_ylabel(row.model, fontsize=10, fontweight="bold")
     fig.legend(
-        handles=_saliency_legend_handles(), loc="outside lower center", ncols=4, frameon=False,
+        handles=_saliency_legend_handles(method), loc="outside lower center", ncols=4,
+        frameon=False,
         fontsize=9,
     )
     _save(fig, path)

@@ -120,7 +120,7 @@ def methods_section(paper_runs: dict[str, list[RunResult]],
             first = {m: runs[m][0] for m in shown}
             plot_transition(transition_rows(first, visual, trial, block, offsets),
                             [f"b{o:+d}" if o else "b" for o in offsets], path,
-                            feature_names=layout.block_names)
+                            feature_names=layout.block_names, method=title)
             lines += [f"\nFig. 4 with {title} (the same trial `{trial}` and blocks as the "
                       "transition figure above; contours and box from its maps):\n",
                       figure_link(f"figures/{path.name}", f"transition sequence, {title}")
