@@ -222,3 +222,46 @@ def test_captum_max_sensitivity_hand_computed() -> None:
     assert max_sensitivity(lambda x: torch.ones(len(x), 2, 2), images, shift, 3) == 0.0
     noisy = uniform_noise(0.02, 0)(images)
     assert (noisy - images).abs().max() <= 0.02 and not torch.equal(noisy, images)
+
+
+def test_quantus_random_logit_hand_computed() -> None:
+    """Two classes, so the 'random other class' is the other one. A map that is the class-0
+    map negated for class 1 correlates -1 with it (Spearman); a class-blind map 1."""
+    from kinodyn.explain.quantus_metrics import random_logit
+
+    # (L, M) = (2, 4): Quantus matches the map's axes to the image's by size, so M != 3
+    model = nn.Sequential(nn.Flatten(), nn.Linear(3 * 2 * 4, 2))
+    images = np.random.default_rng(0).random((4, 3, 2, 4)).astype(np.float32)
+    targets = np.array([0, 1, 1, 0])
+    base = np.arange(8, dtype=np.float64).reshape(2, 4)
+
+    def signed(_model, inputs, classes):
+        return np.stack([base * (2 * c - 1) for c in classes])
+
+    def blind(_model, inputs, classes):
+        return np.stack([base for _ in classes])
+
+    assert random_logit(model, signed, images, targets, 2, seed=0) == pytest.approx(-1.0)
+    assert random_logit(model, blind, images, targets, 2, seed=0) == pytest.approx(1.0)
+    assert model.training  # the caller's mode is restored
+
+
+def test_quantus_efficient_mprt_hand_computed() -> None:
+    """With 2 bins: the trained model's map has 3 cells at 0 and 1 at 1 (entropy
+    H(3/4, 1/4) = 0.5623 nats), the re-initialised copy's 2 and 2 (ln 2 = 0.6931):
+    the relative rise (0.6931 - 0.5623) / 0.5623 = 0.2326 for every sample."""
+    from kinodyn.explain.quantus_metrics import efficient_mprt
+
+    model = nn.Sequential(nn.Flatten(), nn.Linear(3 * 2 * 2, 2))
+    images = np.random.default_rng(0).random((3, 3, 2, 2)).astype(np.float32)
+    trained, randomised = np.array([[0.0, 0.0], [0.0, 1.0]]), np.array([[0.0, 1.0], [0.0, 1.0]])
+
+    def explain(candidate, inputs, classes):
+        return np.stack([trained if candidate is model else randomised for _ in classes])
+
+    low = -(0.75 * np.log(0.75) + 0.25 * np.log(0.25))
+    expected = (np.log(2) - low) / low
+    assert expected == pytest.approx(0.2326, abs=1e-4)
+    score = efficient_mprt(model, explain, images, np.zeros(3, dtype=np.int64), seed=0,
+                           n_bins=2)
+    assert score == pytest.approx(expected)

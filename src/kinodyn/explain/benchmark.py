@@ -41,8 +41,10 @@ from kinodyn.explain.groundtruth import (
 )
 from kinodyn.explain.quantus_metrics import (
     cell_noise,
+    efficient_mprt,
     infidelity,
     max_sensitivity,
+    random_logit,
     sparseness,
     uniform_noise,
 )
@@ -148,18 +150,28 @@ SENSITIVITY_PERTURBATIONS = 4
 def standard_metrics(model: torch.nn.Module, images: torch.Tensor, predicted: np.ndarray,
                      maps: np.ndarray, method: str, neutral: torch.Tensor,
                      settings: ExplainBenchmarkParams) -> dict[str, float]:
-    """Quantus' sparseness of the maps ``(N, L, M)``, captum's infidelity of the predicted
-    class's logit under Gaussian noise of 0.1 per cell (lower: more faithful) and captum's
-    max-sensitivity under uniform noise of 0.02 per element (lower: steadier), on the first
-    :data:`SENSITIVITY_SAMPLES` samples."""
+    """Quantus' sparseness of the maps ``(N, L, M)``, Random Logit (lower: the map depends on
+    the class explained) and eMPRT (higher: the map depends on the learned weights), captum's
+    infidelity of the predicted class's logit under Gaussian noise of 0.1 per cell (lower:
+    more faithful) and captum's max-sensitivity under uniform noise of 0.02 per element
+    (lower: steadier), on the first :data:`SENSITIVITY_SAMPLES` samples."""
     rng = np.random.default_rng(settings.seed)
 
     def explain(x: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(method_maps(model, x, [method], neutral, settings.ig_steps,
                                             rng)[method])
 
+    def explain_class(candidate: torch.nn.Module, inputs: np.ndarray,
+                      targets: np.ndarray) -> np.ndarray:
+        return method_maps(candidate, torch.as_tensor(inputs), [method], neutral,
+                           settings.ig_steps, rng, torch.as_tensor(targets))[method]
+
     few = images[:SENSITIVITY_SAMPLES]
+    array = images.numpy()
     return {"sparseness": sparseness(maps),
+            "random_logit": random_logit(model, explain_class, array, predicted, 2,
+                                         settings.seed),
+            "emprt": efficient_mprt(model, explain_class, array, predicted, settings.seed),
             "infidelity": infidelity(model, images, predicted, maps,
                                      cell_noise(0.1, settings.seed)),
             "max_sensitivity": max_sensitivity(explain, few, uniform_noise(0.02, settings.seed),

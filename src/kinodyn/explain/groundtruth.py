@@ -28,12 +28,14 @@ from kinodyn.report.evaluation import main_feature
 KEPT_PERCENTS = np.arange(1, 101)
 
 
-def _cam(model: nn.Module, images: torch.Tensor, method: str) -> torch.Tensor:
+def _cam(model: nn.Module, images: torch.Tensor, method: str,
+         target: torch.Tensor | None = None) -> torch.Tensor:
     layer = model.target_layer
     if method == "released":
-        maps = released_grad_cam(model, images, layer).maps
+        maps = released_grad_cam(model, images, layer, target=target).maps
     else:
-        maps = (hires_cam if method == "hirescam" else grad_cam)(model, images, layer).signed
+        explain = hires_cam if method == "hirescam" else grad_cam
+        maps = explain(model, images, layer, target=target).signed
     return upsample_width(maps, tuple(images.shape[-2:]))
 
 
@@ -43,11 +45,12 @@ def _predicted(model: nn.Module, images: torch.Tensor) -> torch.Tensor:
 
 
 def input_attributions(model: nn.Module, images: torch.Tensor, method: str,
-                       neutral: torch.Tensor, ig_steps: int) -> torch.Tensor:
+                       neutral: torch.Tensor, ig_steps: int,
+                       target: torch.Tensor | None = None) -> torch.Tensor:
     """Integrated Gradients (summed over the channels) or one-cell occlusion (the target
-    logit's drop when the cell's 3 channels are neutral) of the predicted class:
-    ``images`` ``(N, 3, L, M)``, ``neutral`` ``(3, L, M)`` -> ``(N, L, M)``."""
-    target = _predicted(model, images)
+    logit's drop when the cell's 3 channels are neutral) of ``target`` ``(N,)`` (None: the
+    predicted class): ``images`` ``(N, 3, L, M)``, ``neutral`` ``(3, L, M)`` -> ``(N, L, M)``."""
+    target = _predicted(model, images) if target is None else target
     baselines = neutral.expand_as(images).contiguous()
     with eval_mode(model):
         if method == "integrated_gradients":
@@ -62,18 +65,19 @@ def input_attributions(model: nn.Module, images: torch.Tensor, method: str,
 
 
 def method_maps(model: nn.Module, images: torch.Tensor, methods: Sequence[str],
-                neutral: torch.Tensor, ig_steps: int,
-                rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Each method's signed cell map ``(N, L, M)`` float64 of ``images`` ``(N, 3, L, M)``."""
+                neutral: torch.Tensor, ig_steps: int, rng: np.random.Generator,
+                target: torch.Tensor | None = None) -> dict[str, np.ndarray]:
+    """Each method's signed cell map ``(N, L, M)`` float64 of ``images`` ``(N, 3, L, M)``
+    for the class ``target`` ``(N,)`` (None: the predicted class)."""
     maps: dict[str, np.ndarray] = {}
     for method in methods:
         if method == "random":
             maps[method] = rng.random((len(images), *images.shape[-2:]))
         elif method in ("integrated_gradients", "occlusion"):
-            maps[method] = input_attributions(model, images, method, neutral,
-                                              ig_steps).to(torch.float64).numpy()
+            maps[method] = input_attributions(model, images, method, neutral, ig_steps,
+                                              target).to(torch.float64).numpy()
         elif method in ("paper", "hirescam", "released"):
-            maps[method] = _cam(model, images, method).to(torch.float64).numpy()
+            maps[method] = _cam(model, images, method, target).to(torch.float64).numpy()
         else:
             raise ValueError(f"unknown method {method!r}; one of {', '.join(BENCHMARK_METHODS)}")
     return maps

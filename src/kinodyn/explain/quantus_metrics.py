@@ -1,5 +1,9 @@
 """Standard explanation metrics from kept libraries, not hand-written: the sparseness of a map
-(Quantus ``Sparseness``, the Gini index of Chalasani et al. 2020), the infidelity of a map
+(Quantus ``Sparseness``, the Gini index of Chalasani et al. 2020), the Random Logit test
+(Quantus ``RandomLogit``, Sixt et al. 2020: how similar the map of the predicted class is to the
+map of the other class), the efficient model-parameter randomisation test (Quantus
+``EfficientMPRT``, eMPRT of Hedström et al. 2023: the relative rise of the map's entropy when
+every layer of the model is re-initialised), the infidelity of a map
 (captum ``infidelity``, Yeh et al. 2019: how well the map, dotted with a perturbation,
 predicts the change of the target logit) and its max-sensitivity (captum ``sensitivity_max``,
 Yeh et al. 2019: the largest relative change of the map under a small input perturbation).
@@ -17,6 +21,8 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 import torch
@@ -34,13 +40,71 @@ def sparseness(maps: np.ndarray) -> float:
     """Mean Gini index of ``|map|`` over samples (Quantus ``Sparseness``, not normalised):
     ``maps`` ``(N, L, M)``, N >= 2 (Quantus refuses a batch of one); 0 for a uniform map,
     ``1 - 1/n`` for one non-zero cell of n."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import quantus  # late: slow to import, and only this function needs it
+    quantus = _quantus()
     array = np.asarray(maps, dtype=np.float64)[:, None]
     scores = quantus.Sparseness(normalise=False, disable_warnings=True)(
         model=None, x_batch=np.zeros_like(array), y_batch=np.zeros(len(array)), a_batch=array,
         device="cpu", channel_first=True)
+    return float(np.mean(scores))
+
+
+#: ``(model, images (n, 3, L, M), targets (n,)) -> maps (n, L, M)``, numpy in and out (the
+#: form Quantus calls an explanation function in; ``model`` may be a re-initialised copy).
+ExplainFunction = Callable[[nn.Module, np.ndarray, np.ndarray], np.ndarray]
+
+
+def _quantus() -> ModuleType:
+    """The quantus module, imported late: slow to import, and only these metrics need it."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import quantus
+    return quantus
+
+
+def _channel_maps(explain: ExplainFunction) -> Callable[..., np.ndarray]:
+    """``explain`` as Quantus calls it: keyword arguments, maps with a channel axis."""
+    def explain_func(model: nn.Module, inputs: np.ndarray, targets: np.ndarray,
+                     **_: Any) -> np.ndarray:
+        return np.asarray(explain(model, inputs, np.asarray(targets)), dtype=np.float64)[:, None]
+
+    return explain_func
+
+
+def random_logit(model: nn.Module, explain: ExplainFunction, images: np.ndarray,
+                 targets: np.ndarray, n_classes: int, seed: int) -> float:
+    """Mean Quantus ``RandomLogit`` score: per sample, the Spearman correlation between the
+    map of ``targets`` ``(N,)`` and the map of a random other class (for two classes: the other
+    one), ``images`` ``(N, 3, L, M)``. Lower is better: the map depends on the class explained;
+    1 for a map blind to the class, -1 for a class-1 map that is the class-0 map negated."""
+    quantus = _quantus()
+    metric = quantus.RandomLogit(
+        num_classes=n_classes, seed=seed, abs=False, normalise=False, disable_warnings=True,
+        similarity_func=quantus.similarity_func.correlation_spearman)
+    wrapped = _channel_maps(explain)
+    with eval_mode(model):
+        maps = wrapped(model, images, targets)
+        scores = metric(model=model, x_batch=images, y_batch=np.asarray(targets), a_batch=maps,
+                        explain_func=wrapped, device="cpu", channel_first=True,
+                        batch_size=len(images), softmax=False)
+    return float(np.mean(scores))
+
+
+def efficient_mprt(model: nn.Module, explain: ExplainFunction, images: np.ndarray,
+                   targets: np.ndarray, seed: int, n_bins: int = 100) -> float:
+    """Mean Quantus ``EfficientMPRT`` score: per sample, ``(H_r - H) / H``, the relative rise
+    of the discrete entropy (``n_bins`` equal-width bins of the map's values) from the map of
+    the trained model (``H``) to the map of the model with every layer re-initialised
+    (``H_r``; Quantus re-initialises a copy, seeded with ``seed``). Higher is better: the map
+    depends on what the model learned. ``images`` ``(N, 3, L, M)``, ``targets`` ``(N,)``."""
+    metric = _quantus().EfficientMPRT(
+        seed=seed, abs=False, normalise=False, disable_warnings=True,
+        complexity_func_kwargs={"n_bins": n_bins})
+    wrapped = _channel_maps(explain)
+    with eval_mode(model):
+        maps = wrapped(model, images, targets)
+        scores = metric(model=model, x_batch=images, y_batch=np.asarray(targets), a_batch=maps,
+                        explain_func=wrapped, device="cpu", channel_first=True,
+                        batch_size=len(images), softmax=False)
     return float(np.mean(scores))
 
 

@@ -39,7 +39,9 @@ TITLES: dict[str, str] = {"paper": "Grad-CAM", "hirescam": "HiResCAM",
 #: The ground-truth columns whose mean is the score.
 SCORE_COLUMNS: tuple[str, ...] = ("top-row precision", "AUP", "AUR", "shortcut detection")
 #: The standard metrics (kinodyn.explain.quantus_metrics) shown beside them, not scored.
-STANDARD_COLUMNS: dict[str, str] = {"sparseness": "sparseness", "infidelity": "infidelity",
+STANDARD_COLUMNS: dict[str, str] = {"sparseness": "sparseness",
+                                    "random_logit": "Random Logit", "emprt": "eMPRT",
+                                    "infidelity": "infidelity",
                                     "max_sensitivity": "max-sensitivity"}
 
 
@@ -196,7 +198,13 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None, view: R
              "cells are kept, k = 1..100 (Ismail et al. 2020). Shortcut detection: share of "
              "samples whose main feature is the marker row. Score: the mean of the four. "
              "Beside them, not scored, on the planted-cause samples: sparseness (Quantus, the "
-             "Gini index of |map|; 1 = one cell) and infidelity (captum: the squared error of "
+             "Gini index of |map|; 1 = one cell), Random Logit (Quantus: the Spearman "
+             "correlation of the map of the predicted class with the map of the other class; "
+             "lower: the map depends on the class explained; with two classes a map linear in "
+             "the class's weights is nearly the other's negated, so it separates little "
+             "beyond the random baseline), eMPRT (Quantus: the relative "
+             "rise of the map's entropy when every layer is re-initialised; higher: the map "
+             "depends on what the model learned), infidelity (captum: the squared error of "
              "the map, optimally scaled, dotted with Gaussian cell noise of 0.1 as a predictor "
              "of the logit's change; lower is more faithful) and max-sensitivity (captum: the "
              "largest relative change of the map under uniform input noise of 0.02, on 64 "
