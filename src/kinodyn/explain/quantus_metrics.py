@@ -19,8 +19,10 @@ captum's ``sensitivity_max`` batches the perturbed inputs.
 
 from __future__ import annotations
 
+import logging
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from types import ModuleType
 from typing import Any
 
@@ -59,6 +61,17 @@ def _quantus() -> ModuleType:
         warnings.simplefilter("ignore")
         import quantus
     return quantus
+
+
+@contextmanager
+def _quiet_root_logger() -> Iterator[None]:
+    """Silence INFO and below while Quantus runs (it logs its notices on the root logger)."""
+    previous = logging.root.manager.disable
+    logging.disable(logging.INFO)
+    try:
+        yield
+    finally:
+        logging.disable(previous)
 
 
 def _channel_maps(explain: ExplainFunction) -> Callable[..., np.ndarray]:
@@ -100,11 +113,13 @@ def efficient_mprt(model: nn.Module, explain: ExplainFunction, images: np.ndarra
         seed=seed, abs=False, normalise=False, disable_warnings=True,
         complexity_func_kwargs={"n_bins": n_bins})
     wrapped = _channel_maps(explain)
-    with eval_mode(model):
+    with eval_mode(model), _quiet_root_logger():
         maps = wrapped(model, images, targets)
+        # softmax: Quantus also takes the entropy of the model's outputs (not in the score),
+        # which must be probabilities; it says so on the root logger at INFO each call
         scores = metric(model=model, x_batch=images, y_batch=np.asarray(targets), a_batch=maps,
                         explain_func=wrapped, device="cpu", channel_first=True,
-                        batch_size=len(images), softmax=False)
+                        batch_size=len(images), softmax=True)
     return float(np.mean(scores))
 
 
