@@ -34,6 +34,8 @@ from torch import nn
 
 from kinodyn.learn.models import eval_mode
 
+logger = logging.getLogger(__name__)
+
 #: ``inputs (n, 3, L, M) -> (perturbation I, inputs - I)``, both ``(n, 3, L, M)``.
 Perturbation = Callable[[torch.Tensor], tuple[torch.Tensor, torch.Tensor]]
 
@@ -75,52 +77,64 @@ def _quiet_root_logger() -> Iterator[None]:
 
 
 def _channel_maps(explain: ExplainFunction) -> Callable[..., np.ndarray]:
-    """``explain`` as Quantus calls it: keyword arguments, maps with a channel axis."""
+    """``explain`` as Quantus calls it: keyword arguments, maps ``(n, 1, L, M)`` with a channel
+    axis, each shifted so that its minimum is 0. Quantus refuses a batch whose maps are all
+    negative (a re-initialised model's Grad-CAM can be); the two metrics below do not see the
+    shift (Spearman's correlation ranks the cells; the entropy's equal-width bins span each
+    map's own minimum to maximum)."""
     def explain_func(model: nn.Module, inputs: np.ndarray, targets: np.ndarray,
                      **_: Any) -> np.ndarray:
-        return np.asarray(explain(model, inputs, np.asarray(targets)), dtype=np.float64)[:, None]
+        maps = np.asarray(explain(model, inputs, np.asarray(targets)), dtype=np.float64)
+        return (maps - maps.min(axis=(1, 2), keepdims=True))[:, None]
 
     return explain_func
 
 
+def _quantus_scores(metric: Any, model: nn.Module, explain: ExplainFunction,
+                    images: np.ndarray, targets: np.ndarray, softmax: bool) -> float | None:
+    """The mean of ``metric``'s scores; None where Quantus refuses the maps (every map of a
+    batch constant: the metric is undefined), with the reason logged."""
+    wrapped = _channel_maps(explain)
+    with eval_mode(model), _quiet_root_logger():
+        maps = wrapped(model, images, targets)
+        try:
+            scores = metric(model=model, x_batch=images, y_batch=np.asarray(targets),
+                            a_batch=maps, explain_func=wrapped, device="cpu",
+                            channel_first=True, batch_size=len(images), softmax=softmax)
+        except AssertionError as refusal:
+            logger.warning("%s undefined: Quantus refuses the maps (%s)", metric.name, refusal)
+            return None
+    return float(np.mean(scores))
+
+
 def random_logit(model: nn.Module, explain: ExplainFunction, images: np.ndarray,
-                 targets: np.ndarray, n_classes: int, seed: int) -> float:
+                 targets: np.ndarray, n_classes: int, seed: int) -> float | None:
     """Mean Quantus ``RandomLogit`` score: per sample, the Spearman correlation between the
     map of ``targets`` ``(N,)`` and the map of a random other class (for two classes: the other
     one), ``images`` ``(N, 3, L, M)``. Lower is better: the map depends on the class explained;
-    1 for a map blind to the class, -1 for a class-1 map that is the class-0 map negated."""
+    1 for a map blind to the class, -1 for a class-1 map that is the class-0 map negated;
+    None when every map is constant."""
     quantus = _quantus()
     metric = quantus.RandomLogit(
         num_classes=n_classes, seed=seed, abs=False, normalise=False, disable_warnings=True,
         similarity_func=quantus.similarity_func.correlation_spearman)
-    wrapped = _channel_maps(explain)
-    with eval_mode(model):
-        maps = wrapped(model, images, targets)
-        scores = metric(model=model, x_batch=images, y_batch=np.asarray(targets), a_batch=maps,
-                        explain_func=wrapped, device="cpu", channel_first=True,
-                        batch_size=len(images), softmax=False)
-    return float(np.mean(scores))
+    return _quantus_scores(metric, model, explain, images, targets, softmax=False)
 
 
 def efficient_mprt(model: nn.Module, explain: ExplainFunction, images: np.ndarray,
-                   targets: np.ndarray, seed: int, n_bins: int = 100) -> float:
+                   targets: np.ndarray, seed: int, n_bins: int = 100) -> float | None:
     """Mean Quantus ``EfficientMPRT`` score: per sample, ``(H_r - H) / H``, the relative rise
     of the discrete entropy (``n_bins`` equal-width bins of the map's values) from the map of
     the trained model (``H``) to the map of the model with every layer re-initialised
     (``H_r``; Quantus re-initialises a copy, seeded with ``seed``). Higher is better: the map
-    depends on what the model learned. ``images`` ``(N, 3, L, M)``, ``targets`` ``(N,)``."""
+    depends on what the model learned. ``images`` ``(N, 3, L, M)``, ``targets`` ``(N,)``;
+    None when every map of either model is constant."""
     metric = _quantus().EfficientMPRT(
         seed=seed, abs=False, normalise=False, disable_warnings=True,
         complexity_func_kwargs={"n_bins": n_bins})
-    wrapped = _channel_maps(explain)
-    with eval_mode(model), _quiet_root_logger():
-        maps = wrapped(model, images, targets)
-        # softmax: Quantus also takes the entropy of the model's outputs (not in the score),
-        # which must be probabilities; it says so on the root logger at INFO each call
-        scores = metric(model=model, x_batch=images, y_batch=np.asarray(targets), a_batch=maps,
-                        explain_func=wrapped, device="cpu", channel_first=True,
-                        batch_size=len(images), softmax=True)
-    return float(np.mean(scores))
+    # softmax: Quantus also takes the entropy of the model's outputs (not in the score),
+    # which must be probabilities
+    return _quantus_scores(metric, model, explain, images, targets, softmax=True)
 
 
 def cell_noise(std: float, seed: int) -> Perturbation:
