@@ -13,6 +13,7 @@ stages:
     deps:
       - stages/simulate.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/rawformat.py
       - src/kinodyn/data/friction.py
@@ -45,6 +46,7 @@ stages:
     deps:
       - stages/ingest.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/descriptions.py
       - src/kinodyn/data/ingest.py
@@ -83,6 +85,7 @@ stages:
     deps:
       - stages/scale.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
       - src/kinodyn/data/features.py
@@ -115,6 +118,7 @@ stages:
     deps:
       - stages/encode.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
       - src/kinodyn/data/features.py
@@ -149,6 +153,7 @@ stages:
     deps:
       - stages/label.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
       - src/kinodyn/data/features.py
@@ -186,6 +191,7 @@ stages:
     deps:
       - stages/train.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
@@ -236,6 +242,7 @@ stages:
     deps:
       - stages/gradcam.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/gradcam.py
@@ -278,6 +285,7 @@ stages:
     deps:
       - stages/trust.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/attributions.py
@@ -329,6 +337,7 @@ stages:
     deps:
       - stages/explain_benchmark.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
       - src/kinodyn/data/features.py
@@ -388,6 +397,7 @@ stages:
     deps:
       - stages/aggregate.py
       - src/kinodyn/data/__init__.py
+      - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/features.py
       - src/kinodyn/data/labels.py

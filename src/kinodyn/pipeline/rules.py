@@ -12,6 +12,7 @@ from typing import Any
 
 import matplotlib
 
+import kinodyn.data.colormaps  # noqa: F401  (registers the project's colormaps, e.g. seismic_offset)
 from kinodyn.learn.registry import ARCHITECTURES
 from kinodyn.pipeline.errors import ConfigError
 
@@ -25,7 +26,8 @@ def integer_at_least(key: str, value: Any, minimum: int, why: str = "") -> int:
 
 
 def colormap(name: Any, key: str = "encode.colormap") -> matplotlib.colors.Colormap:
-    """The registered matplotlib colormap called ``name``; else a ConfigError naming ``key``."""
+    """The registered matplotlib colormap called ``name`` (matplotlib's own and the project's,
+    :mod:`kinodyn.data.colormaps`); else a ConfigError naming ``key``."""
     if not isinstance(name, str) or name not in matplotlib.colormaps:
         raise ConfigError(f"{key}: unknown colormap {name!r} (any name of "
                           "matplotlib.colormaps, e.g. seismic, viridis, coolwarm)")
