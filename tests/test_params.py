@@ -22,7 +22,9 @@ def test_dvc_composes_from_conf():
 
 @pytest.mark.parametrize("overrides", [[], ["dataset=cutting"], ["dataset=smoke"],
                                        ["dataset=pushing_joints"], ["+experiment=table1"],
-                                       ["+experiment=generalisation"]])
+                                       ["+experiment=generalisation"], ["+experiment=sweep"],
+                                       ["+experiment=sweep", "encode.colormap=seismic_offset",
+                                        "label.horizon=6"]])
 def test_dvc_exp_run_composes_what_kinodyn_config_composes(tmp_path, overrides):
     """DVC resolves the composition in place (OmegaConf.resolve), which refuses some
     interpolations that a plain to_container accepts: compose with DVC's own function."""
