@@ -7,7 +7,14 @@ Run from the project root, e.g.::
 
 Each job calls ``dvc exp run --temp -S <override> ...`` (DVC composes params.yaml from conf/
 with the same overrides), so its params, metrics and plots are in ``dvc exp show``, ``dvc exp
-diff`` and ``python -m kinodyn.diff``, and its outputs in the DVC cache. Any Hydra launcher
+diff`` and ``python -m kinodyn.diff``, and its outputs in the DVC cache. The job's log
+(``multirun/<date>/<time>/<job>/sweep.log``) keeps DVC's stage lines (which stage ran, which
+did not change, which the run-cache restored). A job whose experiment name exists already on
+the current commit runs it again under that name (DVC refuses a taken name, and its ``-f``
+would also rerun every stage): the old experiment's ref is dropped first, and the run-cache
+restores every stage whose inputs are unchanged, so repeating a sweep costs no training.
+:func:`sweep_jobs` gives the override lists of a sweep's jobs (and so, with
+:func:`experiment_name`, their experiments' names) without running it. Any Hydra launcher
 works: ``basic`` (sequential), ``joblib`` (processes here), ``submitit_local``, or on a cluster
 ``submitit_slurm`` / ``ray`` (each job then needs the repository and DVC cache on shared disk;
 ``submitit_slurm`` is tested against a real one-node SLURM in tests/test_slurm.py).
@@ -21,6 +28,7 @@ import logging
 import re
 import subprocess
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import hydra
@@ -57,6 +65,41 @@ def experiment_name(overrides: list[str]) -> str:
     return f"sweep-{readable}-{digest}" if readable else f"sweep-{digest}"
 
 
+def sweep_jobs(overrides: Sequence[str]) -> list[list[str]]:
+    """The override list of every job that ``--multirun`` with ``overrides`` launches.
+
+    Hydra's basic sweeper's own expansion (``key=a,b``: one job per value, the product over
+    the keys, in the order the keys first appear), with the ``hydra`` overrides left out as
+    the job leaves them out; so ``experiment_name`` of each is the name its job gives.
+    """
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    task = [o for o in overrides if not o.startswith("hydra")]
+    batches = BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(task), None)
+    return [list(job) for batch in batches for job in batch]
+
+
+def experiment_ref(root: Path, name: str) -> str | None:
+    """The git ref of experiment ``name`` on the current commit where it exists, else None
+    (DVC keeps it as ``refs/exps/<sha[:2]>/<sha[2:]>/<name>``)."""
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                          text=True, check=True).stdout.strip()
+    ref = f"refs/exps/{head[:2]}/{head[2:]}/{name}"
+    found = subprocess.run(["git", "show-ref", "--verify", "--quiet", ref], cwd=root)
+    return ref if found.returncode == 0 else None
+
+
+#: DVC's lines that say what a stage did (the rest of its output is the stages' own).
+STAGE_LINE = re.compile(r"^(Stage '|Running stage '|Ran experiment|Reproducing experiment)")
+
+
+def stage_lines(output: str) -> list[str]:
+    """The lines of a ``dvc exp run`` output that say which stage ran, was skipped or was
+    restored from the run-cache."""
+    return [line for line in output.splitlines() if STAGE_LINE.match(line)]
+
+
 def dvc_exp_command(overrides: list[str]) -> list[str]:
     command = ["dvc", "exp", "run", "--temp", "--name", experiment_name(overrides)]
     for override in overrides:
@@ -74,6 +117,11 @@ def job(config: DictConfig) -> str:
     validate_params(OmegaConf.to_container(config, resolve=True))  # fail before any compute
     overrides = [o for o in HydraConfig.get().overrides.task if not o.startswith("hydra")]
     command = dvc_exp_command(overrides)
+    previous = experiment_ref(PROJECT_ROOT, experiment_name(overrides))
+    if previous is not None:
+        logger.info("%s exists on this commit: running it again under its name",
+                    experiment_name(overrides))
+        subprocess.run(["git", "update-ref", "-d", previous], cwd=PROJECT_ROOT, check=True)
     logger.info("%s", " ".join(command))
     for attempt in range(LOCK_ATTEMPTS):
         result = subprocess.run(command, cwd=PROJECT_ROOT, capture_output=True, text=True)
@@ -83,6 +131,8 @@ def job(config: DictConfig) -> str:
         logger.warning("%s: DVC lock busy, retrying (%d)", experiment_name(overrides),
                        attempt + 1)
         time.sleep(LOCK_WAIT_S * (attempt + 1))
+    for line in stage_lines(result.stdout + result.stderr):
+        logger.info("%s", line)
     if result.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed:\n{result.stdout[-2000:]}"
                            f"{result.stderr[-2000:]}")
