@@ -9,7 +9,9 @@ Each job calls ``dvc exp run --temp -S <override> ...`` (DVC composes params.yam
 with the same overrides), so its params, metrics and plots are in ``dvc exp show``, ``dvc exp
 diff`` and ``python -m kinodyn.diff``, and its outputs in the DVC cache. The job's log
 (``multirun/<date>/<time>/<job>/sweep.log``) keeps DVC's stage lines (which stage ran, which
-did not change, which the run-cache restored). A job whose experiment name exists already on
+did not change, which the run-cache restored), ``dvc.log`` beside it DVC's whole output. A
+real dataset's raw files (git-ignored, made by no stage) are copied into each temporary
+experiment (``-C``). A job whose experiment name exists already on
 the current commit runs it again under that name (DVC refuses a taken name, and its ``-f``
 would also rerun every stage): the old experiment's ref is dropped first, and the run-cache
 restores every stage whose inputs are unchanged, so repeating a sweep costs no training.
@@ -30,10 +32,13 @@ import subprocess
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
+
+from kinodyn.pipeline.provenance import raw_inputs
 
 logger = logging.getLogger("kinodyn.sweep")
 PROJECT_ROOT = Path.cwd()
@@ -100,11 +105,25 @@ def stage_lines(output: str) -> list[str]:
     return [line for line in output.splitlines() if STAGE_LINE.match(line)]
 
 
-def dvc_exp_command(overrides: list[str]) -> list[str]:
+def dvc_exp_command(overrides: list[str], copy_paths: Sequence[str] = ()) -> list[str]:
+    """``dvc exp run --temp`` of one job; ``copy_paths`` (``-C``) are the git-ignored files it
+    needs that no stage makes: a real dataset's raw data (DVC builds the temporary workspace
+    from the commit, which does not hold it)."""
     command = ["dvc", "exp", "run", "--temp", "--name", experiment_name(overrides)]
+    for path in copy_paths:
+        command += ["-C", path]
     for override in overrides:
         command += ["-S", override]
     return command
+
+
+def raw_data_paths(params: dict[str, Any], root: Path) -> list[str]:
+    """The raw inputs of a real (not simulated) dataset that exist under ``root``: what a
+    temporary experiment must be given (the simulate stage makes a simulated dataset's)."""
+    dataset = params["dataset"]
+    if dataset.get("simulated", False):
+        return []
+    return [path for path in raw_inputs(params) if (root / path).exists()]
 
 
 @hydra.main(config_path=str(PROJECT_ROOT / "conf"), config_name="config", version_base="1.3")
@@ -114,9 +133,10 @@ def job(config: DictConfig) -> str:
 
     from kinodyn.pipeline.schema import validate_params
 
-    validate_params(OmegaConf.to_container(config, resolve=True))  # fail before any compute
+    params = OmegaConf.to_container(config, resolve=True)
+    validate_params(params)  # fail before any compute
     overrides = [o for o in HydraConfig.get().overrides.task if not o.startswith("hydra")]
-    command = dvc_exp_command(overrides)
+    command = dvc_exp_command(overrides, raw_data_paths(params, PROJECT_ROOT))
     previous = experiment_ref(PROJECT_ROOT, experiment_name(overrides))
     if previous is not None:
         logger.info("%s exists on this commit: running it again under its name",
@@ -131,6 +151,9 @@ def job(config: DictConfig) -> str:
         logger.warning("%s: DVC lock busy, retrying (%d)", experiment_name(overrides),
                        attempt + 1)
         time.sleep(LOCK_WAIT_S * (attempt + 1))
+    # the whole output beside the job's log: the stages' own lines (epochs, times) included
+    (Path(HydraConfig.get().runtime.output_dir) / "dvc.log").write_text(
+        result.stdout + result.stderr, encoding="utf-8")
     for line in stage_lines(result.stdout + result.stderr):
         logger.info("%s", line)
     if result.returncode != 0:
