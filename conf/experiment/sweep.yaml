@@ -13,3 +13,7 @@ defaults:
   - _self_
 dataset:
   name: cutting_sweep
+# one training process: the three seeds train as one ensemble (kinodyn.learn.ensemble), and
+# a sweep's two jobs at once (hydra.launcher.n_jobs=2) fill the two cores
+train:
+  workers: 1
