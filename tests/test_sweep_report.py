@@ -261,7 +261,7 @@ def sweep_report(project: Path, out: str) -> None:
 
 @pytest.mark.slow
 def test_a_two_value_sweep_gives_the_report_and_its_repeat_trains_nothing(tmp_path):
-    from pipeline_copy import compose, copy_project
+    from pipeline_copy import compose, copy_project, ran_stages
 
     project = copy_project(tmp_path / "repo", None)
     compose(project, "dataset=smoke")  # the baseline commit: smoke params, nothing run yet
@@ -285,23 +285,33 @@ def test_a_two_value_sweep_gives_the_report_and_its_repeat_trains_nothing(tmp_pa
     for figure in ("colormap_f1.png", "colormap_utilisation.png", "colormap_samples.png"):
         assert (sweeps / "figures" / figure).stat().st_size > 1000
     # the same experiments give the same bytes
-    sweep_report(project, "reports/again")
-    for path in sorted(p for p in sweeps.rglob("*") if p.is_file()):
-        again = project / "reports" / "again" / path.relative_to(sweeps)
-        if path.suffix == ".md" or path.suffix == ".json":
-            assert again.read_text().replace("--out reports/again", "--out reports/sweeps") == (
-                path.read_text()), path.name
-        else:
-            assert again.read_bytes() == path.read_bytes(), path.name
-    # the same sweep again: every stage restored from the run-cache, none run
+    first = {p.relative_to(sweeps): p.read_bytes() for p in sweeps.rglob("*") if p.is_file()}
+    sweep_report(project, "reports/sweeps")
+    assert {p.relative_to(sweeps): p.read_bytes() for p in sweeps.rglob("*")
+            if p.is_file()} == first
+    # the same sweep again: every stage but aggregate restored from the run-cache (DVC keeps
+    # no stage with git-tracked outputs there, and the report's are), the same trees committed
+    trees = {name: tree(project, name) for name in experiment_names(project)}
     multirun(project, tmp_path / "second")
     logs = sorted((tmp_path / "second").glob("*/sweep.log"))
     assert len(logs) == 2
     for log in logs:
         text = log.read_text()
         assert "exists on this commit: running it again" in text, text
-        assert "Running stage" not in text, text
+        assert ran_stages(text) == {"aggregate"}, text
         assert "Stage 'train' is cached - skipping run, checking out outputs" in text, text
-    names = subprocess.run(["dvc", "exp", "list", "--name-only"], cwd=project,
-                           capture_output=True, text=True, check=True).stdout.split()
-    assert sorted(names) == sorted(experiment_name(job) for job in sweep_jobs(SMOKE_SWEEP))
+    assert sorted(trees) == sorted(experiment_name(job) for job in sweep_jobs(SMOKE_SWEEP))
+    assert {name: tree(project, name) for name in experiment_names(project)} == trees
+
+
+def experiment_names(project: Path) -> list[str]:
+    return subprocess.run(["dvc", "exp", "list", "--name-only"], cwd=project,
+                          capture_output=True, text=True, check=True).stdout.split()
+
+
+def tree(project: Path, name: str) -> str:
+    """The git tree of experiment ``name`` of the current commit."""
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=project, capture_output=True,
+                          text=True, check=True).stdout.strip()
+    return subprocess.run(["git", "rev-parse", f"refs/exps/{head[:2]}/{head[2:]}/{name}^{{tree}}"],
+                          cwd=project, capture_output=True, text=True, check=True).stdout.strip()
