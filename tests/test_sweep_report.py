@@ -238,6 +238,16 @@ def test_the_sweep_experiment_is_c1_alone_three_seeds_in_one_ensemble():
     assert params.aggregate.bootstrap.resamples == 2000
 
 
+def test_an_experiment_that_is_not_there_is_one_line_and_exit_1(monkeypatch, caplog):
+    from kinodyn.tools.sweep_report import main
+
+    monkeypatch.chdir(PROJECT_ROOT)
+    assert main(["x", "--param", "encode.colormap", "--experiments", "no-such-experiment"]) == 1
+    assert "sweep report x: experiment no-such-experiment not among the experiments of dvc exp " \
+           "show" in caplog.text
+    assert not (PROJECT_ROOT / "reports" / "sweeps" / "x.md").exists()
+
+
 SMOKE_SWEEP = ["dataset=smoke", "train.seeds=[0]", "trust.models=[]", "trust.reduced=[]",
                "encode.colormap=seismic,viridis"]
 

@@ -156,8 +156,10 @@ def load_point(root: Path, ref: ExperimentRef, key: str, model: str | None,
             local = Path(scratch) / f"{spec.run_id}.npz"
             fs.get_file(f"{explanations}/{spec.run_id}.npz", str(local))
             runs.append(load_run(spec, read_npz(local), size))
-    metrics_path = f"reports/{params.dataset.name}/metrics.json"
-    metrics = json.loads(git_text(root, ref.commit, metrics_path))
+    reports = [path for path in outputs.get("aggregate", {}) if path.endswith("/metrics.json")]
+    if len(reports) != 1:
+        raise ConfigError(f"{ref.name}: dvc.lock has no single metrics.json of stage aggregate")
+    metrics = json.loads(git_text(root, ref.commit, reports[0]))
     flat = flatten(raw)
     point = SweepPoint(name=ref.name, commit=ref.commit, baseline=ref.baseline,
                        value=param_value(flat, key, ref.name), runs=tuple(runs), params=params,
