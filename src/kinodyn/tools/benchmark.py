@@ -34,7 +34,7 @@ from kinodyn.explain.benchmark import run_benchmark
 from kinodyn.explain.gradcam import grad_cam, grad_cam_and_hires_cam, grad_cam_sequence
 from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
-from kinodyn.pipeline.artifacts import write_json
+from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.pipeline.stage import setup_logging
 from kinodyn.pipeline.vocabulary import explain_benchmark_params, read_params
 from kinodyn.tools.benchmark_ensemble import (
@@ -341,7 +341,10 @@ def main() -> None:
                "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
                "python": sys.version.split()[0], "torch": torch.__version__,
                "numpy": np.__version__, "platform": platform.platform()}
-    write_json(args.out, {"machine": machine, "results": results})
+    # rows of whole commands timed by kinodyn.tools.timed (the sweeps) are not measured here
+    kept = ([r for r in read_json(args.out)["results"] if "command" in r]
+            if args.out.exists() else [])
+    write_json(args.out, {"machine": machine, "results": results + kept})
     sys.stdout.write(f"device: {device}\n{markdown(results)}\n")
 
 
