@@ -24,7 +24,8 @@ PARENT = textwrap.dedent("""
 SLEEPER = textwrap.dedent("""
     import os, sys, time
     def report_and_sleep(i):
-        print(os.getpid(), flush=True)
+        # one write of at most PIPE_BUF bytes: the two workers' lines cannot interleave
+        os.write(1, f"{os.getpid()}\\n".encode())
         time.sleep(120)
 """)
 
