@@ -278,8 +278,11 @@ def test_a_two_value_sweep_gives_the_report_and_its_repeat_trains_nothing(tmp_pa
     subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qam",
                     "smoke params"], cwd=project, check=True, capture_output=True)
     multirun(project, tmp_path / "first")
-    sweep_report(project, "reports/sweeps")
-    sweeps = project / "reports" / "sweeps"
+    # the report outside the workspace: `dvc exp run` takes the workspace's uncommitted files
+    # into its experiments, so a report written into the clone's reports/sweeps/ (committed
+    # there: the real sweeps') would change the repeated sweep's trees
+    sweeps = tmp_path / "sweeps"
+    sweep_report(project, str(sweeps))
     metrics = json.loads((sweeps / "colormap.json").read_text())
     assert metrics["values"] == ["seismic", "viridis"] and metrics["model"] == "p"
     for value in ("seismic", "viridis"):
@@ -296,7 +299,7 @@ def test_a_two_value_sweep_gives_the_report_and_its_repeat_trains_nothing(tmp_pa
         assert (sweeps / "figures" / figure).stat().st_size > 1000
     # the same experiments give the same bytes
     first = {p.relative_to(sweeps): p.read_bytes() for p in sweeps.rglob("*") if p.is_file()}
-    sweep_report(project, "reports/sweeps")
+    sweep_report(project, str(sweeps))
     assert {p.relative_to(sweeps): p.read_bytes() for p in sweeps.rglob("*")
             if p.is_file()} == first
     # the same sweep again: every stage but aggregate restored from the run-cache (DVC keeps
