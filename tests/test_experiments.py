@@ -51,7 +51,8 @@ def test_queued_two_experiment_sweep_completes(smoke_project):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("launcher", "seeds"), [
-    (["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"], (11, 12)),
+    # joblib, two jobs at once, is the sweeps' own launcher: tests/test_sweep_report.py runs
+    # it on smoke data and reads both jobs' experiments from dvc exp show (CI time, #16)
     (["hydra/launcher=submitit_local"], (21, 22)),
 ])
 def test_hydra_multirun_two_jobs_land_in_dvc_exp_show(smoke_project, launcher, seeds):
