@@ -10,7 +10,13 @@ import numpy as np
 from test_aggregate import run, side
 
 from kinodyn.data.features import PAPER_FEATURES
-from kinodyn.report.methods import method_metrics, methods_section, side_by_side_table
+from kinodyn.report.methods import (
+    method_metrics,
+    method_views,
+    methods_section,
+    side_by_side_table,
+)
+from kinodyn.report.metrics import comparison
 from kinodyn.report.runs import RunResult
 
 LABELS = [0, 0, 0, 1, 1, 1, 1, 0]
@@ -28,7 +34,8 @@ def test_agreement_with_grad_cam_and_the_comparison_per_method(tmp_path) -> None
     paper = {"c1": [run("c1", 0, LABELS)], "c2": [run("c2", 0, LABELS)]}
     method = {"c1": [with_test_rows(paper["c1"][0], [2] * 8)],
               "c2": [with_test_rows(paper["c2"][0], [8] * 8)]}
-    metrics = method_metrics(paper, {"hirescam": method}, ["c1", "c2"], PAPER_FEATURES)
+    views = method_views(paper, {"hirescam": method}, ["c1", "c2"], PAPER_FEATURES)
+    metrics = method_metrics(views, PAPER_FEATURES)
     # C1 keeps row 2 on samples 0, 1, 7 of 8; C2 keeps row 8 on samples 2, 3, 4, 5
     assert metrics["hirescam"]["main_feature_agreement_with_grad_cam"] == {"c1": 3 / 8,
                                                                           "c2": 4 / 8}
@@ -36,7 +43,8 @@ def test_agreement_with_grad_cam_and_the_comparison_per_method(tmp_path) -> None
     assert agreement["prediction_agreement"] == 1.0 and agreement["main_feature_agreement"] == 0.0
     # C1 names dp_z (row 2) for every TN: share 1.0 there
     assert metrics["hirescam"]["utilisation"]["c1"]["TN"]["dp_z"] == 1.0
-    table = side_by_side_table(paper, method, ["c1", "c2"], PAPER_FEATURES, "HiResCAM")
+    paper_comparison = comparison(paper, ["c1", "c2"], PAPER_FEATURES)
+    table = side_by_side_table(paper_comparison, views["hirescam"].comparison, "HiResCAM")
     row = table.iloc[0]
     assert row["models"] == "EventNetC1 vs EventNetC2"
     assert row["main feature, Grad-CAM"] == 1.0 and row["main feature, HiResCAM"] == 0.0
@@ -44,9 +52,8 @@ def test_agreement_with_grad_cam_and_the_comparison_per_method(tmp_path) -> None
     assert row["JS TP, Grad-CAM / HiResCAM"] == "0.000 / 1.000"
     assert row["JS TN, Grad-CAM / HiResCAM"] == "0.000 / 1.000"
     assert row["JS FP, Grad-CAM / HiResCAM"] == "n/a / n/a"
-    lines = "\n".join(methods_section(paper, {"hirescam": method}, ["c1", "c2"],
-                                      PAPER_FEATURES, None, [], None, {"hirescam": "HiResCAM"},
-                                      tmp_path))
+    lines = "\n".join(methods_section(views, paper_comparison, ["c1", "c2"], PAPER_FEATURES,
+                                      None, [], None, {"hirescam": "HiResCAM"}, tmp_path))
     assert "(first seed): EventNetC1 0.375, EventNetC2 0.500." in lines
     assert "| EventNetC1 vs EventNetC2 | 1.000 | 0.000 | 0.000 / 1.000 |" in lines
     assert not list(tmp_path.iterdir())  # no transition given: no figure
@@ -56,8 +63,9 @@ def test_the_transition_figure_is_drawn_per_method(tmp_path) -> None:
     paper = {"c1": [run("c1", 0, LABELS)]}
     method = {"c1": [with_test_rows(paper["c1"][0], [2] * 8)]}
     visual = np.zeros((8, 3, 9, 10), dtype=np.float32)
-    lines = methods_section(paper, {"hirescam": method}, ["c1"], PAPER_FEATURES, ("t/01", 3),
-                            [-1, 0], visual, {"hirescam": "HiResCAM"}, tmp_path)
+    views = method_views(paper, {"hirescam": method}, ["c1"], PAPER_FEATURES)
+    lines = methods_section(views, None, ["c1"], PAPER_FEATURES, ("t/01", 3), [-1, 0], visual,
+                            {"hirescam": "HiResCAM"}, tmp_path)
     assert (tmp_path / "transition_hirescam.png").stat().st_size > 0
     assert any("figures/transition_hirescam.png" in line for line in lines)
     assert not any("model comparison" in line for line in lines)  # one model: none

@@ -29,7 +29,7 @@ from kinodyn.report.figures import (
 )
 from kinodyn.report.intervals import format_interval
 from kinodyn.report.markdown import figure_link, markdown_table
-from kinodyn.report.methods import method_metrics
+from kinodyn.report.methods import MethodView, method_metrics, method_views
 from kinodyn.report.metrics import (
     ReportNumbers,
     above_threshold_table,
@@ -80,12 +80,13 @@ def write_report(
     if trust is not None and trust.get("models"):
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
     if believe is not None:
+        views = method_views(numbers.model_runs, believe.method_runs or {}, numbers.compared,
+                             numbers.layout)
         lines += believe_section(believe, trust, _view(numbers, settings.transition,
-                                                       visual_by_split), figures)
+                                                       visual_by_split, views), figures)
         numbers.metrics["explain_benchmark"] = believe_metrics(believe)
-        if believe.method_runs:
-            numbers.metrics["methods"] = method_metrics(numbers.model_runs, believe.method_runs,
-                                                        numbers.compared, numbers.layout)
+        if views:
+            numbers.metrics["methods"] = method_metrics(views, numbers.layout)
     lines += timeline or []
     compared = numbers.compared
     write_dvc_plots(out_dir / "plots", {m: numbers.model_runs[m][0] for m in compared},
@@ -98,13 +99,13 @@ def write_report(
 
 
 def _view(numbers: ReportNumbers, settings: TransitionParams,
-          visual_by_split: dict[str, np.ndarray]) -> ReportView:
+          visual_by_split: dict[str, np.ndarray], views: dict[str, MethodView]) -> ReportView:
     """The report as the side-by-side views of the explanation methods need it."""
     compared = numbers.compared
     visual = (visual_by_split[numbers.model_runs[compared[0]][0].spec.split]
               if compared else None)
     return ReportView(numbers.model_runs, numbers.layout, compared, numbers.transition,
-                      list(settings.offsets), visual)
+                      list(settings.offsets), visual, numbers.comparison, views)
 
 
 def _introduction(runs: list[RunResult], params: Params,

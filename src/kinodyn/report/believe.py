@@ -11,7 +11,7 @@ earlier method of :data:`~kinodyn.pipeline.schema.BENCHMARK_METHODS`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ from kinodyn.pipeline.schema import BENCHMARK_METHODS
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.figures import plot_utilisation_grid
 from kinodyn.report.markdown import figure_link, markdown_table
-from kinodyn.report.methods import methods_section
+from kinodyn.report.methods import MethodView, methods_section
 from kinodyn.report.metrics import utilisation_of
 from kinodyn.report.runs import RunResult, SideResult
 
@@ -68,8 +68,9 @@ class BelieveInputs:
 @dataclass(frozen=True)
 class ReportView:
     """What the side-by-side views need of the report: its runs (Grad-CAM maps), the compared
-    models, the transition figure's (trial, block) and offsets, and the test split's visual
-    images ``(B, 3, L, M)``."""
+    models, the transition figure's (trial, block) and offsets, the test split's visual
+    images ``(B, 3, L, M)``, its model comparison (Grad-CAM's; None with fewer than two
+    compared models) and each other method's :class:`~kinodyn.report.methods.MethodView`."""
 
     paper_runs: dict[str, list[RunResult]]
     layout: FeatureLayout
@@ -77,6 +78,8 @@ class ReportView:
     transition: tuple[Any, Any] | None
     offsets: list[int]
     visual: np.ndarray | None
+    comparison: dict[str, Any] | None = None
+    views: dict[str, MethodView] = field(default_factory=dict)
 
 
 def ground_truth_table(benchmark: dict[str, Any]) -> pd.DataFrame:
@@ -227,10 +230,9 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None, view: R
                   "(higher: the row mattered more), and how often its top row is occlusion's:\n",
                   markdown_table(real, float_format="{:.3f}".format)]
     lines += _redrawn(inputs, view.paper_runs, view.layout, figures)
-    if inputs.method_runs:
-        lines += methods_section(view.paper_runs, inputs.method_runs, view.compared,
-                                 view.layout, view.transition, view.offsets, view.visual,
-                                 TITLES, figures)
+    if view.views:
+        lines += methods_section(view.views, view.comparison, view.compared, view.layout,
+                                 view.transition, view.offsets, view.visual, TITLES, figures)
     return lines
 
 

@@ -9,6 +9,7 @@ of each sample, the utilisation distributions and their Jensen-Shannon distances
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,7 @@ from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.metrics import (
     aligned,
     comparison,
+    defined_records,
     transition_rows,
     utilisation_metrics,
     utilisation_of,
@@ -45,37 +47,53 @@ def paper_agreement(paper_runs: dict[str, list[RunResult]],
     return shares
 
 
-def method_metrics(paper_runs: dict[str, list[RunResult]],
-                   method_runs: dict[str, dict[str, list[RunResult]]], compared: list[str],
-                   layout: FeatureLayout) -> dict[str, Any]:
+@dataclass(frozen=True)
+class MethodView:
+    """One method's maps on the compared models, computed once for the report and its
+    metrics: the runs with its display maps, per model its main-feature agreement with
+    Grad-CAM (:func:`paper_agreement`), and with two or more compared models the model
+    comparison (:func:`~kinodyn.report.metrics.comparison`) drawn from its maps."""
+
+    runs: dict[str, list[RunResult]]
+    agreement: dict[str, float]
+    comparison: dict[str, Any] | None
+
+
+def method_views(paper_runs: dict[str, list[RunResult]],
+                 method_runs: dict[str, dict[str, list[RunResult]]], compared: list[str],
+                 layout: FeatureLayout) -> dict[str, MethodView]:
+    """Per method of ``method_runs`` (besides the paper's): its :class:`MethodView`."""
+    views = {}
+    for method, runs in method_runs.items():
+        shown = [m for m in compared if m in runs]
+        views[method] = MethodView(runs, paper_agreement(paper_runs, runs),
+                                   comparison(runs, shown, layout) if len(shown) >= 2 else None)
+    return views
+
+
+def method_metrics(views: dict[str, MethodView], layout: FeatureLayout) -> dict[str, Any]:
     """``methods.<method>`` of metrics.json: per model its test utilisation with the method's
     maps and its main-feature agreement with Grad-CAM; with two or more compared models, the
     comparison's main-feature agreement and utilisation distances with the method's maps."""
     metrics: dict[str, Any] = {}
-    for method, runs in method_runs.items():
+    for method, view in views.items():
         entry: dict[str, Any] = {
             "utilisation": {m: utilisation_metrics(utilisation_of(r, "test", layout)[0])
-                            for m, r in runs.items()},
-            "main_feature_agreement_with_grad_cam": paper_agreement(paper_runs, runs)}
-        shown = [m for m in compared if m in runs]
-        if len(shown) >= 2:
-            result = comparison(runs, shown, layout)
+                            for m, r in view.runs.items()},
+            "main_feature_agreement_with_grad_cam": view.agreement}
+        if view.comparison is not None:
             entry["comparison"] = {
-                "agreement": result["agreement"].to_dict(orient="records"),
-                "distance": [{k: None if isinstance(v, float) and np.isnan(v) else v
-                              for k, v in r.items()}
-                             for r in result["distance"].to_dict(orient="records")]}
+                "agreement": view.comparison["agreement"].to_dict(orient="records"),
+                "distance": defined_records(view.comparison["distance"])}
         metrics[method] = entry
     return metrics
 
 
-def side_by_side_table(paper_runs: dict[str, list[RunResult]],
-                       runs: dict[str, list[RunResult]], compared: list[str],
-                       layout: FeatureLayout, title: str) -> pd.DataFrame:
+def side_by_side_table(paper: dict[str, Any], other: dict[str, Any],
+                       title: str) -> pd.DataFrame:
     """Per pair of compared models: main-feature agreement and the utilisation distance per
-    outcome, with Grad-CAM's maps and with the method's (``title``)."""
-    paper = comparison(paper_runs, compared, layout)
-    other = comparison(runs, compared, layout)
+    outcome, with Grad-CAM's maps (``paper``) and with the method's (``other``, ``title``):
+    both :func:`~kinodyn.report.metrics.comparison` of the same models."""
     rows = []
     for (_, a), (_, b), (_, da), (_, db) in zip(
             paper["agreement"].iterrows(), other["agreement"].iterrows(),
@@ -94,30 +112,32 @@ def _number(value: float) -> str:
     return "n/a" if np.isnan(value) else f"{value:.3f}"
 
 
-def methods_section(paper_runs: dict[str, list[RunResult]],
-                    method_runs: dict[str, dict[str, list[RunResult]]], compared: list[str],
-                    layout: FeatureLayout, transition: tuple[Any, Any] | None,
-                    offsets: list[int], visual: np.ndarray | None, titles: dict[str, str],
+def methods_section(views: dict[str, MethodView], paper_comparison: dict[str, Any] | None,
+                    compared: list[str], layout: FeatureLayout,
+                    transition: tuple[Any, Any] | None, offsets: list[int],
+                    visual: np.ndarray | None, titles: dict[str, str],
                     figures: Path) -> list[str]:
     """Markdown lines (and the figures ``transition_<method>.png``) of the side-by-side views.
 
-    ``transition`` is the report's (trial, block) of Fig. 4 and ``visual`` ``(B, 3, L, M)``
-    the test split's visual images (by image index); None: no transition figure.
+    ``paper_comparison`` is the report's own model comparison of ``compared`` (Grad-CAM's
+    maps; None with fewer than two models), ``transition`` its (trial, block) of Fig. 4 and
+    ``visual`` ``(B, 3, L, M)`` the test split's visual images (by image index); None: no
+    transition figure.
     """
     lines: list[str] = []
-    for method, runs in method_runs.items():
+    for method, view in views.items():
         title = titles.get(method, method)
-        shown = [m for m in compared if m in runs]
+        shown = [m for m in compared if m in view.runs]
         if not shown:
             continue
-        agreement = paper_agreement(paper_runs, runs)
         lines += [f"\n**{title} beside Grad-CAM on this dataset's models.** How often the two "
                   "name the same main feature on the same test sample (first seed): "
-                  + ", ".join(f"{model_title(m)} {agreement[m]:.3f}" for m in shown) + ".\n"]
+                  + ", ".join(f"{model_title(m)} {view.agreement[m]:.3f}" for m in shown)
+                  + ".\n"]
         if transition is not None and visual is not None:
             trial, block = transition
             path = figures / f"transition_{method}.png"
-            first = {m: runs[m][0] for m in shown}
+            first = {m: view.runs[m][0] for m in shown}
             plot_transition(transition_rows(first, visual, trial, block, offsets),
                             [f"b{o:+d}" if o else "b" for o in offsets], path,
                             feature_names=layout.block_names, method=title)
@@ -125,12 +145,12 @@ def methods_section(paper_runs: dict[str, list[RunResult]],
                       "transition figure above; contours and box from its maps):\n",
                       figure_link(f"figures/{path.name}", f"transition sequence, {title}")
                       + "\n"]
-        if len(shown) >= 2:
+        if view.comparison is not None and paper_comparison is not None:
             lines += ["\nThe model comparison with each method's maps (first seed; the "
                       "prediction agreement does not depend on the method): main-feature "
                       "agreement, and the Jensen-Shannon distance between the models' "
                       "utilisation per outcome:\n",
-                      markdown_table(side_by_side_table(paper_runs, runs, shown, layout,
+                      markdown_table(side_by_side_table(paper_comparison, view.comparison,
                                                         title),
                                      float_format="{:.3f}".format)]
     return lines

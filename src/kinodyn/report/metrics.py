@@ -203,7 +203,7 @@ def comparison(model_runs: dict[str, list[RunResult]], compared: list[str],
             "seed_baseline": pd.DataFrame(baseline), "distance": distance}
 
 
-def _defined_records(frame: pd.DataFrame) -> list[dict[str, Any]]:
+def defined_records(frame: pd.DataFrame) -> list[dict[str, Any]]:
     """``frame``'s rows as records, an undefined (NaN) value as ``None`` (JSON ``null``).
 
     A Jensen-Shannon distance is undefined for an outcome that one of the models never
@@ -368,7 +368,7 @@ def report_metrics(
             "agreement_ci95": result["agreement_ci95"],
             "f1_difference": result["f1_difference"],
             "seed_baseline": result["seed_baseline"].to_dict(orient="records"),
-            "distance": _defined_records(result["distance"])}
+            "distance": defined_records(result["distance"])}
     if trust is not None and trust.get("models"):
         metrics["trust"] = trust_metrics(trust)
     if provenance is not None:
