@@ -112,6 +112,14 @@ def empty_map_table(model_runs: dict[str, list[RunResult]], side: str) -> pd.Dat
     return pd.DataFrame(rows)
 
 
+def main_feature_of(utilisation: pd.DataFrame, outcome: str) -> tuple[str, float]:
+    """The feature row most often the main reason of ``outcome``'s samples (the first on a
+    tie) and its share of them (0: no sample of the outcome has a main feature)."""
+    part = utilisation[utilisation["outcome"] == outcome]
+    best = part.loc[part["share"].idxmax()]
+    return str(best["feature"]), float(best["share"])
+
+
 def main_features_table(
     utilisations: dict[str, pd.DataFrame], layout: FeatureLayout,
     intervals: dict[str, dict[str, dict[str, list[float]]]] | None = None,
@@ -123,12 +131,11 @@ def main_features_table(
     for model, utilisation in utilisations.items():
         row: dict[str, Any] = {"model": model}
         for outcome in OUTCOMES:
-            part = utilisation[utilisation["outcome"] == outcome]
-            best = part.loc[part["share"].idxmax()]
-            bounds = (intervals or {}).get(model, {}).get(outcome, {}).get(best["feature"])
+            feature, share = main_feature_of(utilisation, outcome)
+            bounds = (intervals or {}).get(model, {}).get(outcome, {}).get(feature)
             spread = f" [{bounds[0]:.0%}, {bounds[1]:.0%}]" if bounds else ""
-            row[outcome] = (f"{symbols[best['feature']]} ({best['share']:.0%}{spread})"
-                            if best["share"] > 0 else "n/a")
+            row[outcome] = (f"{symbols[feature]} ({share:.0%}{spread})" if share > 0
+                            else "n/a")
         rows.append(row)
     return pd.DataFrame(rows)
 

@@ -37,7 +37,12 @@ from kinodyn.report.intervals import (
     f1_resampled,
     utilisation_intervals,
 )
-from kinodyn.report.metrics import main_features_table, utilisation_metrics, utilisation_of
+from kinodyn.report.metrics import (
+    main_feature_of,
+    main_features_table,
+    utilisation_metrics,
+    utilisation_of,
+)
 from kinodyn.report.runs import SIDES, RunResult
 from kinodyn.report.uncertainty import Resampling, draw_resampling, excludes_zero, interval
 
@@ -211,12 +216,11 @@ def js_to_reference(utilisation: pd.DataFrame, reference: pd.DataFrame) -> dict[
 def main_features(utilisation: pd.DataFrame) -> dict[str, str | None]:
     """Per outcome, the feature row most often the main reason (the first on a tie; None
     where no sample of the outcome has one), as :func:`~kinodyn.report.metrics.
-    main_features_table` picks it."""
+    main_features_table` picks it: :func:`~kinodyn.report.metrics.main_feature_of`)."""
     chosen: dict[str, str | None] = {}
     for outcome in OUTCOMES:
-        part = utilisation[utilisation["outcome"] == outcome]
-        best = part.loc[part["share"].idxmax()]
-        chosen[outcome] = str(best["feature"]) if best["share"] > 0 else None
+        feature, share = main_feature_of(utilisation, outcome)
+        chosen[outcome] = feature if share > 0 else None
     return chosen
 
 
