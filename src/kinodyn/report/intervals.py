@@ -76,18 +76,26 @@ def f1_differences(model_runs: dict[str, list[RunResult]], pairs: Sequence[tuple
         split = model_runs[a][0].spec.split
         if model_runs[b][0].spec.split != split:
             continue  # different test trials: no paired difference
-        resampling = samples[split]
-        difference = (f1_resampled(model_runs[a], resampling)
-                      - f1_resampled(model_runs[b], resampling))
-        point = np.subtract(means[a], means[b])
-        bounds = interval(difference, LEVEL)
-        record: dict[str, Any] = {"models": f"{model_title(a)} − {model_title(b)}"}
-        for k in (0, 1):
-            low, high = float(bounds[0, k]), float(bounds[1, k])
-            record[f"test_f1_{k}"] = {"difference": float(point[k]), "ci95": [low, high],
-                                      "excludes_zero": excludes_zero(low, high)}
-        records.append(record)
+        records.append({"models": f"{model_title(a)} − {model_title(b)}",
+                        **f1_difference_record(model_runs[a], model_runs[b], samples[split],
+                                               means[a], means[b])})
     return records
+
+
+def f1_difference_record(first: list[RunResult], second: list[RunResult],
+                         resampling: Resampling, first_means: Sequence[float],
+                         second_means: Sequence[float]) -> dict[str, Any]:
+    """``test_f1_0`` and ``test_f1_1``: the seed-mean test F1 of ``first`` minus ``second``
+    (their means per class), its paired interval (both on ``resampling``) and whether that
+    excludes 0."""
+    bounds = interval(f1_resampled(first, resampling) - f1_resampled(second, resampling), LEVEL)
+    point = np.subtract(first_means, second_means)
+    record: dict[str, Any] = {}
+    for k in (0, 1):
+        low, high = float(bounds[0, k]), float(bounds[1, k])
+        record[f"test_f1_{k}"] = {"difference": float(point[k]), "ci95": [low, high],
+                                  "excludes_zero": excludes_zero(low, high)}
+    return record
 
 
 def _utilisation_counts(run: RunResult, trials: Sequence[str],

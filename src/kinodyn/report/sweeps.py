@@ -33,8 +33,8 @@ from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.evaluation import OUTCOMES, f1_per_class, seed_summary, utilisation_distance
 from kinodyn.report.intervals import (
     LEVEL,
+    f1_difference_record,
     f1_intervals,
-    f1_resampled,
     utilisation_intervals,
 )
 from kinodyn.report.metrics import (
@@ -44,7 +44,7 @@ from kinodyn.report.metrics import (
     utilisation_of,
 )
 from kinodyn.report.runs import SIDES, RunResult
-from kinodyn.report.uncertainty import Resampling, draw_resampling, excludes_zero, interval
+from kinodyn.report.uncertainty import Resampling, draw_resampling
 
 #: Pairing of a point's difference to the reference (see the module docstring).
 SAME_SAMPLES = "samples"
@@ -191,17 +191,10 @@ def f1_difference(point: SweepPoint, reference: SweepPoint, resampling: Resampli
     paired = pairing(point, reference)
     if paired is None:
         return None
-    resampled = (f1_resampled(list(point.runs), resampling)
-                 - f1_resampled(list(reference.runs), resampling))
-    bounds = interval(resampled, LEVEL)
-    record: dict[str, Any] = {"pairing": paired}
-    for k in (0, 1):
-        low, high = float(bounds[0, k]), float(bounds[1, k])
-        record[f"test_f1_{k}"] = {
-            "difference": point_record[f"test_f1_{k}"]["mean"]
-            - reference_record[f"test_f1_{k}"]["mean"],
-            "ci95": [low, high], "excludes_zero": excludes_zero(low, high)}
-    return record
+    return {"pairing": paired, **f1_difference_record(
+        list(point.runs), list(reference.runs), resampling,
+        [point_record[f"test_f1_{k}"]["mean"] for k in (0, 1)],
+        [reference_record[f"test_f1_{k}"]["mean"] for k in (0, 1)])}
 
 
 def js_to_reference(utilisation: pd.DataFrame, reference: pd.DataFrame) -> dict[str, float | None]:
