@@ -31,7 +31,7 @@ from kinodyn.report.sweeps import (
     sweep_numbers,
     varying_keys,
 )
-from kinodyn.tools.sweep import experiment_name, stage_lines, sweep_jobs
+from kinodyn.tools.sweep import experiment_name, experiment_ref, stage_lines, sweep_jobs
 from kinodyn.tools.sweep_report import ExperimentRef, select, stage_outputs
 
 PARAMS = read_params(load_params(PROJECT_ROOT / "params.yaml"))  # 9 features, M = 10
@@ -324,7 +324,7 @@ def experiment_names(project: Path) -> list[str]:
 
 def tree(project: Path, name: str) -> str:
     """The git tree of experiment ``name`` of the current commit."""
-    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=project, capture_output=True,
-                          text=True, check=True).stdout.strip()
-    return subprocess.run(["git", "rev-parse", f"refs/exps/{head[:2]}/{head[2:]}/{name}^{{tree}}"],
-                          cwd=project, capture_output=True, text=True, check=True).stdout.strip()
+    ref = experiment_ref(project, name)
+    assert ref is not None, name
+    return subprocess.run(["git", "rev-parse", f"{ref}^{{tree}}"], cwd=project,
+                          capture_output=True, text=True, check=True).stdout.strip()

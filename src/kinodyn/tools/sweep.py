@@ -137,10 +137,10 @@ def job(config: DictConfig) -> str:
     validate_params(params)  # fail before any compute
     overrides = [o for o in HydraConfig.get().overrides.task if not o.startswith("hydra")]
     command = dvc_exp_command(overrides, raw_data_paths(params, PROJECT_ROOT))
-    previous = experiment_ref(PROJECT_ROOT, experiment_name(overrides))
+    name = experiment_name(overrides)
+    previous = experiment_ref(PROJECT_ROOT, name)
     if previous is not None:
-        logger.info("%s exists on this commit: running it again under its name",
-                    experiment_name(overrides))
+        logger.info("%s exists on this commit: running it again under its name", name)
         subprocess.run(["git", "update-ref", "-d", previous], cwd=PROJECT_ROOT, check=True)
     logger.info("%s", " ".join(command))
     for attempt in range(LOCK_ATTEMPTS):
@@ -148,8 +148,7 @@ def job(config: DictConfig) -> str:
         if result.returncode == 0 or LOCK_BUSY not in result.stdout + result.stderr:
             break
         # another job holds the repository's lock while it starts its temp experiment
-        logger.warning("%s: DVC lock busy, retrying (%d)", experiment_name(overrides),
-                       attempt + 1)
+        logger.warning("%s: DVC lock busy, retrying (%d)", name, attempt + 1)
         time.sleep(LOCK_WAIT_S * (attempt + 1))
     # the whole output beside the job's log: the stages' own lines (epochs, times) included
     (Path(HydraConfig.get().runtime.output_dir) / "dvc.log").write_text(
