@@ -199,6 +199,7 @@ stages:
       - src/kinodyn/learn/ensemble_forward.py
       - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/jobs.py
       - src/kinodyn/learn/live.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/protocols.py

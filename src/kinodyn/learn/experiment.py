@@ -232,7 +232,7 @@ def refit_inputs(run: PreparedRun, epochs: int) -> PreparedRun:
                        run.block_size, model, config)
 
 
-def _train_prepared(runs: list[PreparedRun], *, refit: bool) -> list[TrainResult]:
+def train_prepared(runs: list[PreparedRun], *, refit: bool) -> list[TrainResult]:
     """Train ``runs`` (one vectorised ensemble when there are several, else the one-model
     loop); a refit's second training has no validation data."""
     names = [run.spec.run_id + (" (refit)" if refit else "") for run in runs]
@@ -254,12 +254,12 @@ def train_with_protocol(runs: list[PreparedRun]) -> tuple[list[PreparedRun], lis
     """Train ``runs`` under their ``selection`` protocol; for ``refit`` the kept models are the
     second training's, their curves and chosen epochs the first's. Returns the runs as the
     kept models were trained (a refit's inputs: every training trial) and their results."""
-    first = _train_prepared(runs, refit=False)
+    first = train_prepared(runs, refit=False)
     if runs[0].spec.selection != "refit":
         return runs, first
     again = [refit_inputs(run, result.selected_epoch) for run, result in zip(runs, first,
                                                                              strict=True)]
-    second = _train_prepared(again, refit=True)
+    second = train_prepared(again, refit=True)
     logger.info("refit on every training trial: %s", ", ".join(
         f"{run.spec.run_id} {result.selected_epoch} epochs" for run, result in zip(
             runs, first, strict=True)))

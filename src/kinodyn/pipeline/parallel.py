@@ -7,13 +7,14 @@ import logging
 import signal
 import sys
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from typing import Any, TypeVar
 
 from kinodyn.pipeline.stage import setup_logging
 
 T = TypeVar("T")
+U = TypeVar("U")
 PR_SET_PDEATHSIG = 1
 
 
@@ -39,3 +40,31 @@ def parallel_map(function: Callable[..., T], jobs: list[tuple[Any, ...]], worker
                              initializer=_init_worker) as pool:
         futures = [pool.submit(function, *job) for job in jobs]
         return [future.result() for future in futures]
+
+
+def parallel_then(first: Callable[..., T], then: Callable[..., U], jobs: list[tuple[Any, ...]],
+                  workers: int) -> list[U]:
+    """``[then(*job, first(*job)) for job in jobs]`` in ``workers`` spawned processes, results
+    in order: each job's ``then`` is a task of its own, submitted when its ``first`` returns, so
+    it queues behind the ``first`` halves not yet started and may run on another worker.
+
+    A job of two long halves (a run that trains twice) thus no longer holds one worker for
+    both while the other waits idle at the end. ``workers <= 1`` runs in this process.
+    """
+    if workers <= 1:
+        return [then(*job, first(*job)) for job in jobs]
+    results: dict[int, U] = {}
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                             initializer=_init_worker) as pool:
+        firsts: dict[Future[Any], int] = {pool.submit(first, *job): i
+                                          for i, job in enumerate(jobs)}
+        thens: dict[Future[Any], int] = {}
+        while firsts or thens:
+            done, _ = wait([*firsts, *thens], return_when=FIRST_COMPLETED)
+            for future in done:
+                if future in firsts:
+                    index = firsts.pop(future)
+                    thens[pool.submit(then, *jobs[index], future.result())] = index
+                else:
+                    results[thens.pop(future)] = future.result()
+    return [results[i] for i in range(len(jobs))]
