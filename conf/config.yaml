@@ -12,6 +12,8 @@ defaults:
   - models: ${dataset}
   - gradcam: paper
   - explain_benchmark: default
+  # a dataset's own sizes of that benchmark, where it has any (conf/benchmark_size/smoke.yaml)
+  - optional benchmark_size@explain_benchmark: ${dataset}
   - trust: ${dataset}
   - aggregate: ${dataset}
   - optional simulation: ${dataset}

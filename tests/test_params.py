@@ -35,3 +35,15 @@ def test_dvc_exp_run_composes_what_kinodyn_config_composes(tmp_path, overrides):
     by_dvc = yaml.safe_load((tmp_path / "params.yaml").read_text())
     assert by_dvc["overrides"] is None  # DVC does not record them
     assert by_dvc == {**composed_params(PROJECT_ROOT / "conf", overrides), "overrides": None}
+
+
+@pytest.mark.parametrize(("dataset", "sizes"), [
+    ("smoke", (1, 32, 4)),  # conf/benchmark_size/smoke.yaml
+    ("pushing", (4, 256, 16)), ("cutting", (4, 256, 16)), ("pushing_joints", (4, 256, 16))])
+def test_only_the_smoke_dataset_shrinks_the_ground_truth_benchmark(dataset, sizes):
+    default = composed_params(PROJECT_ROOT / "conf", [])["explain_benchmark"]
+    composed = composed_params(PROJECT_ROOT / "conf", [f"dataset={dataset}"])["explain_benchmark"]
+    assert (composed["epochs"], composed["max_samples"], composed["ig_steps"]) == sizes
+    unchanged = {"epochs", "max_samples", "ig_steps"}
+    assert {k: v for k, v in composed.items() if k not in unchanged} == {
+        k: v for k, v in default.items() if k not in unchanged}
