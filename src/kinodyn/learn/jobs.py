@@ -3,9 +3,9 @@
 A job is one group of :func:`kinodyn.learn.experiment.ensembles`. A run that trains alone under
 ``selection: refit`` (a ConvLSTM) trains twice: :func:`first_half` chooses the number of
 epochs on its validation trials, :func:`second_half` trains again from the same initial weights
-on every training trial and writes the checkpoint. As separate tasks the two halves of the
-three ConvLSTM seeds fill both workers, where whole runs left one idle for a run's length at
-the end. Every other job trains in :func:`first_half` and :func:`second_half` passes its
+on every training trial and writes the checkpoint. As separate tasks, a seed's second training
+starts on whichever worker frees first (3 % off the cutting train stage in CI, README
+"Performance"). Every other job trains in :func:`first_half` and :func:`second_half` passes its
 curves on. Each half is the computation :func:`kinodyn.learn.experiment.train_run` does, in the
 same order from the same seeds, so the checkpoints are byte-identical to it.
 """
