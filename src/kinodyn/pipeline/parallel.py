@@ -48,8 +48,8 @@ def parallel_then(first: Callable[..., T], then: Callable[..., U], jobs: list[tu
     in order: each job's ``then`` is a task of its own, submitted when its ``first`` returns, so
     it queues behind the ``first`` halves not yet started and may run on another worker.
 
-    A job of two long halves (a run that trains twice) thus no longer holds one worker for
-    both while the other waits idle at the end. ``workers <= 1`` runs in this process.
+    A job of two long halves (a run that trains twice) thus need not hold one worker for
+    both. ``workers <= 1`` runs in this process.
     """
     if workers <= 1:
         return [then(*job, first(*job)) for job in jobs]
