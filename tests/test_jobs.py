@@ -14,7 +14,8 @@ from test_experiment import spec as toy_spec
 from test_experiment import toy_side
 
 from kinodyn.learn.experiment import train_run
-from kinodyn.learn.jobs import EpochChoice, first_half, second_half, splits_in_two
+from kinodyn.learn.jobs import first_half, second_half, splits_in_two
+from kinodyn.learn.training import TrainResult
 from kinodyn.pipeline.artifacts import write_npz, write_parquet
 from kinodyn.pipeline.parallel import parallel_then
 
@@ -40,7 +41,7 @@ def test_a_refit_run_in_two_halves_is_the_run_trained_whole(tmp_path, architectu
                          tmp_path / "halves")
     assert not list((tmp_path / "halves").iterdir())  # the first half writes nothing
     (choice,) = choices
-    assert isinstance(choice, EpochChoice) and [r["epoch"] for r in choice.history] == [1, 2, 3]
+    assert isinstance(choice, TrainResult) and [r["epoch"] for r in choice.history] == [1, 2, 3]
     (curve,) = second_half(group, tmp_path / "images", tmp_path / "labels.parquet",
                            tmp_path / "halves", choices)
     assert curve == whole

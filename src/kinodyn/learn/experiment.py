@@ -257,6 +257,15 @@ def train_with_protocol(runs: list[PreparedRun]) -> tuple[list[PreparedRun], lis
     first = train_prepared(runs, refit=False)
     if runs[0].spec.selection != "refit":
         return runs, first
+    return train_refit(runs, first)
+
+
+def train_refit(runs: list[PreparedRun], first: list[TrainResult]
+                ) -> tuple[list[PreparedRun], list[TrainResult]]:
+    """``selection: refit``'s second training of ``runs`` after their ``first``: every training
+    trial, each run's own initial weights, its chosen number of epochs. Returns the runs as the
+    kept models were trained and their results (the second's weights, the first's curve and
+    chosen epoch)."""
     again = [refit_inputs(run, result.selected_epoch) for run, result in zip(runs, first,
                                                                              strict=True)]
     second = train_prepared(again, refit=True)
@@ -303,6 +312,12 @@ def train_run(
 VECTORISED: frozenset[str] = frozenset({"eventnet_c"})
 
 
+def trains_one_by_one(specs: list[RunSpec]) -> bool:
+    """Whether :func:`train_ensemble_runs` trains ``specs`` with the one-model loop, run by run:
+    a single run (the loop is faster) or a non-:data:`VECTORISED` architecture."""
+    return len(specs) == 1 or specs[0].architecture not in VECTORISED
+
+
 def ensemble_key(spec: RunSpec) -> tuple[str, int, int, str]:
     """Runs with equal keys can train as one ensemble (:mod:`kinodyn.learn.ensemble`): the same
     architecture, epochs, batch size and precision; data, learning rate and seed may differ."""
@@ -339,7 +354,7 @@ def train_ensemble_runs(
     if len({ensemble_key(spec) for spec in specs}) != 1:
         raise ValueError("an ensemble's runs must share architecture, epochs, batch size and "
                          "precision")
-    if len(specs) == 1 or specs[0].architecture not in VECTORISED:  # the one-model loop is faster
+    if trains_one_by_one(specs):
         return [train_run(spec, images_dir, labels, checkpoint)
                 for spec, checkpoint in zip(specs, checkpoints, strict=True)]
     runs, results = train_with_protocol([prepare_run(spec, images_dir, labels)

@@ -12,77 +12,57 @@ same order from the same seeds, so the checkpoints are byte-identical to it.
 
 from __future__ import annotations
 
-import logging
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
 
 from kinodyn.learn.experiment import (
-    VECTORISED,
     RunSpec,
     finish_run,
     prepare_run,
-    refit_inputs,
     train_ensemble_runs,
     train_prepared,
+    train_refit,
+    trains_one_by_one,
 )
-from kinodyn.learn.training import EpochRecord, TrainResult
+from kinodyn.learn.training import TrainResult
 from kinodyn.pipeline.artifacts import read_parquet
-
-logger = logging.getLogger(__name__)
 
 Curves = list[list[dict[str, Any]]]
 
 
-@dataclass(frozen=True)
-class EpochChoice:
-    """What a refit run's first training hands to its second: the curve and the chosen
-    number of epochs (its weights are not kept)."""
-
-    history: list[EpochRecord]
-    selected_epoch: int
-
-
 def splits_in_two(group: list[RunSpec]) -> bool:
-    """Whether ``group`` is one run trained alone under ``selection: refit``."""
-    return (len(group) == 1 or group[0].architecture not in VECTORISED) and all(
-        spec.selection == "refit" for spec in group)
+    """Whether ``group`` trains run by run under ``selection: refit``
+    (:func:`~kinodyn.learn.experiment.trains_one_by_one`)."""
+    return trains_one_by_one(group) and all(spec.selection == "refit" for spec in group)
 
 
 def first_half(group: list[RunSpec], images: Path, labels: Path,
-               models: Path) -> list[EpochChoice] | Curves:
-    """A refit-alone group's first trainings (:class:`EpochChoice` per run); any other group
-    trained whole, its checkpoints written (its curves)."""
+               models: Path) -> list[TrainResult] | Curves:
+    """A refit group's first trainings (per run its :class:`TrainResult`, whose curve and
+    chosen epoch the second half keeps); any other group trained whole, its checkpoints
+    written (its curves)."""
     torch.set_num_threads(1)
     table = read_parquet(labels)
     if not splits_in_two(group):
         return train_ensemble_runs(group, images, table,
                                    [spec.run.checkpoint(models) for spec in group])
-    choices = []
-    for spec in group:
-        (result,) = train_prepared([prepare_run(spec, images, table)], refit=False)
-        choices.append(EpochChoice(result.history, result.selected_epoch))
-    return choices
+    return [train_prepared([prepare_run(spec, images, table)], refit=False)[0]
+            for spec in group]
 
 
 def second_half(group: list[RunSpec], images: Path, labels: Path, models: Path,
-                first: list[EpochChoice] | Curves) -> Curves:
-    """A refit-alone group's second trainings from :func:`first_half`'s choices, checkpoints
-    written; any other group's curves as :func:`first_half` returned them."""
+                first: list[TrainResult] | Curves) -> Curves:
+    """A refit group's second trainings after :func:`first_half`'s, checkpoints written; any
+    other group's curves as :func:`first_half` returned them."""
     if not splits_in_two(group):
         return first  # type: ignore[return-value]
     torch.set_num_threads(1)
     table = read_parquet(labels)
     curves = []
-    for spec, choice in zip(group, first, strict=True):
-        assert isinstance(choice, EpochChoice)
-        again = refit_inputs(prepare_run(spec, images, table), choice.selected_epoch)
-        (second,) = train_prepared([again], refit=True)
-        logger.info("refit on every training trial: %s %d epochs", spec.run_id,
-                    choice.selected_epoch)
-        curves.append(finish_run(again, TrainResult(second.state_dict, choice.history,
-                                                    choice.selected_epoch),
-                                 spec.run.checkpoint(models)))
+    for spec, result in zip(group, first, strict=True):
+        assert isinstance(result, TrainResult)
+        (again,), (kept,) = train_refit([prepare_run(spec, images, table)], [result])
+        curves.append(finish_run(again, kept, spec.run.checkpoint(models)))
     return curves

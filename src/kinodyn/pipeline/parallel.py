@@ -28,6 +28,12 @@ def _init_worker() -> None:
             logging.getLogger(__name__).warning("could not tie workers to the parent process")
 
 
+def _spawned_pool(workers: int) -> ProcessPoolExecutor:
+    """``workers`` spawned (not forked) processes that log like the parent and die with it."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                               initializer=_init_worker)
+
+
 def parallel_map(function: Callable[..., T], jobs: list[tuple[Any, ...]], workers: int) -> list[T]:
     """``[function(*job) for job in jobs]`` in ``workers`` spawned processes, results in order.
 
@@ -36,8 +42,7 @@ def parallel_map(function: Callable[..., T], jobs: list[tuple[Any, ...]], worker
     """
     if workers <= 1:
         return [function(*job) for job in jobs]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                             initializer=_init_worker) as pool:
+    with _spawned_pool(workers) as pool:
         futures = [pool.submit(function, *job) for job in jobs]
         return [future.result() for future in futures]
 
@@ -54,8 +59,7 @@ def parallel_then(first: Callable[..., T], then: Callable[..., U], jobs: list[tu
     if workers <= 1:
         return [then(*job, first(*job)) for job in jobs]
     results: dict[int, U] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                             initializer=_init_worker) as pool:
+    with _spawned_pool(workers) as pool:
         firsts: dict[Future[Any], int] = {pool.submit(first, *job): i
                                           for i, job in enumerate(jobs)}
         thens: dict[Future[Any], int] = {}
