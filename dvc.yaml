@@ -12,6 +12,9 @@ stages:
     cmd: python -m stages.simulate --root data/raw --contact data/raw/pushing_contact.npz
     deps:
       - stages/simulate.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
@@ -45,6 +48,9 @@ stages:
       --splits ${interim}/splits.json
     deps:
       - stages/ingest.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
@@ -84,6 +90,9 @@ stages:
       --out ${processed}/scalers.json
     deps:
       - stages/scale.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
@@ -117,6 +126,9 @@ stages:
       --scalers ${processed}/scalers.json --out ${processed}/images
     deps:
       - stages/encode.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
@@ -152,6 +164,9 @@ stages:
       --out ${processed}/labels.parquet
     deps:
       - stages/label.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
@@ -190,6 +205,9 @@ stages:
       --live reports/${dataset.name}/live
     deps:
       - stages/train.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
@@ -242,6 +260,9 @@ stages:
       --models models --out ${processed}/explanations
     deps:
       - stages/gradcam.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
@@ -285,6 +306,9 @@ stages:
       --models models --out ${processed}/trust.json
     deps:
       - stages/trust.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/features.py
@@ -337,6 +361,9 @@ stages:
     cmd: python -m stages.explain_benchmark --out ${processed}/explain_benchmark.json
     deps:
       - stages/explain_benchmark.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py
@@ -397,6 +424,9 @@ stages:
       --contact data/raw/pushing_contact.npz
     deps:
       - stages/aggregate.py
+      - stages/__init__.py
+      - src/kinodyn/__init__.py
+      - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
       - src/kinodyn/data/colormaps.py
       - src/kinodyn/data/blocks.py

@@ -10,6 +10,7 @@ from pathlib import Path
 from kinodyn.learn.experiment import ensembles, longest_first, run_specs
 from kinodyn.learn.jobs import first_half, second_half
 from kinodyn.learn.live import write_live
+from kinodyn.learn.training import warn_if_precision_is_slow
 from kinodyn.pipeline.artifacts import write_tsv
 from kinodyn.pipeline.parallel import parallel_then
 from kinodyn.pipeline.stage import run_stage
@@ -21,7 +22,9 @@ def main(params: Params, images: Path, labels: Path, models: Path, curves: Path,
     """Write ``models``/<run>.safetensors, the per-epoch curves ``curves``/<run>.tsv and the
     same curves as one dvclive log in ``live``."""
     assert params.train is not None  # the stage's params (dvc.yaml)
-    groups = ensembles(longest_first(run_specs(params)), params.train.workers)
+    specs = run_specs(params)
+    warn_if_precision_is_slow([spec.precision for spec in specs])
+    groups = ensembles(longest_first(specs), params.train.workers)
     results = parallel_then(first_half, second_half,
                             [(group, images, labels, models) for group in groups],
                             params.train.workers)

@@ -26,10 +26,13 @@ def module_file(name: str) -> Path | None:
 
 def kinodyn_imports(path: Path) -> set[str]:
     """Names ``kinodyn.<module>`` imported by the file at ``path`` (one level, not transitive),
-    with every subpackage above each (Python runs its ``__init__`` first; ``kinodyn/__init__``
-    itself imports nothing at import time: its notebook loader is loaded on first use)."""
+    with every package above each (Python runs its ``__init__`` first: ``kinodyn/__init__``
+    pins the numerics; its notebook loader is loaded on first use)."""
     names: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    # kinodyn/__init__'s own imports are its top-level ones (the loader's run on first use)
+    nodes = tree.body if path == PACKAGE / "__init__.py" else ast.walk(tree)
+    for node in nodes:
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             if node.module == "kinodyn" or node.module.startswith("kinodyn."):
                 if node.module != "kinodyn":
@@ -40,7 +43,7 @@ def kinodyn_imports(path: Path) -> set[str]:
             names.update(alias.name for alias in node.names if alias.name.startswith("kinodyn."))
     for name in list(names):
         parts = name.split(".")
-        names.update(".".join(parts[:i]) for i in range(2, len(parts)))
+        names.update(".".join(parts[:i]) for i in range(1, len(parts)))
     return names
 
 
@@ -71,7 +74,7 @@ def test_stage_declares_the_modules_it_imports(name: str) -> None:
     module = f"stages/{name}.py"
     assert stage["cmd"].startswith(f"python -m stages.{name} ")
     deps = set(stage["deps"])
-    needed = {module} | module_closure(PROJECT_ROOT / module)
-    # kinodyn/__init__ imports nothing at import time (the notebook loader is lazy)
-    needed.discard("src/kinodyn/__init__.py")
+    # Python runs stages/__init__ (which pins the numerics) before the stage's module
+    needed = {module, "stages/__init__.py"} | module_closure(PROJECT_ROOT / module) \
+        | module_closure(PROJECT_ROOT / "stages" / "__init__.py")
     assert sorted(needed - deps) == []

@@ -3,7 +3,8 @@ architecture: eventnet_clstm
 split: random
 learning_rate: 1.0e-03
 epochs: 25
-# Training steps under bfloat16 autocast (weights and Adam in float32; validation, test and
-# Grad-CAM in float32): 1.8x faster on CPUs with AVX512-BF16/AMX, where its 25 epochs dominate
-# the reproduction (README, Performance). float32 gives the plain-precision model.
-precision: bfloat16
+# float32, like every model: its bytes are the same on every x86-64 CPU with the numerics
+# pinned (kinodyn.numerics). `precision: bfloat16` trains the steps under bfloat16 autocast,
+# faster only on a CPU with native bfloat16 (AVX512-BF16/AMX) and with KINODYN_NUMERICS=native;
+# its bytes then depend on the CPU, and the train stage says so in its log.
+precision: float32

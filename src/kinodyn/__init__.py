@@ -9,11 +9,19 @@ Layout: :mod:`kinodyn.data` (stages simulate to label), :mod:`kinodyn.learn` (tr
 :mod:`kinodyn.explain` (gradcam, trust), :mod:`kinodyn.report` (aggregate),
 :mod:`kinodyn.pipeline` (what every stage shares), :mod:`kinodyn.tools` (benchmark, diff,
 sweep); :mod:`kinodyn.config` composes params.yaml.
+
+Importing the package first pins the process's numerics (:mod:`kinodyn.numerics`: the AVX2
+code paths and one thread per library), so that every ``python -m kinodyn.<tool>`` computes
+like the stages do.
 """
 
 from __future__ import annotations
 
 from typing import Any
+
+from kinodyn.numerics import pin_numerics
+
+pin_numerics()
 
 __all__ = ["Predictor", "SplitData", "load_split"]
 __version__ = "0.1.0"

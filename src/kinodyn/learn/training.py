@@ -23,6 +23,7 @@ from torch import nn
 from torch.nn import functional
 
 from kinodyn.learn.models import build_model, eval_mode
+from kinodyn.numerics import bfloat16_warning
 from kinodyn.pipeline.progress import Progress
 
 logger = logging.getLogger(__name__)
@@ -118,6 +119,18 @@ def seeded_model(
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         return build_model(name, n_features, block_size, n_classes)
+
+
+def warn_if_precision_is_slow(precisions: Sequence[str]) -> str | None:
+    """Log, in one warning line, why bfloat16 training is slow on this machine (no native
+    bfloat16, or the numerics pinned to AVX2) when any of ``precisions`` is bfloat16; the
+    run goes on (a bfloat16 run can still be audited here, only slowly). Returns the line."""
+    if "bfloat16" not in precisions:
+        return None
+    warning = bfloat16_warning()
+    if warning is not None:
+        logger.warning("%s", warning)
+    return warning
 
 
 def training_autocast(precision: str, device: torch.device) -> contextlib.AbstractContextManager:

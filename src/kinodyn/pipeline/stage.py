@@ -12,6 +12,7 @@ import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from kinodyn.numerics import numerics_in_force, summary_line
 from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.vocabulary import Params, read_params
@@ -41,6 +42,8 @@ def run_stage(main: Callable[..., None], *names: str, argv: Sequence[str] | None
     checked and read into :class:`~kinodyn.pipeline.vocabulary.Params`; a :class:`KinodynError`
     becomes one error line and exit code 1."""
     setup_logging()
+    # what this process computes with, as the libraries report it (tests/test_numerics.py)
+    logging.getLogger("kinodyn.numerics").info("%s", summary_line(numerics_in_force()))
     try:
         paths = stage_paths(main.__doc__, names, argv)
         params: Params = read_params(load_params(validate=False))

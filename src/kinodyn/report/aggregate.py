@@ -149,7 +149,9 @@ def _introduction(runs: list[RunResult], params: Params,
         add("**Precision.** " + ", ".join(model_title(m) for m in mixed) + " trained its steps "
             "under bfloat16 autocast (mixed precision: float32 weights and optimiser state); "
             "validation, test predictions and Grad-CAM are float32. The other models are "
-            "float32 throughout.\n")
+            "float32 throughout. bfloat16 arithmetic differs between CPUs, so this report's "
+            "bytes depend on the CPU that trained it; float32 runs rebuild byte for byte on "
+            "any x86-64 CPU with AVX2 (the numerics are pinned, `kinodyn.numerics`).\n")
     add(f"**Outcomes.** {OUTCOME_CONVENTION}\n")
     return lines
 
