@@ -452,6 +452,8 @@ stages:
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/provenance.py
+      - src/kinodyn/numerics/fingerprint.py
+      - src/kinodyn/numerics/record.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py

@@ -10,6 +10,7 @@ simulation:
   force_bias_n: 0.45
 diff:
   tolerance: 0.0
+  numerics_tolerance: 0.1
 dataset:
   features:
   - name: p_x

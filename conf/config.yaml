@@ -43,6 +43,9 @@ simulation:
   force_noise_n: 0.038
   force_noise_rho: 0.36
   force_bias_n: 0.45
-# `python -m kinodyn.diff` (and CI) fail when a metric moves by more than this.
+# `python -m kinodyn.diff` (and CI) fail when a metric moves by more than `tolerance`; when
+# the two runs' numerics differ (kinodyn.numerics.record: another CPU kind, torch or NumPy),
+# by more than `numerics_tolerance`, and reports are then not compared byte for byte.
 diff:
   tolerance: 0.0
+  numerics_tolerance: 0.1

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+import kinodyn  # noqa: F401  (first: pins the numerics before NumPy or torch loads)
+
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = PROJECT_ROOT.parent / "shared" / "data"
 

@@ -14,7 +14,7 @@ from conftest import PROJECT_ROOT
 
 from kinodyn.config import write_params
 from kinodyn.pipeline.provenance import run_provenance
-from kinodyn.tools.audit import AuditError, audit, main
+from kinodyn.tools.audit import AuditError, audit, compare_folders, main
 
 OVERRIDES = ["dataset=smoke", "dataset.raw_dir=data/raw/mine",
              "dataset.descriptions=data/raw/mine.csv"]
@@ -146,3 +146,34 @@ def test_the_readme_quotes_what_the_audit_of_the_cutting_report_prints():
     else:
         quoted_lines = quoted.splitlines()
     assert notes == quoted_lines
+
+
+def report_folder(root: Path, cnn: str, f1: float) -> Path:
+    """A report folder whose run computed with fingerprint ``cnn`` and scored ``f1``."""
+    root.mkdir(parents=True)
+    numerics = {"cpu": {"model": "AMD EPYC"}, "capability": "AVX2",
+                "packages": {"torch": "2.13.0+cpu"}, "precisions": ["float32"],
+                "fingerprint": {"cnn": cnn}}
+    (root / "provenance.json").write_text(json.dumps({"git": str(root), "numerics": numerics}))
+    (root / "metrics.json").write_text(json.dumps({"f1": f1}))
+    (root / "report.md").write_text(f"F1 {f1} on {cnn}\n")
+    return root
+
+
+def test_a_rebuild_with_the_same_numerics_must_be_byte_identical(tmp_path: Path):
+    audited = report_folder(tmp_path / "a", "389a", 0.58)
+    assert compare_folders(audited, report_folder(tmp_path / "b", "389a", 0.58), 0.05) == (
+        "3 files byte-identical")
+    with pytest.raises(AuditError, match="metrics.json: the rebuilt file differs"):
+        compare_folders(audited, report_folder(tmp_path / "c", "389a", 0.581), 0.05)
+
+
+def test_a_rebuild_with_other_numerics_compares_the_metrics_within_the_tolerance(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture):
+    audited = report_folder(tmp_path / "a", "389a", 0.58)
+    rebuilt = report_folder(tmp_path / "b", "ffff", 0.61)
+    assert compare_folders(audited, rebuilt, 0.05) == (
+        "3 files, metrics within 0.05 (numerics differ)")
+    assert "numerics differ from the run's (fingerprint 'cnn' 389a -> ffff)" in caplog.text
+    with pytest.raises(AuditError, match=r"metrics.json: f1 0.58 -> 0.61 \(beyond 0.02; 1 in"):
+        compare_folders(audited, rebuilt, 0.02)

@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 from pathlib import Path
 
 import pytest
 
-from kinodyn.tools.compare_reports import differing_files, main, mask_metrics, mask_report
+from kinodyn.tools.compare_reports import (
+    compare_folder,
+    differing_files,
+    main,
+    mask_metrics,
+    mask_report,
+    numerics_changes,
+)
 
 LINE = ("Params SHA-256 `e23584f060fce6ec…` (of the composed params), seeds [0, 1, 2], device "
         "`cpu`, Python 3.11.7; packages: kinodyn 0.1.0, torch 2.13.0+cpu, captum not installed, "
@@ -90,12 +98,58 @@ def test_any_other_change_is_a_difference(repo: Path, name, change,
         path.write_text(change(path.read_text()))
     assert differing_files("reports/toy", repo) == [f"reports/toy/{name}"]
     monkeypatch.chdir(repo)
-    assert main(["reports/toy"]) == 1
+    assert main(["reports/toy", "--numerics-tolerance", "0.05"]) == 1
 
 
 def test_a_deleted_file_is_a_difference_and_a_match_exits_0(repo: Path,
                                                            monkeypatch: pytest.MonkeyPatch):
     monkeypatch.chdir(repo)
-    assert main(["reports/toy"]) == 0
+    assert main(["reports/toy", "--numerics-tolerance", "0.05"]) == 0
     (repo / "reports" / "toy" / "figures" / "a.png").unlink()
     assert differing_files("reports/toy", repo) == ["reports/toy/figures/a.png"]
+
+
+def numerics(cnn: str, cpu: str = "AMD EPYC", precisions: tuple[str, ...] = ("float32",)) -> dict:
+    """A provenance ``numerics`` record with one fingerprint row."""
+    return {"cpu": {"model": cpu}, "capability": "AVX2", "packages": {"torch": "2.13.0+cpu"},
+            "precisions": list(precisions), "fingerprint": {"cnn float32, 20 Adam steps": cnn}}
+
+
+def regenerate(repo: Path, cnn: str, f1: float) -> None:
+    """The toy report as a rebuild on a machine of fingerprint ``cnn`` leaves it: another
+    figure, another report text, ``scores.f1`` = ``f1``, and its numerics recorded."""
+    folder = repo / "reports" / "toy"
+    (folder / "figures" / "a.png").write_bytes(b"\x89PNG other bits")
+    (folder / "report.md").write_text(REPORT + "F1 0.61\n")
+    (folder / "metrics.json").write_text(json.dumps({"scores": {"f1": f1}}))
+    (folder / "provenance.json").write_text(json.dumps({"numerics": numerics(cnn)}))
+
+
+@pytest.fixture
+def recorded_repo(repo: Path) -> Path:
+    """The toy report committed with its numerics and ``scores.f1`` = 0.58."""
+    folder = repo / "reports" / "toy"
+    (folder / "metrics.json").write_text(json.dumps({"scores": {"f1": 0.58}}))
+    (folder / "provenance.json").write_text(json.dumps({"numerics": numerics("389a")}))
+    git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-am", "numerics")
+    return repo
+
+
+def test_other_numerics_compare_the_metrics_within_the_tolerance(
+        recorded_repo: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture):
+    monkeypatch.chdir(recorded_repo)
+    regenerate(recorded_repo, "ffff", 0.61)  # another CPU kind: F1 moved 0.03
+    assert numerics_changes("reports/toy", recorded_repo) == [
+        "fingerprint 'cnn float32, 20 Adam steps' 389a -> ffff"]
+    assert main(["reports/toy", "--numerics-tolerance", "0.05"]) == 0
+    assert "numerics differ from the committed run's (fingerprint 'cnn float32, 20 Adam " \
+           "steps' 389a -> ffff): metrics compared within 0.05" in caplog.text
+    assert compare_folder("reports/toy", recorded_repo, 0.02) == [
+        "reports/toy/metrics.json: scores.f1 0.58 -> 0.61 (beyond 0.02)"]
+
+
+def test_the_same_numerics_compare_byte_for_byte(recorded_repo: Path):
+    regenerate(recorded_repo, "389a", 0.58)  # same fingerprint, same F1, other figure bytes
+    assert compare_folder("reports/toy", recorded_repo, 0.05) == [
+        f"reports/toy/{name} differs from the committed report after dvc repro"
+        for name in ("figures/a.png", "report.md")]

@@ -17,6 +17,8 @@ from typing import Any
 
 import yaml
 
+from kinodyn.numerics.record import numerics_record
+
 PACKAGES: tuple[str, ...] = ("kinodyn", "torch", "numpy", "pandas", "pyarrow", "matplotlib",
                              "scikit-learn", "captum", "hydra-core", "omegaconf", "dvc")
 
@@ -121,12 +123,16 @@ def run_provenance(params: dict[str, Any], lock_path: Path, device: str, root: P
                    params_path: Path = Path("params.yaml")) -> dict[str, Any]:
     """Everything needed to recreate the run: the stable facts, the git state, the composed
     params (``params_yaml``: the text of ``params_path``, whose key order decides the order of
-    models in the report) and their overrides, the upstream stages' ``dvc.lock`` entries and
-    the MD5 of every raw input file (``kinodyn.audit`` checks and rebuilds from these)."""
+    models in the report) and their overrides, the upstream stages' ``dvc.lock`` entries, the
+    MD5 of every raw input file (``kinodyn.audit`` checks and rebuilds from these) and the
+    numerics this machine computes with (:func:`kinodyn.numerics.record.numerics_record`: the
+    audit and CI compare a rebuild byte for byte only when they match)."""
+    precisions = [model["precision"] for model in (params.get("models") or {}).values()]
     return {**stable_provenance(params, lock_path, device, stages), "git": git_state(root),
             "params_yaml": params_path.read_text(encoding="utf-8"),
             "lock": lock_entries(lock_path, stages),
-            "raw_files": {name: tree_md5s(root / name) for name in raw_inputs(params)}}
+            "raw_files": {name: tree_md5s(root / name) for name in raw_inputs(params)},
+            "numerics": numerics_record(precisions)}
 
 
 def compact_provenance(full: dict[str, Any]) -> dict[str, Any]:

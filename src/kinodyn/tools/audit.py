@@ -17,8 +17,12 @@ file) and checks, in order:
 ``--reproduce`` then rebuilds the folder in a throwaway ``git worktree`` at that revision, with
 the recorded params and the revision's own code (the DVC cache and run-cache shared, so
 unchanged stages are restored rather than rerun), and compares every file of the rebuilt folder
-with the audited one byte for byte (``provenance.json`` without its ``git`` entry, which names
-the worktree's state).
+with the audited one byte for byte (``provenance.json`` without its ``git`` and ``numerics``
+entries, which name the worktree's state and this machine). That holds when this machine
+computes like the one that made the run (the two ``numerics`` records match,
+:func:`kinodyn.numerics.record.numerics_differences`); when it does not, one line says which
+numerics differ, and the folders must hold the same files with ``metrics.json`` equal within
+``diff.numerics_tolerance``.
 
 Exit 0 when everything holds, 1 with one line naming what differs, 2 for unusable arguments.
 """
@@ -42,6 +46,7 @@ from typing import Any
 import yaml
 
 from kinodyn.config import compose_params
+from kinodyn.numerics.record import metrics_beyond, numerics_differences
 from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.provenance import params_digest, tree_md5s
 
@@ -208,16 +213,23 @@ def audit(folder: Path) -> list[str]:
 
 
 def comparable(path: Path) -> bytes:
-    """A report file's bytes, ``provenance.json`` without the worktree-specific ``git``."""
+    """A report file's bytes, ``provenance.json`` without the worktree-specific ``git`` and
+    the machine-specific ``numerics`` (compared on their own)."""
     if path.name != PROVENANCE_FILE:
         return path.read_bytes()
     record = json.loads(path.read_text())
     record.pop("git", None)
+    record.pop("numerics", None)
     return json.dumps(record, sort_keys=True).encode()
 
 
-def compare_folders(audited: Path, rebuilt: Path) -> int:
-    """Byte comparison of every file of the two report folders; returns the count compared."""
+def folder_numerics(folder: Path) -> dict[str, Any] | None:
+    return json.loads((folder / PROVENANCE_FILE).read_text()).get("numerics")
+
+
+def compare_folders(audited: Path, rebuilt: Path, tolerance: float) -> str:
+    """Compare the two report folders: the same files, byte for byte when the two runs'
+    numerics match, else ``metrics.json`` within ``tolerance``; returns what was compared."""
     def files(folder: Path) -> set[str]:
         return {p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()}
 
@@ -225,10 +237,22 @@ def compare_folders(audited: Path, rebuilt: Path) -> int:
     for name in sorted(ours ^ theirs):
         where = "the audited folder" if name in ours else "the rebuilt folder"
         raise AuditError(f"{audited / name}: only in {where}")
+    changes = numerics_differences(folder_numerics(audited), folder_numerics(rebuilt))
+    if changes:
+        logger.warning("%s: this machine's numerics differ from the run's (%s): metrics "
+                       "compared within %g, not byte for byte", audited, "; ".join(changes[:3]),
+                       tolerance)
+        metrics = audited / "metrics.json"
+        moved = metrics_beyond(json.loads(metrics.read_text()),
+                               json.loads((rebuilt / "metrics.json").read_text()), tolerance)
+        if moved:
+            raise AuditError(f"{metrics}: {moved[0]} (beyond {tolerance:g}; "
+                             f"{len(moved)} in all)")
+        return f"{len(ours)} files, metrics within {tolerance:g} (numerics differ)"
     for name in sorted(ours):
         if comparable(audited / name) != comparable(rebuilt / name):
             raise AuditError(f"{audited / name}: the rebuilt file differs")
-    return len(ours)
+    return f"{len(ours)} files byte-identical"
 
 
 def dvc_executable() -> str:
@@ -269,8 +293,10 @@ def reproduce(folder: Path, run_cache: bool = True, keep: Path | None = None) ->
             last = (result.stdout + result.stderr).strip().splitlines()[-1:] or [""]
             raise AuditError(f"dvc repro at {record.revision[:12]} failed: {last[0]} (log: "
                              f"{scratch / 'repro.log'})")
-        count = compare_folders(folder, worktree / relative)
-        return [f"rebuilt at {record.revision[:12]}: {count} files byte-identical"]
+        diff = record.params.get("diff") or {}
+        tolerance = float(diff.get("numerics_tolerance", diff.get("tolerance", 0.0)))
+        compared = compare_folders(folder, worktree / relative, tolerance)
+        return [f"rebuilt at {record.revision[:12]}: {compared}"]
     finally:
         if keep is None:
             git(root, "worktree", "remove", "--force", str(worktree))

@@ -12,17 +12,32 @@ is the commit) byte for byte, with two exceptions:
   ``metrics.json`` and in ``provenance.json``. Everything else on those lines (params hash,
   seeds, device, the package names and their order) is still compared.
 
+That holds when the regenerated run's numerics match the committed run's (``numerics`` of
+the two ``provenance.json``, :func:`kinodyn.numerics.record.numerics_differences`: the same
+fingerprint, kernel capability and computing packages). When they do not (another CPU kind the
+pins cannot make compute alike, another torch), one line says which numerics differ and the
+folder's ``metrics.json`` is compared within ``diff.numerics_tolerance`` instead; its other
+files are not compared.
+
 Exits 1 naming each differing file, 0 when every folder matches.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import re
 import subprocess
 from pathlib import Path
 
+from kinodyn.numerics.record import (
+    metrics_beyond,
+    numerics_differences,
+    numerics_of_provenance,
+    numerics_tolerance,
+)
+from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import setup_logging
 
 logger = logging.getLogger("kinodyn.compare_reports")
@@ -101,16 +116,58 @@ def differing_files(folder: str, root: Path) -> list[str]:
     return differing
 
 
+def committed_and_current(path: str, root: Path) -> tuple[bytes | None, bytes | None]:
+    """The committed (index) and working-tree bytes of ``path`` (None where absent)."""
+    committed = _git(root, "show", f":{path}")
+    current = root / path
+    return (committed.stdout if committed.returncode == 0 else None,
+            current.read_bytes() if current.is_file() else None)
+
+
+def numerics_changes(folder: str, root: Path) -> list[str]:
+    """Which numerics of the regenerated run differ from the committed run's (empty: none)."""
+    committed, current = committed_and_current(f"{folder}/provenance.json", root)
+    return numerics_differences(numerics_of_provenance(committed),
+                                numerics_of_provenance(current))
+
+
+def metrics_moved(folder: str, root: Path, tolerance: float) -> list[str]:
+    """The numbers of ``folder/metrics.json`` that moved by more than ``tolerance``."""
+    committed, current = committed_and_current(f"{folder}/metrics.json", root)
+    if committed is None or current is None:
+        return [f"{folder}/metrics.json: {'not committed' if committed is None else 'missing'}"]
+    return metrics_beyond(json.loads(committed), json.loads(current), tolerance)
+
+
+def compare_folder(folder: str, root: Path, tolerance: float) -> list[str]:
+    """What differs in ``folder``: byte for byte when the numerics match the committed run's,
+    else its metrics within ``tolerance`` (said in one line)."""
+    changes = numerics_changes(folder, root)
+    if not changes:
+        return [f"{path} differs from the committed report after dvc repro"
+                for path in differing_files(folder, root)]
+    logger.warning("%s: numerics differ from the committed run's (%s): metrics compared within "
+                   "%g, other files not compared", folder, "; ".join(changes[:3])
+                   + (f"; {len(changes) - 3} more" if len(changes) > 3 else ""), tolerance)
+    return [f"{folder}/metrics.json: {moved} (beyond {tolerance:g})"
+            for moved in metrics_moved(folder, root, tolerance)]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+")
+    parser.add_argument("--numerics-tolerance", type=float, default=None,
+                        help="when the numerics differ (default: params' diff.numerics_tolerance)")
     args = parser.parse_args(argv)
     setup_logging()
+    tolerance = args.numerics_tolerance
+    if tolerance is None:
+        tolerance = numerics_tolerance(load_params())
     status = 0
     for folder in args.folders:
-        for path in differing_files(folder, Path.cwd()):
-            logger.error("%s differs from the committed report after dvc repro", path)
+        for problem in compare_folder(folder, Path.cwd(), tolerance):
+            logger.error("%s", problem)
             status = 1
     return status
 

@@ -2,7 +2,10 @@
 
 ``python -m kinodyn.diff [A] [B] [--out reports/diff.md]`` writes a Markdown report built on
 ``dvc params diff``, ``dvc metrics diff`` and ``dvc plots diff`` (A defaults to ``HEAD``, B to
-the workspace) and exits 1 when a metric moved by more than ``diff.tolerance`` (params).
+the workspace) and exits 1 when a metric moved by more than ``diff.tolerance`` (params), or
+by more than ``diff.numerics_tolerance`` for a report whose two runs computed with other
+numerics (``provenance.json``'s ``numerics``, :mod:`kinodyn.numerics.record`; the report
+names them).
 """
 
 from __future__ import annotations
@@ -17,6 +20,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from kinodyn.numerics.record import (
+    numerics_differences,
+    numerics_of_provenance,
+    numerics_tolerance,
+)
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import setup_logging
@@ -59,6 +67,19 @@ def beyond_tolerance(rows: list[dict[str, Any]], tolerance: float) -> list[dict[
         elif (old is None and _numeric(new)) or (new is None and _numeric(old)):
             moved.append(row)
     return moved
+
+
+def numerics_changes(metrics_path: str, a_rev: str, b_rev: str | None,
+                     cwd: Path) -> list[str]:
+    """Which numerics differ between the runs of ``metrics_path``'s report at the two revisions
+    (``None``: the workspace); empty when they match or either side has no such report."""
+    provenance = str(Path(metrics_path).with_name("provenance.json"))
+    old = git_file(a_rev, provenance, cwd)
+    new = ((cwd / provenance).read_bytes() if (cwd / provenance).is_file() else None) \
+        if b_rev is None else git_file(b_rev, provenance, cwd)
+    if old is None or new is None:
+        return []
+    return numerics_differences(numerics_of_provenance(old), numerics_of_provenance(new))
 
 
 def metrics_targets(a_rev: str, b_rev: str | None, cwd: Path) -> list[str]:
@@ -117,15 +138,21 @@ def _cell(value: Any) -> str:
 
 
 def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
-                cwd: Path) -> list[dict[str, Any]]:
-    """Write the Markdown diff report to ``out``; return the metrics beyond tolerance."""
+                cwd: Path, numerics_tolerance: float | None = None) -> list[dict[str, Any]]:
+    """Write the Markdown diff report to ``out``; return the metrics beyond tolerance
+    (``numerics_tolerance`` for a report whose runs' numerics differ; None: ``tolerance``)."""
     revs = [a_rev] + ([b_rev] if b_rev else [])
     b_name = b_rev or "workspace"
     params = dvc_json("params", "diff", *revs, cwd=cwd)
     # every dataset's metrics, whichever dataset params.yaml selects on either side
     targets = metrics_targets(a_rev, b_rev, cwd)
     rows = metric_rows(dvc_json("metrics", "diff", *revs, "--targets", *targets, cwd=cwd))
-    moved = beyond_tolerance(rows, tolerance)
+    changes = {path: numerics_changes(path, a_rev, b_rev, cwd) for path in targets}
+    loose = {path for path, change in changes.items() if change}
+    looser = tolerance if numerics_tolerance is None else numerics_tolerance
+    moved = [row for row in rows if row in beyond_tolerance(
+        [r for r in rows if r["path"] in loose], looser)
+        or row in beyond_tolerance([r for r in rows if r["path"] not in loose], tolerance)]
     figures_dir = out.parent / f"{out.stem}_figures"
     if figures_dir.exists():
         shutil.rmtree(figures_dir)
@@ -140,6 +167,9 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     else:
         lines.append("No param changed.")
     lines.append(f"\n## Metrics (tolerance {tolerance:g})\n")
+    for path in sorted(loose):
+        lines.append(f"`{path}`: the two runs' numerics differ ({'; '.join(changes[path][:3])}"
+                     f"), so its tolerance is {looser:g}.\n")
     if rows:
         lines += ["| file | metric | old | new | delta | beyond tolerance |",
                   "|---|---|---:|---:|---:|---|"]
@@ -181,8 +211,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("reports/diff.md"))
     args = parser.parse_args(argv)
     setup_logging()
-    tolerance = float(load_params()["diff"]["tolerance"])
-    moved = diff_report(args.a_rev, args.b_rev, args.out, tolerance, Path.cwd())
+    params = load_params()
+    tolerance = float(params["diff"]["tolerance"])
+    moved = diff_report(args.a_rev, args.b_rev, args.out, tolerance, Path.cwd(),
+                        numerics_tolerance(params))
     sys.stdout.write(args.out.read_text())
     if moved:
         logger.error("%d metric(s) moved by more than %g: %s", len(moved), tolerance,
