@@ -155,7 +155,8 @@ def report_folder(root: Path, cnn: str, f1: float) -> Path:
                 "packages": {"torch": "2.13.0+cpu"}, "precisions": ["float32"],
                 "fingerprint": {"cnn": cnn}}
     (root / "provenance.json").write_text(json.dumps({"git": str(root), "numerics": numerics}))
-    (root / "metrics.json").write_text(json.dumps({"f1": f1}))
+    (root / "metrics.json").write_text(json.dumps({"scores": {"p": {"test_f1_1": {"mean": f1}},
+                                                              "counts": {"TP": 100 * f1}}}))
     (root / "report.md").write_text(f"F1 {f1} on {cnn}\n")
     return root
 
@@ -173,7 +174,8 @@ def test_a_rebuild_with_other_numerics_compares_the_metrics_within_the_tolerance
     audited = report_folder(tmp_path / "a", "389a", 0.58)
     rebuilt = report_folder(tmp_path / "b", "ffff", 0.61)
     assert compare_folders(audited, rebuilt, 0.05) == (
-        "3 files, metrics within 0.05 (numerics differ)")
+        "3 files, seed-mean F1 within 0.05 (numerics differ)")
     assert "numerics differ from the run's (fingerprint 'cnn' 389a -> ffff)" in caplog.text
-    with pytest.raises(AuditError, match=r"metrics.json: f1 0.58 -> 0.61 \(beyond 0.02; 1 in"):
+    with pytest.raises(AuditError, match=r"metrics.json: scores.p.test_f1_1.mean 0.58 -> 0.61 "
+                                         r"\(beyond 0.02; 1 in all\)"):
         compare_folders(audited, rebuilt, 0.02)

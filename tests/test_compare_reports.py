@@ -117,19 +117,20 @@ def numerics(cnn: str, cpu: str = "AMD EPYC", precisions: tuple[str, ...] = ("fl
 
 def regenerate(repo: Path, cnn: str, f1: float) -> None:
     """The toy report as a rebuild on a machine of fingerprint ``cnn`` leaves it: another
-    figure, another report text, ``scores.f1`` = ``f1``, and its numerics recorded."""
+    figure, another report text, test F1 C=1 ``f1``, and its numerics recorded."""
     folder = repo / "reports" / "toy"
     (folder / "figures" / "a.png").write_bytes(b"\x89PNG other bits")
     (folder / "report.md").write_text(REPORT + "F1 0.61\n")
-    (folder / "metrics.json").write_text(json.dumps({"scores": {"f1": f1}}))
+    (folder / "metrics.json").write_text(json.dumps({"scores": {"p": {"test_f1_1": {"mean": f1}}}}))
     (folder / "provenance.json").write_text(json.dumps({"numerics": numerics(cnn)}))
 
 
 @pytest.fixture
 def recorded_repo(repo: Path) -> Path:
-    """The toy report committed with its numerics and ``scores.f1`` = 0.58."""
+    """The toy report committed with its numerics and a test F1 C=1 of 0.58."""
     folder = repo / "reports" / "toy"
-    (folder / "metrics.json").write_text(json.dumps({"scores": {"f1": 0.58}}))
+    scores = {"scores": {"p": {"test_f1_1": {"mean": 0.58}}}}
+    (folder / "metrics.json").write_text(json.dumps(scores))
     (folder / "provenance.json").write_text(json.dumps({"numerics": numerics("389a")}))
     git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-am", "numerics")
     return repo
@@ -143,9 +144,9 @@ def test_other_numerics_compare_the_metrics_within_the_tolerance(
         "fingerprint 'cnn float32, 20 Adam steps' 389a -> ffff"]
     assert main(["reports/toy", "--numerics-tolerance", "0.05"]) == 0
     assert "numerics differ from the committed run's (fingerprint 'cnn float32, 20 Adam " \
-           "steps' 389a -> ffff): metrics compared within 0.05" in caplog.text
+           "steps' 389a -> ffff): seed-mean F1 compared within 0.05" in caplog.text
     assert compare_folder("reports/toy", recorded_repo, 0.02) == [
-        "reports/toy/metrics.json: scores.f1 0.58 -> 0.61 (beyond 0.02)"]
+        "reports/toy/metrics.json: scores.p.test_f1_1.mean 0.58 -> 0.61 (beyond 0.02)"]
 
 
 def test_the_same_numerics_compare_byte_for_byte(recorded_repo: Path):

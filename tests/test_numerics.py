@@ -22,7 +22,12 @@ from kinodyn.numerics import (
     wanted_pins,
     x86_avx2,
 )
-from kinodyn.numerics.record import metrics_beyond, numerics_differences, numerics_tolerance
+from kinodyn.numerics.record import (
+    ACROSS_NUMERICS,
+    metrics_beyond,
+    numerics_differences,
+    numerics_tolerance,
+)
 from kinodyn.pipeline.errors import ConfigError
 
 REFERENCE = PROJECT_ROOT.parent / "shared" / "numerics" / "reference.txt"
@@ -167,3 +172,13 @@ def test_the_numerics_tolerance_is_a_number_of_at_least_zero():
                 {"diff": {"numerics_tolerance": "0.1"}}):
         with pytest.raises(ConfigError, match="diff.numerics_tolerance must be a number >= 0"):
             numerics_tolerance(bad)
+
+
+def test_across_numerics_only_the_seed_mean_f1_scores_are_compared():
+    old = {"scores": {"p": {"test_f1_1": {"mean": 0.58, "std": 0.02},
+                            "test_confusion_per_seed": [{"TN": 595}]}}}
+    new = {"scores": {"p": {"test_f1_1": {"mean": 0.61, "std": 0.01},
+                            "test_confusion_per_seed": [{"TN": 442}]}}}
+    assert metrics_beyond(old, new, 0.1, ACROSS_NUMERICS) == []
+    assert metrics_beyond(old, new, 0.02, ACROSS_NUMERICS) == [
+        "scores.p.test_f1_1.mean 0.58 -> 0.61"]

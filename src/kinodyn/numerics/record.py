@@ -5,12 +5,18 @@ Two runs whose records match (:func:`numerics_differences` is empty) computed th
 their reports are compared byte for byte. Otherwise (another CPU kind that the pins cannot make
 compute alike, another torch or NumPy, a bfloat16 run on another CPU) they are compared within
 ``diff.numerics_tolerance`` and the comparison says, in one line, which numerics differ.
+
+Across numerics only the seed-mean F1 scores are compared (:data:`ACROSS_NUMERICS`): other bits
+give other trained weights, so per-seed confusion counts, figures and attribution scores move
+freely (between an AVX-512 and an AVX2 CPU, EventNetP's test F1 C=1 moved 0.58 -> 0.61, a
+held-out model's 0.74 -> 0.69, while single seeds' counts moved by hundreds).
 """
 
 from __future__ import annotations
 
 import json
 import platform
+import re
 from collections.abc import Iterable, Mapping
 from functools import cache
 from importlib import metadata
@@ -23,6 +29,8 @@ from kinodyn.pipeline.errors import ConfigError
 #: The packages whose arithmetic or writers decide a report's bytes.
 COMPUTING_PACKAGES: tuple[str, ...] = ("torch", "numpy", "scipy", "pandas", "pyarrow",
                                        "matplotlib", "scikit-learn", "captum", "quantus")
+#: The metrics compared when two runs' numerics differ: each model's seed-mean F1 per class.
+ACROSS_NUMERICS = re.compile(r"scores\.[^.]+\.(?:train|test)_f1_\d+\.mean")
 #: The CPU flags that decide which kernels a library may pick, recorded for the reader.
 RECORDED_FLAGS: tuple[str, ...] = ("avx2", "fma", "avx512f", "avx512_bf16", "amx_bf16")
 
@@ -126,12 +134,15 @@ def metric_values(metrics: Any, prefix: str = "") -> dict[str, float]:
     return values
 
 
-def metrics_beyond(old: Any, new: Any, tolerance: float) -> list[str]:
-    """The numbers of two metrics trees that moved by more than ``tolerance`` (NaN equals NaN),
-    appeared or vanished, as ``key old -> new``."""
+def metrics_beyond(old: Any, new: Any, tolerance: float,
+                   compared: re.Pattern[str] | None = None) -> list[str]:
+    """The numbers of two metrics trees (those whose dotted key ``compared`` matches in full;
+    None: all) that moved by more than ``tolerance`` (NaN equals NaN), appeared or vanished,
+    as ``key old -> new``."""
     before, after = metric_values(old), metric_values(new)
     moved = []
-    for key in sorted(before.keys() | after.keys()):
+    keys = before.keys() | after.keys()
+    for key in sorted(k for k in keys if compared is None or compared.fullmatch(k)):
         a, b = before.get(key), after.get(key)
         if a is None or b is None:
             moved.append(f"{key} {a} -> {b}")

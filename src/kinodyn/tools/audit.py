@@ -21,8 +21,8 @@ with the audited one byte for byte (``provenance.json`` without its ``git`` and 
 entries, which name the worktree's state and this machine). That holds when this machine
 computes like the one that made the run (the two ``numerics`` records match,
 :func:`kinodyn.numerics.record.numerics_differences`); when it does not, one line says which
-numerics differ, and the folders must hold the same files with ``metrics.json`` equal within
-``diff.numerics_tolerance``.
+numerics differ, and the folders must hold the same files with the seed-mean F1 scores of
+``metrics.json`` equal within ``diff.numerics_tolerance``.
 
 Exit 0 when everything holds, 1 with one line naming what differs, 2 for unusable arguments.
 """
@@ -46,7 +46,7 @@ from typing import Any
 import yaml
 
 from kinodyn.config import compose_params
-from kinodyn.numerics.record import metrics_beyond, numerics_differences
+from kinodyn.numerics.record import ACROSS_NUMERICS, metrics_beyond, numerics_differences
 from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.provenance import params_digest, tree_md5s
 
@@ -229,7 +229,8 @@ def folder_numerics(folder: Path) -> dict[str, Any] | None:
 
 def compare_folders(audited: Path, rebuilt: Path, tolerance: float) -> str:
     """Compare the two report folders: the same files, byte for byte when the two runs'
-    numerics match, else ``metrics.json`` within ``tolerance``; returns what was compared."""
+    numerics match, else the seed-mean F1 of ``metrics.json`` within ``tolerance``; returns
+    what was compared."""
     def files(folder: Path) -> set[str]:
         return {p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()}
 
@@ -239,16 +240,17 @@ def compare_folders(audited: Path, rebuilt: Path, tolerance: float) -> str:
         raise AuditError(f"{audited / name}: only in {where}")
     changes = numerics_differences(folder_numerics(audited), folder_numerics(rebuilt))
     if changes:
-        logger.warning("%s: this machine's numerics differ from the run's (%s): metrics "
+        logger.warning("%s: this machine's numerics differ from the run's (%s): seed-mean F1 "
                        "compared within %g, not byte for byte", audited, "; ".join(changes[:3]),
                        tolerance)
         metrics = audited / "metrics.json"
         moved = metrics_beyond(json.loads(metrics.read_text()),
-                               json.loads((rebuilt / "metrics.json").read_text()), tolerance)
+                               json.loads((rebuilt / "metrics.json").read_text()), tolerance,
+                               ACROSS_NUMERICS)
         if moved:
             raise AuditError(f"{metrics}: {moved[0]} (beyond {tolerance:g}; "
                              f"{len(moved)} in all)")
-        return f"{len(ours)} files, metrics within {tolerance:g} (numerics differ)"
+        return f"{len(ours)} files, seed-mean F1 within {tolerance:g} (numerics differ)"
     for name in sorted(ours):
         if comparable(audited / name) != comparable(rebuilt / name):
             raise AuditError(f"{audited / name}: the rebuilt file differs")

@@ -16,8 +16,8 @@ That holds when the regenerated run's numerics match the committed run's (``nume
 the two ``provenance.json``, :func:`kinodyn.numerics.record.numerics_differences`: the same
 fingerprint, kernel capability and computing packages). When they do not (another CPU kind the
 pins cannot make compute alike, another torch), one line says which numerics differ and the
-folder's ``metrics.json`` is compared within ``diff.numerics_tolerance`` instead; its other
-files are not compared.
+folder's seed-mean F1 scores (``metrics.json``, :data:`~kinodyn.numerics.record.ACROSS_NUMERICS`)
+are compared within ``diff.numerics_tolerance`` instead; its other files are not compared.
 
 Exits 1 naming each differing file, 0 when every folder matches.
 """
@@ -32,6 +32,7 @@ import subprocess
 from pathlib import Path
 
 from kinodyn.numerics.record import (
+    ACROSS_NUMERICS,
     metrics_beyond,
     numerics_differences,
     numerics_of_provenance,
@@ -132,11 +133,13 @@ def numerics_changes(folder: str, root: Path) -> list[str]:
 
 
 def metrics_moved(folder: str, root: Path, tolerance: float) -> list[str]:
-    """The numbers of ``folder/metrics.json`` that moved by more than ``tolerance``."""
+    """The seed-mean F1 scores of ``folder/metrics.json`` that moved by more than
+    ``tolerance``."""
     committed, current = committed_and_current(f"{folder}/metrics.json", root)
     if committed is None or current is None:
         return [f"{folder}/metrics.json: {'not committed' if committed is None else 'missing'}"]
-    return metrics_beyond(json.loads(committed), json.loads(current), tolerance)
+    return metrics_beyond(json.loads(committed), json.loads(current), tolerance,
+                          ACROSS_NUMERICS)
 
 
 def compare_folder(folder: str, root: Path, tolerance: float) -> list[str]:
@@ -146,8 +149,8 @@ def compare_folder(folder: str, root: Path, tolerance: float) -> list[str]:
     if not changes:
         return [f"{path} differs from the committed report after dvc repro"
                 for path in differing_files(folder, root)]
-    logger.warning("%s: numerics differ from the committed run's (%s): metrics compared within "
-                   "%g, other files not compared", folder, "; ".join(changes[:3])
+    logger.warning("%s: numerics differ from the committed run's (%s): seed-mean F1 compared "
+                   "within %g, other files not compared", folder, "; ".join(changes[:3])
                    + (f"; {len(changes) - 3} more" if len(changes) > 3 else ""), tolerance)
     return [f"{folder}/metrics.json: {moved} (beyond {tolerance:g})"
             for moved in metrics_moved(folder, root, tolerance)]

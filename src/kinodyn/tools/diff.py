@@ -3,9 +3,9 @@
 ``python -m kinodyn.diff [A] [B] [--out reports/diff.md]`` writes a Markdown report built on
 ``dvc params diff``, ``dvc metrics diff`` and ``dvc plots diff`` (A defaults to ``HEAD``, B to
 the workspace) and exits 1 when a metric moved by more than ``diff.tolerance`` (params), or
-by more than ``diff.numerics_tolerance`` for a report whose two runs computed with other
-numerics (``provenance.json``'s ``numerics``, :mod:`kinodyn.numerics.record`; the report
-names them).
+by more than ``diff.numerics_tolerance`` for the seed-mean F1 of a report whose two runs
+computed with other numerics (``provenance.json``'s ``numerics``, :mod:`kinodyn.numerics.record`;
+the report names them, and its other metrics are shown, not checked).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from kinodyn.numerics.record import (
+    ACROSS_NUMERICS,
     numerics_differences,
     numerics_of_provenance,
     numerics_tolerance,
@@ -151,7 +152,8 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     loose = {path for path, change in changes.items() if change}
     looser = tolerance if numerics_tolerance is None else numerics_tolerance
     moved = [row for row in rows if row in beyond_tolerance(
-        [r for r in rows if r["path"] in loose], looser)
+        [r for r in rows if r["path"] in loose and ACROSS_NUMERICS.fullmatch(r["metric"])],
+        looser)
         or row in beyond_tolerance([r for r in rows if r["path"] not in loose], tolerance)]
     figures_dir = out.parent / f"{out.stem}_figures"
     if figures_dir.exists():
@@ -169,7 +171,7 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     lines.append(f"\n## Metrics (tolerance {tolerance:g})\n")
     for path in sorted(loose):
         lines.append(f"`{path}`: the two runs' numerics differ ({'; '.join(changes[path][:3])}"
-                     f"), so its tolerance is {looser:g}.\n")
+                     f"), so only its seed-mean F1 is checked, within {looser:g}.\n")
     if rows:
         lines += ["| file | metric | old | new | delta | beyond tolerance |",
                   "|---|---|---:|---:|---:|---|"]
