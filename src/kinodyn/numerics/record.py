@@ -55,16 +55,19 @@ def process_fingerprint() -> dict[str, str]:
 
 def numerics_record(precisions: Iterable[str]) -> dict[str, Any]:
     """What this process computes with (provenance's ``numerics``): the CPU (model, machine,
-    the flags of :data:`RECORDED_FLAGS`), the mode and the pins in force, PyTorch's kernel
-    capability, the thread counts of torch and of each loaded BLAS/OpenMP library, the
-    computing packages' versions, the fingerprint digests, and the training precisions of the
-    run (``precisions``: those of its models). Takes a few seconds (the fingerprint)."""
+    the flags of :data:`RECORDED_FLAGS`), the C library, the mode and the pins in force,
+    PyTorch's kernel capability, the thread counts of torch and of each loaded BLAS/OpenMP
+    library, the computing packages' versions, the fingerprint digests, and the training
+    precisions of the run (``precisions``: those of its models). Takes a few seconds (the
+    fingerprint)."""
     in_force = numerics_in_force()
     flags = cpu_flags()
     return {
         "cpu": {"model": cpu_model(), "machine": platform.machine(),
                 "flags": [flag for flag in RECORDED_FLAGS if flag in flags],
                 "native_bfloat16": native_bfloat16(flags)},
+        # NumPy's float64 sin/cos without AVX-512 dispatch are the C library's
+        "libc": " ".join(platform.libc_ver()),
         "mode": in_force["mode"],
         "pins": in_force["pins"],
         "capability": in_force["capability"],
