@@ -6,6 +6,7 @@ tests/test_readme_experiments.py."""
 from __future__ import annotations
 
 import json
+import platform
 import re
 import subprocess
 import sys
@@ -14,6 +15,7 @@ import time
 import pytest
 from pipeline_copy import compose, copy_project, dvc, ran_stages
 
+from kinodyn.numerics import cpu_flags, x86_avx2
 from kinodyn.tools.sweep import experiment_name
 
 SMOKE = "dataset=smoke"
@@ -165,3 +167,16 @@ def test_dvc_sees_the_dvclive_curves(smoke_project):
     live = workspace["data"]["metrics"]["reports/smoke/live/metrics.json"]["data"]
     assert live["p-s0"]["selected_epoch"] >= 1
     assert 0.0 <= live["p-s0"]["val_macro_f1"] <= 1.0
+
+
+@pytest.mark.slow
+def test_every_stage_of_dvc_repro_runs_with_the_pins(smoke_project):
+    """Each stage that `dvc repro` started logged the numerics its libraries report: on an
+    x86-64 CPU with AVX2 the AVX2 kernels and one thread per library, whatever the shell set."""
+    log = BASELINE_LOG["repro"]
+    started = re.findall(r"Running stage '(\w+)'", log)
+    lines = re.findall(r"kinodyn\.numerics INFO (numerics .*)", log)
+    assert len(lines) == len(started) > 0, log[-3000:]
+    if x86_avx2(platform.machine(), cpu_flags()):
+        assert all(line.startswith("numerics pinned, ISA pinned: ATen capability AVX2, torch "
+                                   "threads 1, openblas 1 (Haswell)") for line in lines), lines
