@@ -22,13 +22,9 @@ from kinodyn.numerics import (
     wanted_pins,
     x86_avx2,
 )
-from kinodyn.numerics.record import (
-    ACROSS_NUMERICS,
-    metrics_beyond,
-    numerics_differences,
-    numerics_tolerance,
-)
+from kinodyn.numerics.record import ACROSS_NUMERICS, metrics_beyond, numerics_differences
 from kinodyn.pipeline.errors import ConfigError
+from kinodyn.tools.diff import numerics_tolerance
 
 REFERENCE = PROJECT_ROOT.parent / "shared" / "numerics" / "reference.txt"
 AVX2 = frozenset({"sse4_2", "avx", "avx2", "fma"})

@@ -124,9 +124,9 @@ def fingerprint() -> dict[str, str]:
 def main() -> None:
     """Log the digests as ``../shared/numerics/fingerprint.py`` prints them."""
     import kinodyn.numerics as numerics
-    from kinodyn.pipeline.stage import setup_logging
 
-    setup_logging()
+    logging.basicConfig(level=logging.INFO,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
     logger.info("%s", numerics.summary_line(numerics.numerics_in_force()))
     for name, value in fingerprint().items():
         logger.info("%s  %s", value, name)

@@ -24,7 +24,6 @@ from typing import Any
 
 from kinodyn.numerics import cpu_flags, cpu_model, native_bfloat16, numerics_in_force
 from kinodyn.numerics.fingerprint import fingerprint
-from kinodyn.pipeline.errors import ConfigError
 
 #: The packages whose arithmetic or writers decide a report's bytes.
 COMPUTING_PACKAGES: tuple[str, ...] = ("torch", "numpy", "scipy", "pandas", "pyarrow",
@@ -35,7 +34,7 @@ ACROSS_NUMERICS = re.compile(r"scores\.[^.]+\.(?:train|test)_f1_\d+\.mean")
 RECORDED_FLAGS: tuple[str, ...] = ("avx2", "fma", "avx512f", "avx512_bf16", "amx_bf16")
 
 
-def package_versions(names: Iterable[str] = COMPUTING_PACKAGES) -> dict[str, str]:
+def installed_versions(names: Iterable[str] = COMPUTING_PACKAGES) -> dict[str, str]:
     """``{package: version}`` (``not installed`` for a missing one)."""
     versions = {}
     for name in names:
@@ -74,7 +73,7 @@ def numerics_record(precisions: Iterable[str]) -> dict[str, Any]:
         "threads": {"torch": in_force["torch_threads"],
                     "torch_interop": in_force["torch_interop_threads"],
                     "libraries": in_force["libraries"]},
-        "packages": package_versions(),
+        "packages": installed_versions(),
         "precisions": sorted(set(precisions)),
         "fingerprint": dict(process_fingerprint()),
     }
@@ -104,14 +103,6 @@ def numerics_differences(recorded: Mapping[str, Any] | None,
         differences.append(f"bfloat16 training on CPU {recorded['cpu']['model']!r} -> "
                            f"{current['cpu']['model']!r}")
     return differences
-
-
-def numerics_tolerance(params: Mapping[str, Any]) -> float:
-    """``diff.numerics_tolerance`` of ``params``, a number >= 0 (else one ConfigError line)."""
-    value = (params.get("diff") or {}).get("numerics_tolerance")
-    if not isinstance(value, int | float) or isinstance(value, bool) or not value >= 0:
-        raise ConfigError(f"diff.numerics_tolerance must be a number >= 0, got {value!r}")
-    return float(value)
 
 
 def numerics_of_provenance(text: str | bytes | None) -> dict[str, Any] | None:

@@ -11,26 +11,20 @@ import hashlib
 import json
 import platform
 import subprocess
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from kinodyn.numerics.record import numerics_record
+from kinodyn.numerics.record import installed_versions, numerics_record
 
 PACKAGES: tuple[str, ...] = ("kinodyn", "torch", "numpy", "pandas", "pyarrow", "matplotlib",
                              "scikit-learn", "captum", "hydra-core", "omegaconf", "dvc")
 
 
 def package_versions() -> dict[str, str]:
-    versions = {}
-    for name in PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "not installed"
-    return versions
+    """``{package: version}`` of :data:`PACKAGES` (``not installed`` for a missing one)."""
+    return installed_versions(PACKAGES)
 
 
 def params_digest(params: dict[str, Any]) -> str:

@@ -36,10 +36,10 @@ from kinodyn.numerics.record import (
     metrics_beyond,
     numerics_differences,
     numerics_of_provenance,
-    numerics_tolerance,
 )
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import setup_logging
+from kinodyn.tools.diff import numerics_tolerance
 
 logger = logging.getLogger("kinodyn.compare_reports")
 

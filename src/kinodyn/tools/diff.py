@@ -17,16 +17,13 @@ import re
 import shutil
 import subprocess
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from kinodyn.numerics.record import (
-    ACROSS_NUMERICS,
-    numerics_differences,
-    numerics_of_provenance,
-    numerics_tolerance,
-)
+from kinodyn.numerics.record import ACROSS_NUMERICS, numerics_differences, numerics_of_provenance
 from kinodyn.pipeline.artifacts import write_text
+from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import setup_logging
 
@@ -68,6 +65,14 @@ def beyond_tolerance(rows: list[dict[str, Any]], tolerance: float) -> list[dict[
         elif (old is None and _numeric(new)) or (new is None and _numeric(old)):
             moved.append(row)
     return moved
+
+
+def numerics_tolerance(params: Mapping[str, Any]) -> float:
+    """``diff.numerics_tolerance`` of ``params``, a number >= 0 (else one ConfigError line)."""
+    value = (params.get("diff") or {}).get("numerics_tolerance")
+    if not isinstance(value, int | float) or isinstance(value, bool) or not value >= 0:
+        raise ConfigError(f"diff.numerics_tolerance must be a number >= 0, got {value!r}")
+    return float(value)
 
 
 def numerics_changes(metrics_path: str, a_rev: str, b_rev: str | None,
@@ -139,9 +144,9 @@ def _cell(value: Any) -> str:
 
 
 def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
-                cwd: Path, numerics_tolerance: float | None = None) -> list[dict[str, Any]]:
+                cwd: Path, loose_tolerance: float | None = None) -> list[dict[str, Any]]:
     """Write the Markdown diff report to ``out``; return the metrics beyond tolerance
-    (``numerics_tolerance`` for a report whose runs' numerics differ; None: ``tolerance``)."""
+    (``loose_tolerance`` for a report whose runs' numerics differ; None: ``tolerance``)."""
     revs = [a_rev] + ([b_rev] if b_rev else [])
     b_name = b_rev or "workspace"
     params = dvc_json("params", "diff", *revs, cwd=cwd)
@@ -150,7 +155,7 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     rows = metric_rows(dvc_json("metrics", "diff", *revs, "--targets", *targets, cwd=cwd))
     changes = {path: numerics_changes(path, a_rev, b_rev, cwd) for path in targets}
     loose = {path for path, change in changes.items() if change}
-    looser = tolerance if numerics_tolerance is None else numerics_tolerance
+    looser = tolerance if loose_tolerance is None else loose_tolerance
     moved = [row for row in rows if row in beyond_tolerance(
         [r for r in rows if r["path"] in loose and ACROSS_NUMERICS.fullmatch(r["metric"])],
         looser)
