@@ -12,6 +12,23 @@ import kinodyn  # noqa: F401  (first: pins the numerics before NumPy or torch lo
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = PROJECT_ROOT.parent / "shared" / "data"
 
+#: The test modules that take minutes, longest first (``python -m pytest --durations=0``).
+#: pytest-xdist hands whole modules to the workers in collection order (pyproject's
+#: ``--no-loadscope-reorder``; its default puts the modules with the most tests first, so
+#: these few-test, long modules started last and one ran alone at the end), so the long ones
+#: start first and the short ones fill in around them.
+LONG_MODULES: tuple[str, ...] = (
+    "test_experiments", "test_readme_experiments", "test_sweep_report", "test_own_data",
+    "test_audit_reproduce", "test_features", "test_online", "test_slurm", "test_fresh_clone",
+    "test_explain_benchmark", "test_crash", "test_pipeline_hashing")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The modules of :data:`LONG_MODULES` first, in its order; the others after, as
+    collected; each module's own tests keep their order (a stable sort)."""
+    rank = {name: index for index, name in enumerate(LONG_MODULES)}
+    items.sort(key=lambda item: rank.get(item.path.stem, len(rank)))
+
 
 @pytest.fixture(scope="session")
 def real_data() -> Path:
