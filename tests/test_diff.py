@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 from pathlib import Path
 from typing import Any
@@ -125,3 +126,24 @@ def test_main_exits_0_within_tolerance(repo, monkeypatch):
     assert calls[1] == ("metrics", "diff", "HEAD", "--targets", "reports/added/metrics.json",
                         "reports/fresh/metrics.json", "reports/kept/metrics.json")
     assert "No figure changed." in (repo / "out" / "diff.md").read_text()
+
+
+def test_numerics_changes_name_what_differs_between_a_revision_and_the_workspace(tmp_path):
+    """A report whose committed run and rebuilt run recorded other fingerprints gets the
+    looser tolerance; equal records, or a report absent on one side, get none."""
+    git(tmp_path, "init", "-q")
+
+    def provenance(cnn: str) -> str:
+        return json.dumps({"numerics": {"cpu": {"model": "AMD EPYC"}, "capability": "AVX2",
+                                        "packages": {}, "precisions": ["float32"],
+                                        "fingerprint": {"cnn": cnn}}})
+
+    write(tmp_path, "reports/a/provenance.json", provenance("389a"))
+    write(tmp_path, "reports/b/provenance.json", provenance("389a"))
+    git(tmp_path, "add", ".")
+    git(tmp_path, "commit", "-q", "-m", "runs")
+    write(tmp_path, "reports/a/provenance.json", provenance("ffff"))
+    assert diff.numerics_changes("reports/a/metrics.json", "HEAD", None, tmp_path) == [
+        "fingerprint 'cnn' 389a -> ffff"]
+    assert diff.numerics_changes("reports/b/metrics.json", "HEAD", None, tmp_path) == []
+    assert diff.numerics_changes("reports/c/metrics.json", "HEAD", None, tmp_path) == []
