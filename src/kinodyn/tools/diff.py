@@ -156,10 +156,11 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     changes = {path: numerics_changes(path, a_rev, b_rev, cwd) for path in targets}
     loose = {path for path, change in changes.items() if change}
     looser = tolerance if loose_tolerance is None else loose_tolerance
-    moved = [row for row in rows if row in beyond_tolerance(
+    strict = beyond_tolerance([r for r in rows if r["path"] not in loose], tolerance)
+    relaxed = beyond_tolerance(
         [r for r in rows if r["path"] in loose and ACROSS_NUMERICS.fullmatch(r["metric"])],
         looser)
-        or row in beyond_tolerance([r for r in rows if r["path"] not in loose], tolerance)]
+    moved = [row for row in rows if row in strict or row in relaxed]
     figures_dir = out.parent / f"{out.stem}_figures"
     if figures_dir.exists():
         shutil.rmtree(figures_dir)
