@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -11,6 +12,9 @@ import kinodyn  # noqa: F401  (first: pins the numerics before NumPy or torch lo
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = PROJECT_ROOT.parent / "shared" / "data"
+#: The console script ``kinodyn`` (pyproject's [project.scripts]) of the running interpreter's
+#: environment; a test runs it as a user would, with PYTHONPATH naming a copy's src/ first.
+KINODYN = str(Path(sys.executable).parent / "kinodyn")
 
 #: The test modules that take minutes, longest first (``python -m pytest --durations=0``).
 #: pytest-xdist hands whole modules to the workers in collection order (pyproject's

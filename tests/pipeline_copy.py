@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import yaml
-from conftest import PROJECT_ROOT
+from conftest import KINODYN, PROJECT_ROOT
 
 
 def copy_project(destination: Path, data: Path | None) -> Path:
@@ -74,5 +74,5 @@ def set_param(project: Path, dotted: str, value: object) -> None:
 
 def compose(project: Path, *overrides: str) -> None:
     """Rewrite the copy's params.yaml as the composition of its conf/ with ``overrides``."""
-    subprocess.run([sys.executable, "-m", "kinodyn.config", *overrides], cwd=project,
+    subprocess.run([KINODYN, "config", *overrides], cwd=project,
                    check=True, capture_output=True)

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import KINODYN
 from pipeline_copy import copy_project, dvc
 
 
 def kinodyn(project: Path, *args: str) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "PYTHONPATH": f"{project / 'src'}{os.pathsep}{project}"}
-    return subprocess.run([sys.executable, "-m", *args], cwd=project, env=env,
+    return subprocess.run([KINODYN, *args], cwd=project, env=env,
                           capture_output=True, text=True)
 
 
@@ -26,11 +26,11 @@ def commit(project: Path, message: str) -> None:
 @pytest.mark.slow
 def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(tmp_path):
     project = copy_project(tmp_path / "repo", None)
-    assert kinodyn(project, "kinodyn.config", "dataset=smoke").returncode == 0
+    assert kinodyn(project, "config", "dataset=smoke").returncode == 0
     commit(project, "smoke params")  # the code and params the run is made from
     dvc(project, "repro")
     commit(project, "smoke report")
-    audited = kinodyn(project, "kinodyn.audit", "reports/smoke")
+    audited = kinodyn(project, "audit", "reports/smoke")
     assert audited.returncode == 0, audited.stderr
     assert "overrides [dataset=smoke] compose at" in audited.stderr
     # 6 trials x 4 files (positions, forces, f_ref, joint_states), in two folders each
@@ -40,9 +40,9 @@ def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(tmp_path):
     # later work moves code and params on; the record still leads back to the run
     model_code = project / "src" / "kinodyn" / "learn" / "models.py"
     model_code.write_text(model_code.read_text() + "\n# a later change\n")
-    assert kinodyn(project, "kinodyn.config", "encode.colormap=viridis").returncode == 0
+    assert kinodyn(project, "config", "encode.colormap=viridis").returncode == 0
     commit(project, "later work")
-    rebuilt = kinodyn(project, "kinodyn.audit", "reports/smoke", "--reproduce")
+    rebuilt = kinodyn(project, "audit", "reports/smoke", "--reproduce")
     assert rebuilt.returncode == 0, rebuilt.stderr
     assert "files byte-identical" in rebuilt.stderr
 
@@ -50,7 +50,7 @@ def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(tmp_path):
     positions = sorted((project / "data" / "raw" / "pushing_datasets" / "train").rglob(
         "positions.txt"))[0]
     positions.write_bytes(positions.read_bytes().replace(b"0", b"1", 1))
-    tampered = kinodyn(project, "kinodyn.audit", "reports/smoke")
+    tampered = kinodyn(project, "audit", "reports/smoke")
     assert tampered.returncode == 1
     relative = positions.relative_to(project / "data" / "raw" / "pushing_datasets").as_posix()
     assert f"data/raw/pushing_datasets/{relative}: md5 " in tampered.stderr

@@ -1,15 +1,14 @@
-"""`python -m kinodyn.config`: checks before writing, keeps its overrides, says what it did."""
+"""`kinodyn config`: checks before writing, keeps its overrides, says what it did."""
 
 from __future__ import annotations
 
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
-from conftest import PROJECT_ROOT
+from conftest import KINODYN, PROJECT_ROOT
 
 from kinodyn.config import main, merge_overrides, override_key
 
@@ -23,7 +22,7 @@ def workspace(tmp_path: Path) -> Path:
 
 
 def config(workspace: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "kinodyn.config", *args], cwd=workspace,
+    return subprocess.run([KINODYN, "config", *args], cwd=workspace,
                           capture_output=True, text=True)
 
 
@@ -48,7 +47,7 @@ def test_a_refused_override_is_one_line_exit_2_and_nothing_written(workspace, ov
 def test_help_exits_0(workspace):
     result = config(workspace, "--help")
     assert result.returncode == 0
-    assert result.stdout.startswith("usage: python -m kinodyn.config [-h] [--reset]")
+    assert result.stdout.startswith("usage: kinodyn config [-h] [--reset]")
 
 
 def test_overrides_accumulate_replace_and_reset(workspace, caplog):

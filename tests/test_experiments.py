@@ -9,10 +9,10 @@ import json
 import platform
 import re
 import subprocess
-import sys
 import time
 
 import pytest
+from conftest import KINODYN
 from pipeline_copy import compose, copy_project, dvc, ran_stages
 
 from kinodyn.numerics import cpu_flags, x86_avx2
@@ -60,7 +60,7 @@ def test_queued_two_experiment_sweep_completes(smoke_project):
 def test_hydra_multirun_two_jobs_land_in_dvc_exp_show(smoke_project, launcher, seeds):
     project = smoke_project
     sweep = f"train.seeds=[{seeds[0]}],[{seeds[1]}]"
-    result = subprocess.run([sys.executable, "-m", "kinodyn.sweep", "--multirun", *launcher,
+    result = subprocess.run([KINODYN, "sweep", "--multirun", *launcher,
                              SMOKE, sweep], cwd=project, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     names = dvc(project, "exp", "list", "--name-only").split()

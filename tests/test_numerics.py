@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import PROJECT_ROOT
+from conftest import KINODYN, PROJECT_ROOT
 
 from kinodyn.numerics import (
     PIN_VARIABLES,
@@ -94,7 +94,7 @@ def test_a_stage_process_runs_with_the_pins():
 
 @ON_X86_AVX2
 def test_a_fresh_tool_process_computes_the_shared_reference_fingerprint():
-    """``python -m kinodyn.numerics.fingerprint`` from an unpinned shell prints the ``--pinned``
+    """``kinodyn fingerprint`` from an unpinned shell prints the ``--pinned``
     lines of ``../shared/numerics/reference.txt`` (measured on an AVX2-only CPU)."""
     if not REFERENCE.is_file():
         pytest.skip(f"no reference at {REFERENCE}")
@@ -108,7 +108,7 @@ def test_a_fresh_tool_process_computes_the_shared_reference_fingerprint():
         pytest.skip(f"the reference is for torch {versions.group(1)}, numpy {versions.group(2)}")
     pinned = text.split("# --pinned:", 1)[1]
     expected = re.findall(r"^([0-9a-f]{16}  .+)$", pinned, flags=re.MULTILINE)
-    result = subprocess.run([sys.executable, "-m", "kinodyn.numerics.fingerprint"],
+    result = subprocess.run([KINODYN, "fingerprint"],
                             cwd=PROJECT_ROOT, env=unpinned_environment(), capture_output=True,
                             text=True, check=True)
     printed = re.findall(r"INFO ([0-9a-f]{16}  .+)$", result.stderr, flags=re.MULTILINE)

@@ -135,7 +135,7 @@ def test_a_bad_row_mid_stream_gets_ingests_error_and_the_stream_goes_on(
 
 def test_a_run_of_another_dataset_is_refused_with_how_to_switch(checkout: Path) -> None:
     with pytest.raises(ConfigError, match=r"outputs are of dataset 'cutting', not 'pushing'; "
-                       r"run `python -m kinodyn.config dataset=pushing && dvc repro train`"):
+                       r"run `kinodyn config dataset=pushing && dvc repro train`"):
         Predictor.from_run("pushing", "p", 0, checkout)
 
 

@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import PROJECT_ROOT
+from conftest import KINODYN, PROJECT_ROOT
 from pipeline_copy import copy_project
 
 from kinodyn.data.simulated_files import DATASET_FOLDER, write_pushing_dataset
@@ -86,6 +86,6 @@ def test_the_readme_recipe_runs_on_a_four_feature_dataset(tmp_path):
     assert sorted(metrics["scores"]) == ["mine_c", "mine_gen_wood"]
     assert metrics["provenance"]["seeds"] == "0"  # the dataset's own seeds
     assert metrics["provenance"]["overrides"] == "dataset=mine"
-    audit = subprocess.run([sys.executable, "-m", "kinodyn.audit", "reports/mine"], cwd=project,
+    audit = subprocess.run([KINODYN, "audit", "reports/mine"], cwd=project,
                            env=env, capture_output=True, text=True)
     assert audit.returncode == 0, audit.stderr

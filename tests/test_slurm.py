@@ -10,9 +10,9 @@ import json
 import os
 import re
 import subprocess
-import sys
 
 import pytest
+from conftest import KINODYN
 from pipeline_copy import compose, copy_project, dvc
 from slurm_cluster import local_cluster, missing_programs, survivors
 
@@ -81,7 +81,7 @@ def test_submitit_slurm_sweep_runs_each_job_under_slurm(smoke_project, tmp_path)
     sweep = f"train.seeds=[{SEEDS[0]}],[{SEEDS[1]}]"
     with local_cluster() as cluster:
         result = subprocess.run(
-            [sys.executable, "-m", "kinodyn.sweep", "--multirun",
+            [KINODYN, "sweep", "--multirun",
              *launcher_overrides(cluster.partition, str(folder)),
              f"hydra.sweep.dir={tmp_path / 'multirun'}", SMOKE, sweep],
             cwd=project, env=cluster.env, capture_output=True, text=True, timeout=1500)

@@ -6,13 +6,12 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import PROJECT_ROOT
+from conftest import KINODYN, PROJECT_ROOT
 
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.pipeline.errors import ConfigError
@@ -255,7 +254,7 @@ SMOKE_SWEEP = ["dataset=smoke", "train.seeds=[0]", "trust.models=[]", "trust.red
 def multirun(project: Path, sweep_dir: Path) -> None:
     """The documented sweep command, two jobs at once."""
     result = subprocess.run(
-        [sys.executable, "-m", "kinodyn.sweep", "--multirun", "hydra/launcher=joblib",
+        [KINODYN, "sweep", "--multirun", "hydra/launcher=joblib",
          "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={sweep_dir}", *SMOKE_SWEEP],
         cwd=project, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
@@ -263,7 +262,7 @@ def multirun(project: Path, sweep_dir: Path) -> None:
 
 def sweep_report(project: Path, out: str) -> None:
     result = subprocess.run(
-        [sys.executable, "-m", "kinodyn.sweep_report", "colormap", "--param", "encode.colormap",
+        [KINODYN, "sweep-report", "colormap", "--param", "encode.colormap",
          "--reference", "seismic", "--out", out, "--sweep", *SMOKE_SWEEP],
         cwd=project, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]

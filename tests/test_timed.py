@@ -6,6 +6,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+from conftest import KINODYN
+
 from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.tools.timed import merge_row, timed_row
 
@@ -25,13 +27,13 @@ def test_a_row_is_replaced_by_name_and_others_stay(tmp_path) -> None:
 
 def test_the_command_line_times_and_a_failure_records_nothing(tmp_path) -> None:
     path = tmp_path / "benchmark.json"
-    ok = subprocess.run([sys.executable, "-m", "kinodyn.tools.timed", "pause", "--out",
+    ok = subprocess.run([KINODYN, "timed", "pause", "--out",
                          str(path), "--", sys.executable, "-c", "import time; time.sleep(0.2)"],
                         capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     (row,) = read_json(path)["results"]
     assert row["measurement"] == "pause" and 0.2 <= row["value"] < 5.0
-    failed = subprocess.run([sys.executable, "-m", "kinodyn.tools.timed", "broken", "--out",
+    failed = subprocess.run([KINODYN, "timed", "broken", "--out",
                              str(path), "--", sys.executable, "-c", "raise SystemExit(3)"],
                             capture_output=True, text=True)
     assert failed.returncode == 3

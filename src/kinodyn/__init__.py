@@ -11,7 +11,7 @@ Layout: :mod:`kinodyn.data` (stages simulate to label), :mod:`kinodyn.learn` (tr
 sweep); :mod:`kinodyn.config` composes params.yaml.
 
 Importing the package first pins the process's numerics (:mod:`kinodyn.numerics`: the AVX2
-code paths and one thread per library), so that every ``python -m kinodyn.<tool>`` computes
+code paths and one thread per library), so that every ``kinodyn <subcommand>`` computes
 like the stages do.
 """
 

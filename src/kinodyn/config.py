@@ -1,6 +1,6 @@
 """Composing the pipeline's parameters: conf/ (Hydra) -> params.yaml, checked before writing.
 
-``python -m kinodyn.config [--reset] [OVERRIDE ...]`` is the command line. Reading and checking
+``kinodyn config [--reset] [OVERRIDE ...]`` is the command line. Reading and checking
 params.yaml in a stage is :mod:`kinodyn.pipeline.params` and :mod:`kinodyn.pipeline.schema`.
 """
 
@@ -94,14 +94,14 @@ def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf"
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m kinodyn.config [--reset] [OVERRIDE ...]``: exit 0 written, 2 refused."""
+    """``kinodyn config [--reset] [OVERRIDE ...]``: exit 0 written, 2 refused."""
     import argparse
 
     from kinodyn.pipeline.provenance import params_digest
     from kinodyn.pipeline.stage import setup_logging
 
     parser = argparse.ArgumentParser(
-        prog="python -m kinodyn.config",
+        prog="kinodyn config",
         description="Compose conf/ with Hydra overrides, check it and write params.yaml. The "
                     "overrides are added to the ones params.yaml records (an override of the "
                     "same key replaces the earlier one); --reset starts from the defaults.",
@@ -129,6 +129,3 @@ def main(argv: list[str] | None = None) -> int:
              params_digest(params))
     return 0
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())

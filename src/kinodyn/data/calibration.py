@@ -1,7 +1,7 @@
 """What the authors' real trials say about their robot: the controller gain, the response delay,
 the sample spacing and the force sensor's noise (the numbers the pushing simulator is tuned to).
 
-Run it as ``python -m kinodyn.tools.calibrate [RAW_DIR] [DESCRIPTIONS]`` (default
+Run it as ``kinodyn calibrate [RAW_DIR] [DESCRIPTIONS]`` (default
 ``../shared/data/cutting_datasets`` and ``../shared/data/dataset_descriptions.csv``); it prints
 every number below, and ``conf/config.yaml`` (``simulation.calibration``) records them.
 

@@ -17,7 +17,7 @@ Controller (the paper's, at 200 Hz on the *measured* position and force)::
     u_v = Ka (f_s - f_r) = dp_d/dt - Kp e + Ka f_s        commanded velocity          (m/s)
 
 with ``Ka = 0.005 m/(s N)`` (the paper's) and ``Kp = 1.0 1/s``, fitted on the authors' cutting
-trials (``python -m kinodyn.tools.calibrate``: median of 42 of 43 trials, R² = 0.99996). The
+trials (``kinodyn calibrate``: median of 42 of 43 trials, R² = 0.99996). The
 controller then acts on the box like a spring ``Kp/Ka = 200 N/m`` to ``p_d`` in parallel with a
 damper ``1/Ka = 200 N s/m``.
 

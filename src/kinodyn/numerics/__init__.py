@@ -20,7 +20,7 @@ process to pick the same ones. :func:`pin_numerics` sets, in ``os.environ``:
 The libraries read these when they load, so the pins must be set before the first
 ``import numpy`` or ``import torch`` of the process: ``stages/__init__.py`` and
 ``kinodyn/__init__.py`` call :func:`pin_numerics` first, so every stage (``python -m
-stages.<name>``), every ``python -m kinodyn.<tool>`` and every process they spawn (the
+stages.<name>``), every ``kinodyn <subcommand>`` and every process they spawn (the
 variables are inherited) runs pinned. A process that had already loaded NumPy or torch gets
 the thread counts (set at run time) but not the kernels; :func:`numerics_in_force` says what
 actually holds.

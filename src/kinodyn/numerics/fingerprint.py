@@ -8,7 +8,7 @@ each gives a SHA-256 prefix of its result's bytes. Two machines with equal diges
 those workloads identically. The workloads and digests are those of
 ``../shared/numerics/fingerprint.py``, whose ``reference.txt`` holds them for an x86-64 CPU
 with AVX2 only (``tests/test_numerics.py`` checks ours against it). Run it with
-``python -m kinodyn.numerics.fingerprint``; it takes a few seconds on one thread.
+``kinodyn fingerprint``; it takes a few seconds on one thread.
 """
 
 from __future__ import annotations
@@ -121,8 +121,12 @@ def fingerprint() -> dict[str, str]:
     return dict(zip(WORKLOADS, digests, strict=True))
 
 
-def main() -> None:
-    """Log the digests as ``../shared/numerics/fingerprint.py`` prints them."""
+def main(argv: list[str] | None = None) -> int:
+    """``kinodyn fingerprint``: log the digests as ``../shared/numerics/fingerprint.py`` prints
+    them (it takes no arguments)."""
+    import argparse
+
+    argparse.ArgumentParser(prog="kinodyn fingerprint", description=__doc__).parse_args(argv)
     import kinodyn.numerics as numerics
 
     logging.basicConfig(level=logging.INFO,
@@ -130,7 +134,5 @@ def main() -> None:
     logger.info("%s", numerics.summary_line(numerics.numerics_in_force()))
     for name, value in fingerprint().items():
         logger.info("%s  %s", value, name)
+    return 0
 
-
-if __name__ == "__main__":
-    main()

@@ -1,10 +1,10 @@
-"""``python -m kinodyn.predict``: a trained run on raw trial folders, and its ONNX export.
+"""``kinodyn predict``: a trained run on raw trial folders, and its ONNX export.
 
 ::
 
-    python -m kinodyn.predict --dataset cutting --model c1 --seed 0 \\
+    kinodyn predict --dataset cutting --model c1 --seed 0 \\
         --trial data/raw/cutting_datasets/test/06_05/01 --out predictions
-    python -m kinodyn.predict --dataset cutting --model c1 --seed 0 --onnx export/c1.onnx
+    kinodyn predict --dataset cutting --model c1 --seed 0 --onnx export/c1.onnx
 
 For each ``--trial`` folder (the authors' raw format) it writes ``<out>/<day>_<trial>.parquet``
 and ``.csv`` (one row per block: :meth:`kinodyn.online.predictor.Predictor.table`) and
@@ -39,7 +39,7 @@ logger = logging.getLogger("kinodyn.predict")
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m kinodyn.predict", description=__doc__,
+    parser = argparse.ArgumentParser(prog="kinodyn predict", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--dataset", help="the dataset of the pipeline's outputs (cutting)")
     parser.add_argument("--model", help="the model key (models.<key>: c1, clstm, p ...)")
@@ -101,7 +101,7 @@ def write_trial(predictor: Predictor, trial: Trial, table: pd.DataFrame, out: Pa
                 trial.trial_id, len(table), int(predicted.sum()), out / stem)
 
 
-def main(argv: Sequence[str] | None = None) -> None:
+def main(argv: Sequence[str] | None = None) -> int:
     setup_logging()
     torch.set_num_threads(1)
     try:
@@ -116,4 +116,5 @@ def main(argv: Sequence[str] | None = None) -> None:
             write_trial(predictor, trial, table, args.out)
     except KinodynError as error:
         logger.error("%s", error)
-        raise SystemExit(1) from None
+        return 1
+    return 0

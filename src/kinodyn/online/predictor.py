@@ -70,7 +70,7 @@ class Predictor:
     """A trained run applied to trial folders (:meth:`predict_trial`) or rows (:meth:`push`).
 
     The per-block convolutions are tiny: run torch on one thread (``torch.set_num_threads(1)``,
-    as ``python -m kinodyn.predict`` does); the predictor leaves torch's settings alone."""
+    as ``kinodyn predict`` does); the predictor leaves torch's settings alone."""
 
     def __init__(self, trained: TrainedRun, methods: Sequence[str] = ("gradcam",),
                  trial: str = "stream") -> None:

@@ -82,7 +82,7 @@ def run_files(root: Path, dataset: str, model: str, seed: int) -> RunFiles:
     found = load_params(params, validate=False)["dataset"]["name"]
     if found != dataset:
         raise ConfigError(f"{params}: the pipeline's outputs are of dataset {found!r}, not "
-                          f"{dataset!r}; run `python -m kinodyn.config dataset={dataset} && "
+                          f"{dataset!r}; run `kinodyn config dataset={dataset} && "
                           f"dvc repro train` first, or pass the files' paths")
     return RunFiles(Run(model, seed).checkpoint(root / models), root / scalers, params)
 

@@ -1,1 +1,1 @@
-"""Developer tools, not stages: benchmark, diff, sweep (``python -m kinodyn.<tool>``)."""
+"""Developer tools, not stages: ``kinodyn <subcommand>`` (:mod:`kinodyn.cli`) runs them."""

@@ -1,6 +1,6 @@
 """Audit a report folder: does its record still lead back to the run that made it?
 
-``python -m kinodyn.audit reports/<dataset> [--reproduce]`` reads the folder's
+``kinodyn audit reports/<dataset> [--reproduce]`` reads the folder's
 ``provenance.json`` (written by the aggregate stage: the git revision, the Hydra overrides, the
 full composed params, the upstream stages' ``dvc.lock`` entries and the MD5 of every raw input
 file) and checks, in order:
@@ -311,7 +311,7 @@ def _stage_outputs(record: RunRecord) -> list[set[str]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m kinodyn.audit", description=__doc__,
+    parser = argparse.ArgumentParser(prog="kinodyn audit", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+", type=Path, metavar="REPORT_FOLDER",
                         help="e.g. reports/cutting")
@@ -335,6 +335,3 @@ def main(argv: list[str] | None = None) -> int:
             logger.info("%s", note)
     return 0
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())

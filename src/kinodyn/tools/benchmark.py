@@ -1,4 +1,4 @@
-"""Performance against the project's targets: ``python -m kinodyn.benchmark [--pipeline]``.
+"""Performance against the project's targets: ``kinodyn benchmark [--pipeline]``.
 
 Each measurement prints beside its reference: the tight PyTorch loop for training (same model,
 same preloaded tensors, batch 32, one thread), the fixed targets otherwise. The table and the
@@ -311,8 +311,8 @@ def markdown(results: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="kinodyn benchmark", description=__doc__)
     parser.add_argument("--raw-dir", type=Path, default=Path("data/raw/cutting_datasets"))
     parser.add_argument("--device", default="auto", help="auto (CUDA if present), cpu or cuda")
     parser.add_argument("--repeats", type=int, default=3)
@@ -325,7 +325,7 @@ def main() -> None:
                         help="with --pipeline: also run every stage, trust included, one at a "
                         "time from an empty cache (its time and memory)")
     parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     setup_logging()
     device = pick_device(args.device)
     raw_dir = args.raw_dir.resolve()
@@ -346,7 +346,5 @@ def main() -> None:
             if args.out.exists() else [])
     write_json(args.out, {"machine": machine, "results": results + kept})
     sys.stdout.write(f"device: {device}\n{markdown(results)}\n")
+    return 0
 
-
-if __name__ == "__main__":
-    main()

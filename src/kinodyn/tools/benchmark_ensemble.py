@@ -1,5 +1,5 @@
 """The benchmark's seed measurements: EventNetC epochs inside a vectorised ensemble, and the
-three-seed pipelines (``python -m kinodyn.benchmark [--pipeline]``, :mod:`kinodyn.tools.benchmark`).
+three-seed pipelines (``kinodyn benchmark [--pipeline]``, :mod:`kinodyn.tools.benchmark`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""``python -m kinodyn.tools.calibrate [RAW_DIR] [DESCRIPTIONS]``: fit the real robot's
+"""``kinodyn calibrate [RAW_DIR] [DESCRIPTIONS]``: fit the real robot's
 controller gain Kp, its command-to-velocity delay and its sensor's noise and clock from the
 authors' cutting trials (:mod:`kinodyn.data.calibration`), and print them with the fits' R².
 
@@ -38,7 +38,7 @@ def summary_lines(summary: dict[str, float]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m kinodyn.tools.calibrate",
+    parser = argparse.ArgumentParser(prog="kinodyn calibrate",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("raw_dir", nargs="?", type=Path, default=DEFAULT_RAW)
     parser.add_argument("descriptions", nargs="?", type=Path, default=DEFAULT_DESCRIPTIONS)
@@ -51,6 +51,3 @@ def main(argv: list[str] | None = None) -> int:
     sys.stdout.write("\n".join(summary_lines(summary)) + "\n")
     return 0
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())

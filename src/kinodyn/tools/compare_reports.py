@@ -1,6 +1,6 @@
 """CI's check that a regenerated report equals the committed one, package versions aside.
 
-``python -m kinodyn.tools.compare_reports reports/cutting [...]`` compares every file that git
+``kinodyn compare-reports reports/cutting [...]`` compares every file that git
 sees changed under each folder (``git diff``: the working tree against the index, which in CI
 is the commit) byte for byte, with two exceptions:
 
@@ -157,7 +157,7 @@ def compare_folder(folder: str, root: Path, tolerance: float) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
+    parser = argparse.ArgumentParser(prog="kinodyn compare-reports", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+")
     parser.add_argument("--numerics-tolerance", type=float, default=None,
@@ -174,6 +174,3 @@ def main(argv: list[str] | None = None) -> int:
             status = 1
     return status
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,6 +1,6 @@
 """What changed between two revisions: params, metrics (with deltas) and figures.
 
-``python -m kinodyn.diff [A] [B] [--out reports/diff.md]`` writes a Markdown report built on
+``kinodyn diff [A] [B] [--out reports/diff.md]`` writes a Markdown report built on
 ``dvc params diff``, ``dvc metrics diff`` and ``dvc plots diff`` (A defaults to ``HEAD``, B to
 the workspace) and exits 1 when a metric moved by more than ``diff.tolerance`` (params), or
 by more than ``diff.numerics_tolerance`` for the seed-mean F1 of a report whose two runs
@@ -212,8 +212,8 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
     return moved
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="kinodyn diff", description=__doc__)
     parser.add_argument("a_rev", nargs="?", default="HEAD")
     parser.add_argument("b_rev", nargs="?", default=None, help="default: the workspace")
     parser.add_argument("--out", type=Path, default=Path("reports/diff.md"))
@@ -227,8 +227,6 @@ def main(argv: list[str] | None = None) -> None:
     if moved:
         logger.error("%d metric(s) moved by more than %g: %s", len(moved), tolerance,
                      ", ".join(f"{r['metric']} ({_cell(r['delta'])})" for r in moved[:10]))
-        raise SystemExit(1)
+        return 1
+    return 0
 
-
-if __name__ == "__main__":
-    main()

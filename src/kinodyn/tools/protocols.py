@@ -1,5 +1,5 @@
 """Which honest protocol to use: the training protocols of ``train.selection`` side by side on
-the real data (``python -m kinodyn.tools.protocols``).
+the real data (``kinodyn protocols``).
 
 Runs the data stages in-process into a temporary folder (the pipeline's own stage functions),
 trains the chosen models once per seed and protocol (vectorised ensembles, as the train stage
@@ -96,14 +96,15 @@ def measure(params: Params, protocols: list[str], folder: Path) -> dict[str, Any
     return results
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="kinodyn protocols",
+                                     description=__doc__.split("\n\n")[0])
     parser.add_argument("--protocols", nargs="+", default=list(PROTOCOLS), choices=PROTOCOLS)
     parser.add_argument("overrides", nargs="*", default=["dataset=cutting", "models=table1"],
                         help="Hydra overrides of the composition (default: dataset=cutting "
                         "models=table1)")
     parser.add_argument("--out", type=Path, default=Path("reports/protocols.json"))
-    arguments = parser.parse_args()
+    arguments = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s %(message)s")
     torch.set_num_threads(1)
     params = read_params(compose_params(Path("conf"), arguments.overrides))
@@ -121,7 +122,4 @@ def main() -> None:
                         scores["test_f1_1"]["mean"], scores["test_f1_1"]["std"],
                         f"  (Table I {reference[0]:.2f} / {reference[1]:.2f})"
                         if reference else "")
-
-
-if __name__ == "__main__":
-    main()
+    return 0

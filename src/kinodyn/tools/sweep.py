@@ -2,12 +2,12 @@
 
 Run from the project root, e.g.::
 
-    python -m kinodyn.sweep --multirun hydra/launcher=joblib hydra.launcher.n_jobs=2 \\
+    kinodyn sweep --multirun hydra/launcher=joblib hydra.launcher.n_jobs=2 \\
         'train.seeds=[0],[1]' encode.colormap=seismic,viridis
 
 Each job calls ``dvc exp run --temp -S <override> ...`` (DVC composes params.yaml from conf/
 with the same overrides), so its params, metrics and plots are in ``dvc exp show``, ``dvc exp
-diff`` and ``python -m kinodyn.diff``, and its outputs in the DVC cache. The job's log
+diff`` and ``kinodyn diff``, and its outputs in the DVC cache. The job's log
 (``multirun/<date>/<time>/<job>/sweep.log``) keeps DVC's stage lines (which stage ran, which
 did not change, which the run-cache restored), ``dvc.log`` beside it DVC's whole output. A
 real dataset's raw files (git-ignored, made by no stage) are copied into each temporary
@@ -29,6 +29,7 @@ import json
 import logging
 import re
 import subprocess
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -161,5 +162,9 @@ def job(config: DictConfig) -> str:
     return experiment_name(overrides)
 
 
-if __name__ == "__main__":
+
+def main(argv: list[str] | None = None) -> int:
+    """``kinodyn sweep [HYDRA ARGUMENTS]``: Hydra reads its arguments from ``sys.argv``."""
+    sys.argv = ["kinodyn sweep", *(sys.argv[1:] if argv is None else argv)]
     job()
+    return 0

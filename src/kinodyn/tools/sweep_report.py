@@ -1,10 +1,10 @@
 """The sweep report, made from the DVC experiments themselves.
 
-``python -m kinodyn.sweep_report NAME --param KEY [--reference VALUE] [--model M]
+``kinodyn sweep-report NAME --param KEY [--reference VALUE] [--model M]
 (--sweep OVERRIDE ... | --prefix P | --experiments E ...) [--rev REV] [--out DIR]``
 
 The experiments are those of ``dvc exp show --json`` on the baseline commit REV (HEAD by
-default). ``--sweep`` takes the overrides of the sweep command (``python -m kinodyn.sweep
+default). ``--sweep`` takes the overrides of the sweep command (``kinodyn sweep
 --multirun …``) and selects exactly the experiments its jobs made, by the names they gave
 (:func:`kinodyn.tools.sweep.sweep_jobs`, :func:`~kinodyn.tools.sweep.experiment_name`), with
 their overrides; ``--prefix`` selects by name prefix, ``--experiments`` by name. Each
@@ -277,7 +277,7 @@ def run(args: argparse.Namespace, root: Path) -> list[Path]:
 
 
 def parser() -> argparse.ArgumentParser:
-    parse = argparse.ArgumentParser(prog="python -m kinodyn.sweep_report", description=__doc__,
+    parse = argparse.ArgumentParser(prog="kinodyn sweep-report", description=__doc__,
                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parse.add_argument("name", help="the report's name: reports/sweeps/<name>.md")
     parse.add_argument("--param", required=True, help="the swept params key, e.g. label.horizon")
@@ -306,6 +306,3 @@ def main(argv: list[str] | None = None) -> int:
         logger.info("wrote %s", path)
     return 0
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,6 +1,6 @@
 """Time one whole command and record its wall time in ``reports/benchmark.json``.
 
-``python -m kinodyn.tools.timed "colormap sweep" -- python -m kinodyn.sweep --multirun ...``
+``kinodyn timed "colormap sweep" -- kinodyn sweep --multirun ...``
 runs the command as it is (its output shown), and only when it exits 0 adds (or replaces) the
 row ``colormap sweep`` with the seconds it took, the command itself, the machine's cores and
 its load when the command started (a shared machine's timing says so). The benchmark
@@ -43,13 +43,14 @@ def timed_row(name: str, command: list[str], seconds: float, load: float) -> dic
     return row
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__,
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="kinodyn timed", description=__doc__,
                                      usage="%(prog)s NAME [--out PATH] -- COMMAND ...")
     parser.add_argument("name", help="the measurement's name in benchmark.json")
     parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
-    argv = sys.argv[1:]
+    argv = list(sys.argv[1:] if argv is None else argv)
     if "--" not in argv or argv.index("--") == len(argv) - 1:
+        parser.parse_args([a for a in argv if a != "--"])  # answers --help
         parser.error("give the command after --")
     split = argv.index("--")
     args, command = parser.parse_args(argv[:split]), argv[split + 1:]
@@ -60,10 +61,8 @@ def main() -> None:
     seconds = time.perf_counter() - started
     if status != 0:
         logger.error("%s exited %d after %.0f s: nothing recorded", command[0], status, seconds)
-        sys.exit(status)
+        return status
     merge_row(args.out, timed_row(args.name, command, seconds, load))
     logger.info("%s: %.0f s, recorded in %s", args.name, seconds, args.out)
+    return 0
 
-
-if __name__ == "__main__":
-    main()
