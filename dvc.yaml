@@ -16,8 +16,9 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/data/rawformat.py
       - src/kinodyn/data/friction.py
       - src/kinodyn/data/sensors.py
@@ -25,11 +26,12 @@ stages:
       - src/kinodyn/data/simulator.py
       - src/kinodyn/data/trajectories.py
       - src/kinodyn/learn/__init__.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -52,19 +54,21 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/data/descriptions.py
       - src/kinodyn/data/ingest.py
       - src/kinodyn/data/plausibility.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/rawformat.py
       - src/kinodyn/learn/__init__.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -94,19 +98,21 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -130,19 +136,21 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -168,19 +176,21 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/learn/__init__.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/schema.py
@@ -209,24 +219,25 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/learn/__init__.py
       - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
-      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/jobs.py
       - src/kinodyn/learn/live.py
       - src/kinodyn/learn/models.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
@@ -264,8 +275,9 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/maps.py
@@ -273,16 +285,16 @@ stages:
       - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
-      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
@@ -310,8 +322,9 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/attributions.py
       - src/kinodyn/explain/deletion.py
@@ -324,17 +337,17 @@ stages:
       - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
-      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/reduced.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
@@ -343,7 +356,7 @@ stages:
       - src/kinodyn/pipeline/stage.py
       - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
-      - src/kinodyn/report/evaluation.py
+      - src/kinodyn/evaluation.py
       - ${processed}/images
       - ${processed}/labels.parquet
       - models
@@ -365,10 +378,11 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
       - src/kinodyn/data/blocks.py
       - src/kinodyn/data/encoding.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/data/scaling.py
       - src/kinodyn/data/friction.py
@@ -387,16 +401,16 @@ stages:
       - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
-      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/rules.py
@@ -404,7 +418,7 @@ stages:
       - src/kinodyn/pipeline/stage.py
       - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
-      - src/kinodyn/report/evaluation.py
+      - src/kinodyn/evaluation.py
     params:
       - encode.block_size
       - encode.colormap
@@ -428,9 +442,10 @@ stages:
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
-      - src/kinodyn/data/colormaps.py
+      - src/kinodyn/names/__init__.py
+      - src/kinodyn/names/colormaps.py
       - src/kinodyn/data/blocks.py
-      - src/kinodyn/data/features.py
+      - src/kinodyn/names/features.py
       - src/kinodyn/data/labels.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/gradcam.py
@@ -439,16 +454,16 @@ stages:
       - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
-      - src/kinodyn/learn/ensemble_lstm.py
       - src/kinodyn/learn/experiment.py
       - src/kinodyn/learn/models.py
-      - src/kinodyn/learn/protocols.py
-      - src/kinodyn/learn/registry.py
+      - src/kinodyn/names/protocols.py
+      - src/kinodyn/names/architectures.py
+      - src/kinodyn/names/methods.py
       - src/kinodyn/learn/sequences.py
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
-      - src/kinodyn/pipeline/errors.py
+      - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/provenance.py
@@ -463,7 +478,7 @@ stages:
       - src/kinodyn/report/believe.py
       - src/kinodyn/report/dvcplots.py
       - src/kinodyn/report/contact.py
-      - src/kinodyn/report/evaluation.py
+      - src/kinodyn/evaluation.py
       - src/kinodyn/report/figures.py
       - src/kinodyn/report/intervals.py
       - src/kinodyn/report/markdown.py

@@ -7,8 +7,8 @@ import pytest
 from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.learn.experiment import RunSpec
+from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.pipeline.vocabulary import read_params
 from kinodyn.report.aggregate import write_report

@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 
 from kinodyn.data.blocks import relative_blocks, trial_blocks
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.labels import binary_labels, inhibited_blocks, multiclass_labels
 from kinodyn.data.splits import label_blocks
+from kinodyn.names.features import PAPER_FEATURES
 
 
 def tiny_trial() -> np.ndarray:

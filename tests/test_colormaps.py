@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from conftest import PROJECT_ROOT
 
-from kinodyn.data import colormaps
 from kinodyn.data.encoding import color_table, encode_images
+from kinodyn.names import colormaps
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.rules import colormap
 from kinodyn.pipeline.schema import validate_params

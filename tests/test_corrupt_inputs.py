@@ -16,11 +16,11 @@ from conftest import PROJECT_ROOT
 from rawfactory import minimal_trials, write_dataset
 
 from kinodyn.config import compose_params
+from kinodyn.errors import KinodynError
 from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.experiment import run_specs
 from kinodyn.learn.training import seeded_model
 from kinodyn.pipeline.artifacts import read_npz, write_json, write_npz, write_tsv
-from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.vocabulary import Params, read_params
 from stages import aggregate, encode, gradcam, label, scale, train, trust
 

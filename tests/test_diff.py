@@ -99,9 +99,7 @@ def test_main_exits_1_past_tolerance_and_lists_both_sides(repo, monkeypatch, cap
     monkeypatch.setattr(diff, "dvc_json", canned(calls, METRICS))
     monkeypatch.setattr(diff, "plots_diff", lambda revs, out, cwd: False)
     monkeypatch.chdir(repo)
-    with pytest.raises(SystemExit) as exited:
-        diff.main(["HEAD~1", "HEAD", "--out", "out/diff.md"])
-    assert exited.value.code == 1
+    assert diff.main(["HEAD~1", "HEAD", "--out", "out/diff.md"]) == 1
     assert calls == [("params", "diff", "HEAD~1", "HEAD"),
                      ("metrics", "diff", "HEAD~1", "HEAD", "--targets",
                       "reports/added/metrics.json", "reports/gone/metrics.json",

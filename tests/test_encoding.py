@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from kinodyn.data.encoding import color_table, encode_images
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
 
 EDGE_VALUES = np.array([
     0.0, 1.0, 0.5, 1 / 256, 255 / 256, 0.999999999, 1e-12, -1e-12, 1 + 1e-12,

@@ -78,11 +78,6 @@ def test_eventnet_c_members_equal_their_own_three_step_loops() -> None:
     assert not torch.allclose(members[0].model.state_dict()["conv1.weight"], before)
 
 
-def test_convlstm_members_equal_their_own_three_step_loops() -> None:
-    members = _members("eventnet_clstm", (3, 3, 2, 5), [24, 9])
-    _assert_members_equal_their_own_loops(members, _data(5, (3, 3, 2, 5), seed=7)[0])
-
-
 def test_batched_forward_is_each_members_forward() -> None:
     models = [seeded_model("eventnet_c", 9, 10, seed=k) for k in range(3)]
     params = {name: torch.stack([m.state_dict()[name] for m in models])

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.report.evaluation import (
+from kinodyn.evaluation import (
     OUTCOME_CONVENTION,
     OUTCOMES,
     above_threshold_counts,
@@ -199,7 +199,7 @@ def test_seed_summary_and_format() -> None:
 
 
 def test_an_all_zero_map_has_no_main_feature_and_is_not_counted():
-    from kinodyn.report.evaluation import NO_FEATURE, empty_map_counts
+    from kinodyn.evaluation import NO_FEATURE, empty_map_counts
 
     maps = np.zeros((3, 2, 2))
     maps[0, 1, 0] = 0.5  # row 1

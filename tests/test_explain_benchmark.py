@@ -181,7 +181,7 @@ def test_captum_infidelity_of_a_linear_model_hand_computed() -> None:
 
 
 def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
-    from kinodyn.data.features import PAPER_FEATURES
+    from kinodyn.names.features import PAPER_FEATURES
     from kinodyn.report.believe import (
         BelieveInputs,
         ReportView,

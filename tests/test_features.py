@@ -12,7 +12,6 @@ import yaml
 from conftest import PROJECT_ROOT
 
 from kinodyn.data.blocks import trial_blocks
-from kinodyn.data.features import PAPER_FEATURES, layout_from_params
 from kinodyn.data.ingest import ingest, read_topic
 from kinodyn.data.loader import load_split
 from kinodyn.data.rawformat import JOINT_HEADER
@@ -24,9 +23,10 @@ from kinodyn.data.simulated_files import (
 )
 from kinodyn.data.simulator import N_ROWS
 from kinodyn.data.splits import fit_split_scalers, label_blocks
+from kinodyn.errors import ConfigError
 from kinodyn.explain.gradcam import grad_cam
 from kinodyn.learn.training import seeded_model
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.names.features import PAPER_FEATURES, layout_from_params
 
 CONF = PROJECT_ROOT / "conf" / "features"
 OBJECTS = ["cork", "sandpaper", "felt", "gouache_paper", "crafting_paper"]

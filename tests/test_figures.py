@@ -11,8 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.data.features import PAPER_FEATURES
-from kinodyn.report.evaluation import feature_utilisation
+from kinodyn.evaluation import feature_utilisation
+from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.report.figures import (
     TransitionRow,
     feature_label,

@@ -12,10 +12,10 @@ from captum.attr import LayerGradientXActivation
 
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.encoding import color_table, encode_images
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import read_trial
 from kinodyn.data.labels import binary_labels, inhibited_blocks
 from kinodyn.data.scaling import fit_minmax
+from kinodyn.errors import ConfigError
 from kinodyn.explain.gradcam import (
     grad_cam,
     grad_cam_and_hires_cam,
@@ -25,7 +25,7 @@ from kinodyn.explain.gradcam import (
 from kinodyn.explain.maps import cam_map
 from kinodyn.learn.models import EventNetC, EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.names.features import PAPER_FEATURES
 
 BLOCK = 10
 

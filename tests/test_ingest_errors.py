@@ -35,9 +35,9 @@ from rawfactory import (
     write_trial,
 )
 
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import ingest, read_descriptions, read_topic, read_trial
-from kinodyn.pipeline.errors import RawDataError
+from kinodyn.errors import RawDataError
+from kinodyn.names.features import PAPER_FEATURES
 
 TRIAL = "06_05/02"
 N_ROWS = 5  # data on lines 2..6

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 from test_aggregate import run, side
 
-from kinodyn.data.features import PAPER_FEATURES
+from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.report.methods import (
     method_metrics,
     method_views,

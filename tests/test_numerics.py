@@ -13,6 +13,7 @@ import sys
 import pytest
 from conftest import KINODYN, PROJECT_ROOT
 
+from kinodyn.errors import ConfigError
 from kinodyn.numerics import (
     PIN_VARIABLES,
     THREAD_PINS,
@@ -23,7 +24,6 @@ from kinodyn.numerics import (
     x86_avx2,
 )
 from kinodyn.numerics.record import ACROSS_NUMERICS, metrics_beyond, numerics_differences
-from kinodyn.pipeline.errors import ConfigError
 from kinodyn.tools.diff import numerics_tolerance
 
 REFERENCE = PROJECT_ROOT.parent / "shared" / "numerics" / "reference.txt"

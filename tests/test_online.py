@@ -16,13 +16,13 @@ from online_run import pipeline_checkout
 import kinodyn
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.ingest import Trial, read_trial
+from kinodyn.errors import ConfigError, RawDataError
 from kinodyn.explain.gradcam import grad_cam
 from kinodyn.learn.experiment import side_inputs, side_labels
 from kinodyn.online.cli import main as predict_main
 from kinodyn.online.export import export_onnx, onnx_logits, onnx_session
 from kinodyn.online.predictor import Predictor
 from kinodyn.pipeline.artifacts import read_npz
-from kinodyn.pipeline.errors import ConfigError, RawDataError
 
 MODELS = {"c1": "eventnet_c", "clstm": "eventnet_clstm"}
 
@@ -87,7 +87,7 @@ def test_first_test_trial_has_the_hand_counted_blocks(checkout: Path, real_data:
     assert table["first_row"].iloc[0] == 10 and table["stamp_ns"].iloc[0] == trial.stamp_ns[19]
     assert (table["label"].iloc[-3:] == -1).all() and (table["label"].iloc[:-3] >= 0).all()
     assert list(table.columns) == ["block", "first_row", "stamp_ns", "time_s", "p_inhibited",
-                                   "predicted", "gradcam_row", "gradcam", "label"]
+                                   "predicted", "paper_row", "paper", "label"]
 
 
 def corrupted_copy(real_data: Path, tmp_path: Path, file: str, data_row: int,

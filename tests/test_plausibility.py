@@ -17,10 +17,10 @@ from rawfactory import (
     write_dataset,
 )
 
-from kinodyn.data.features import PAPER_FEATURES, layout_from_params
 from kinodyn.data.ingest import ingest
 from kinodyn.data.plausibility import seq_gaps
-from kinodyn.pipeline.errors import ConfigError, RawDataError
+from kinodyn.errors import ConfigError, RawDataError
+from kinodyn.names.features import PAPER_FEATURES, layout_from_params
 
 OPTIONS = {"objects": OBJECTS, "unknown_object_fold": "zucchini"}
 PAPER = {**OPTIONS, "layout": PAPER_FEATURES}  # the paper's nine features

@@ -15,8 +15,8 @@ from test_experiment import TRIALS, spec, toy_side
 from kinodyn.learn.checkpoints import load_checkpoint
 from kinodyn.learn.ensemble import train_ensemble
 from kinodyn.learn.experiment import prepare_run, train_ensemble_runs, train_run
-from kinodyn.learn.protocols import carves_validation, loop_selection
 from kinodyn.learn.training import seeded_model, train_classifier
+from kinodyn.names.protocols import carves_validation, loop_selection
 from kinodyn.pipeline.artifacts import write_npz
 
 

@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import ingest
 from kinodyn.data.loader import load_split
+from kinodyn.names.features import PAPER_FEATURES
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import pytest
 from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
+from kinodyn.errors import ConfigError
 from kinodyn.learn.models import EventNetC, EventNetCLSTM, build_model
 from kinodyn.learn.reduced import ReducedNet1, ReducedNet2, ReducedNet3, build_reduced
-from kinodyn.learn.registry import ARCHITECTURES, architecture, model_title, names
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.names.architectures import ARCHITECTURES, architecture, model_title, names
 from kinodyn.pipeline.rules import MIN_BLOCK_SIZE
 from kinodyn.pipeline.schema import validate_params
 
@@ -98,3 +98,20 @@ def test_trust_study_switched_off_is_valid() -> None:
     with pytest.raises(ConfigError) as error:
         validate_params(_with({"trust.models": ["c2"], "trust.reduction_reference": "c1"}))
     assert str(error.value) == "trust.reduction_reference must be one of c2, got 'c1'"
+
+
+def test_the_explanation_methods_have_one_registry_in_config_order():
+    """gradcam.methods takes the three CAMs, the benchmark every method; each is computed from
+    its fields (score, weighting, released), so a name is spelled in one place."""
+    from kinodyn.names.methods import ALL_METHODS, CAM_METHODS, METHODS, method_named, method_title
+
+    assert CAM_METHODS == ("paper", "hirescam", "released")
+    assert ALL_METHODS == ("paper", "hirescam", "released", "integrated_gradients", "occlusion",
+                           "random")
+    assert [METHODS[n].kind for n in ALL_METHODS] == ["cam"] * 3 + ["input"] * 2 + ["baseline"]
+    assert [(METHODS[n].score, METHODS[n].weighting, METHODS[n].released)
+            for n in CAM_METHODS] == [("logit", "gradcam", False), ("logit", "hirescam", False),
+                                      ("probability", "gradcam", True)]
+    assert (method_title("paper"), method_title("unlisted")) == ("Grad-CAM", "unlisted")
+    with pytest.raises(ValueError, match="unknown explanation method 'gradcam': one of paper, "):
+        method_named("gradcam")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from sklearn.preprocessing import MinMaxScaler as SkMinMaxScaler
 
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.scaling import fit_minmax, fit_visual, scalers_from_json
+from kinodyn.names.features import PAPER_FEATURES
 
 FEATURES, GROUPS = PAPER_FEATURES.block_names, PAPER_FEATURES.groups
 

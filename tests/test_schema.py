@@ -12,7 +12,7 @@ import yaml
 from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.schema import validate_params
 

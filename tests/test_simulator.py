@@ -20,9 +20,9 @@ from kinodyn.data import simulated_files as files
 from kinodyn.data import simulator as sim
 from kinodyn.data import trajectories as traj
 from kinodyn.data.blocks import relative_blocks, trial_blocks
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.ingest import IngestResult, ingest, read_topic
 from kinodyn.data.labels import inhibited_blocks
+from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.pipeline.vocabulary import read_params
 from kinodyn.report.contact import read_contact
 from stages import simulate

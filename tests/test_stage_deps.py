@@ -65,7 +65,7 @@ def module_closure(path: Path) -> set[str]:
 def test_closure_follows_imports_transitively(tmp_path: Path) -> None:
     assert "src/kinodyn/pipeline/artifacts.py" in module_closure(
         PACKAGE / "learn" / "experiment.py")
-    assert module_closure(PACKAGE / "pipeline" / "errors.py") == set()
+    assert module_closure(PACKAGE / "errors.py") == set()
 
 
 @pytest.mark.parametrize("name", sorted(STAGES))

@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 from conftest import KINODYN, PROJECT_ROOT
 
+from kinodyn.errors import ConfigError
 from kinodyn.learn.experiment import RunSpec
-from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.vocabulary import read_params
 from kinodyn.report.runs import RunResult, SideResult

@@ -24,6 +24,7 @@ import torch
 from scipy.stats import spearmanr
 from torch import nn
 
+from kinodyn.evaluation import main_feature
 from kinodyn.explain.attributions import (
     gradcam_maps,
     gradcam_rows,
@@ -62,7 +63,6 @@ from kinodyn.learn.reduced import (
     build_reduced,
 )
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
-from kinodyn.report.evaluation import main_feature
 
 torch.set_num_threads(1)
 

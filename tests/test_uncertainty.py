@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kinodyn.data.features import PAPER_FEATURES
+from kinodyn.evaluation import f1_per_class, feature_utilisation
 from kinodyn.learn.experiment import RunSpec
-from kinodyn.report.evaluation import f1_per_class, feature_utilisation
+from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.report.intervals import (
     agreement_intervals,
     f1_differences,

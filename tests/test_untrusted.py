@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from kinodyn.errors import ArtifactError
 from kinodyn.learn.checkpoints import load_checkpoint
 from kinodyn.pipeline.artifacts import read_json, read_npz
-from kinodyn.pipeline.errors import ArtifactError
 
 
 class Payload:

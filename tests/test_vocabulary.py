@@ -8,7 +8,7 @@ import pytest
 from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
 from kinodyn.pipeline.vocabulary import (
     AggregateParams,
     BootstrapParams,

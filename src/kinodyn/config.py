@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from kinodyn.pipeline.errors import ConfigError, KinodynError
+from kinodyn.errors import ConfigError, KinodynError
 
 OVERRIDES_KEY = "overrides"
 

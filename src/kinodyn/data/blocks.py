@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout
+from kinodyn.names.features import FeatureLayout
 
 
 def relative_blocks(

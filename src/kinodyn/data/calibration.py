@@ -44,7 +44,7 @@ import pandas as pd
 
 from kinodyn.data.descriptions import read_descriptions
 from kinodyn.data.ingest import read_topic
-from kinodyn.pipeline.errors import RawDataError
+from kinodyn.errors import RawDataError
 
 logger = logging.getLogger(__name__)
 

@@ -14,7 +14,7 @@ from kinodyn.data.rawformat import (
     GET_DATA_HINT,
     REQUIRED_DESCRIPTION_COLUMNS,
 )
-from kinodyn.pipeline.errors import RawDataError
+from kinodyn.errors import RawDataError
 
 _DECIMAL_COMMA_NUMBER = re.compile(r"[+-]?[0-9]+(?:[.,][0-9]+)?(?:[eE][+-]?[0-9]+)?")
 _INTEGER = re.compile(r"[+-]?[0-9]+")

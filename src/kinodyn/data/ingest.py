@@ -1,11 +1,11 @@
 """Reading the authors' raw trial files (``rostopic echo -p`` CSV exports) into tables.
 
 A trial is a folder ``<day>/<trial>`` holding one topic file per source of its features
-(:mod:`kinodyn.data.features`; the paper's are ``positions.txt``, ``forces.txt`` and
+(:mod:`kinodyn.names.features`; the paper's are ``positions.txt``, ``forces.txt`` and
 ``f_ref.txt``), whose rows are the same timesteps (same ``field.header.seq`` on every row). The
 paper's nine features, in image-row order, are p_x, p_y, p_z, F_x, F_y, F_z, u_x, u_y, u_z
 (docs/pipeline.md item 1). Every defect stops reading with a
-:class:`~kinodyn.pipeline.errors.RawDataError` naming the trial, the file, the 1-based line and,
+:class:`~kinodyn.errors.RawDataError` naming the trial, the file, the 1-based line and,
 where it applies, the column.
 
 Two checks look at the values themselves (:mod:`kinodyn.data.plausibility`). A cell far
@@ -31,7 +31,6 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.data.descriptions import read_descriptions
-from kinodyn.data.features import FeatureLayout
 from kinodyn.data.labels import check_trial_length
 from kinodyn.data.plausibility import check_plausible, warn_seq_gaps
 from kinodyn.data.rawformat import (
@@ -45,7 +44,8 @@ from kinodyn.data.rawformat import (
     cell_reason,
     is_integer_text,
 )
-from kinodyn.pipeline.errors import RawDataError
+from kinodyn.errors import RawDataError
+from kinodyn.names.features import FeatureLayout
 
 logger = logging.getLogger(__name__)
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.pipeline.errors import RawDataError
+from kinodyn.errors import RawDataError
+from kinodyn.names.features import FeatureLayout
 from kinodyn.pipeline.rules import integer_at_least
 
 

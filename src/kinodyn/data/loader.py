@@ -12,11 +12,11 @@ import numpy as np
 import pandas as pd
 
 from kinodyn.data.encoding import color_table
-from kinodyn.data.features import PAPER_FEATURES, FeatureLayout
 from kinodyn.data.ingest import ingest
 from kinodyn.data.scaling import MinMaxScaler, VisualScaler
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks, side_blocks
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
+from kinodyn.names.features import PAPER_FEATURES, FeatureLayout
 
 DEFAULT_OBJECTS: tuple[str, ...] = ("zucchini", "potato", "carrot")
 

@@ -9,8 +9,8 @@ import logging
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.pipeline.errors import RawDataError
+from kinodyn.errors import RawDataError
+from kinodyn.names.features import FeatureLayout
 
 logger = logging.getLogger("kinodyn.data.ingest")
 

@@ -57,14 +57,14 @@ GET_DATA_HINT = (
 # rows with the same functions).
 def cell_reason(cell: str, integer: bool) -> str:
     """Why a text cell is refused: the reason of the
-    :class:`~kinodyn.pipeline.errors.RawDataError` that ingest raises."""
+    :class:`~kinodyn.errors.RawDataError` that ingest raises."""
     kind = "NaN or infinite value" if is_special_float(cell) else "non-numeric cell"
     expected = "a 64-bit integer" if integer else "a finite number"
     return f"{kind} {cell!r} (expected {expected})"
 
 
 def backwards_reason(stamp: object, previous: object) -> str:
-    """The reason of the :class:`~kinodyn.pipeline.errors.RawDataError` for a timestamp
+    """The reason of the :class:`~kinodyn.errors.RawDataError` for a timestamp
     earlier than the row's before."""
     return f"timestamp goes backwards ({stamp} after {previous})"
 

@@ -12,9 +12,9 @@ import pandas as pd
 
 from kinodyn.data.blocks import BlockSet, trial_blocks
 from kinodyn.data.encoding import ColorTable, encode_images
-from kinodyn.data.features import FeatureLayout
 from kinodyn.data.labels import binary_labels, inhibited_blocks, multiclass_labels
 from kinodyn.data.scaling import MinMaxScaler, VisualScaler, fit_minmax, fit_visual
+from kinodyn.names.features import FeatureLayout
 
 SIDES: tuple[str, str] = ("train", "test")
 

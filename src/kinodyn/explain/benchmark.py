@@ -23,7 +23,6 @@ import torch
 
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.encoding import color_table, encode_images
-from kinodyn.data.features import PAPER_FEATURES
 from kinodyn.data.labels import binary_labels, inhibited_blocks
 from kinodyn.data.scaling import fit_minmax
 from kinodyn.data.simulator import (
@@ -49,6 +48,7 @@ from kinodyn.explain.quantus_metrics import (
     uniform_noise,
 )
 from kinodyn.learn.training import TrainConfig, predict_logits, seeded_model, train_classifier
+from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
 
 logger = logging.getLogger(__name__)

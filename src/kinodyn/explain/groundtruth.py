@@ -19,10 +19,10 @@ import torch
 from captum.attr import IntegratedGradients, Occlusion
 from torch import nn
 
+from kinodyn.evaluation import main_feature
 from kinodyn.explain.gradcam import grad_cam, hires_cam, released_grad_cam, upsample_width
 from kinodyn.learn.models import eval_mode
-from kinodyn.pipeline.schema import BENCHMARK_METHODS
-from kinodyn.report.evaluation import main_feature
+from kinodyn.names.methods import method_named
 
 #: The share of cells kept, k = 1, 2, ..., 100 %.
 KEPT_PERCENTS = np.arange(1, 101)
@@ -30,11 +30,11 @@ KEPT_PERCENTS = np.arange(1, 101)
 
 def _cam(model: nn.Module, images: torch.Tensor, method: str,
          target: torch.Tensor | None = None) -> torch.Tensor:
-    layer = model.target_layer
-    if method == "released":
+    layer, spec = model.target_layer, method_named(method)
+    if spec.released:
         maps = released_grad_cam(model, images, layer, target=target).maps
     else:
-        explain = hires_cam if method == "hirescam" else grad_cam
+        explain = hires_cam if spec.weighting == "hirescam" else grad_cam
         maps = explain(model, images, layer, target=target).signed
     return upsample_width(maps, tuple(images.shape[-2:]))
 
@@ -71,20 +71,19 @@ def method_maps(model: nn.Module, images: torch.Tensor, methods: Sequence[str],
     for the class ``target`` ``(N,)`` (None: the predicted class)."""
     maps: dict[str, np.ndarray] = {}
     for method in methods:
-        if method == "random":
+        kind = method_named(method).kind
+        if kind == "baseline":
             maps[method] = rng.random((len(images), *images.shape[-2:]))
-        elif method in ("integrated_gradients", "occlusion"):
+        elif kind == "input":
             maps[method] = input_attributions(model, images, method, neutral, ig_steps,
                                               target).to(torch.float64).numpy()
-        elif method in ("paper", "hirescam", "released"):
-            maps[method] = _cam(model, images, method, target).to(torch.float64).numpy()
         else:
-            raise ValueError(f"unknown method {method!r}; one of {', '.join(BENCHMARK_METHODS)}")
+            maps[method] = _cam(model, images, method, target).to(torch.float64).numpy()
     return maps
 
 
 def top_row_precision(maps: np.ndarray, row: int) -> float:
-    """Share of the samples whose main feature (:func:`~kinodyn.report.evaluation.main_feature`
+    """Share of the samples whose main feature (:func:`~kinodyn.evaluation.main_feature`
     of the ReLU'd map ``(N, L, M)``) is ``row``; a map with no positive cell names none."""
     return float((main_feature(np.maximum(maps, 0.0)) == row).mean())
 

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from kinodyn.errors import ArtifactError, ConfigError
 from kinodyn.explain.gradcam import (
     GradCamResult,
     grad_cam,
@@ -27,15 +28,10 @@ from kinodyn.learn.checkpoints import load_checkpoint
 from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
 from kinodyn.learn.models import model_input_kind
 from kinodyn.learn.training import seeded_model
+from kinodyn.names.methods import CAM_METHODS, METHODS
 from kinodyn.pipeline.artifacts import read_npz, write_npz
-from kinodyn.pipeline.errors import ArtifactError, ConfigError
 
 logger = logging.getLogger(__name__)
-
-#: The class-activation methods of ``gradcam.methods``: the paper's Grad-CAM, HiResCAM, the
-#: released code's variant (docs/pipeline.md items 14 and 17).
-CAM_METHODS: tuple[str, ...] = ("paper", "hirescam", "released")
-
 
 def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any]]:
     """The trained model of a checkpoint (eval mode) and its metadata.
@@ -71,15 +67,15 @@ def cam_map(model: torch.nn.Module, x: torch.Tensor, method: str, sequence: bool
     if method not in CAM_METHODS:
         raise ConfigError(f"gradcam.methods must name methods of {', '.join(CAM_METHODS)}, "
                           f"got {method!r}")
-    score = "probability" if method == "released" else "logit"
+    spec = METHODS[method]
     if sequence:
-        result = grad_cam_sequence(model, x, score=score, batch_size=batch_size,
-                                   method="hirescam" if method == "hirescam" else "gradcam")
+        result = grad_cam_sequence(model, x, score=spec.score, batch_size=batch_size,
+                                   method=spec.weighting)
         return result.signed, result.logits, result.predicted
-    if method == "released":
+    if spec.released:
         released = released_grad_cam(model, x, model.target_layer, batch_size=batch_size)
         return released.maps, released.logits, released.predicted
-    explainer = hires_cam if method == "hirescam" else grad_cam
+    explainer = hires_cam if spec.weighting == "hirescam" else grad_cam
     result: GradCamResult = explainer(model, x, model.target_layer, batch_size=batch_size)
     return result.signed, result.logits, result.predicted
 

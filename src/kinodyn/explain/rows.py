@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import rankdata
 
-from kinodyn.report.evaluation import NO_FEATURE
+from kinodyn.evaluation import NO_FEATURE
 
 
 def row_scores(maps: np.ndarray) -> np.ndarray:
@@ -18,7 +18,7 @@ def row_scores(maps: np.ndarray) -> np.ndarray:
 
     ``maps`` ``(N, L, M)`` (display maps, non-negative). Returns ``(N, L)`` float64. The maximum
     (not the sum) is used so that the top-scoring row is exactly
-    :func:`kinodyn.report.evaluation.main_feature`, the paper's "main feature" (the row holding the
+    :func:`kinodyn.evaluation.main_feature`, the paper's "main feature" (the row holding the
     map's maximum; ties to the lowest row in both).
     """
     array = np.asarray(maps, dtype=np.float64)
@@ -88,8 +88,8 @@ def top_feature_agreement(a: np.ndarray, b: np.ndarray) -> float:
 def top_feature_shares(top: np.ndarray, n_features: int) -> np.ndarray:
     """Share of samples whose top row is each feature: ``(L,)`` float64.
 
-    ``top`` ``(N,)`` row indices (e.g. :func:`kinodyn.report.evaluation.main_feature` of the maps);
-    :data:`kinodyn.report.evaluation.NO_FEATURE` (an empty map) counts in N but for no row, so the
+    ``top`` ``(N,)`` row indices (e.g. :func:`kinodyn.evaluation.main_feature` of the maps);
+    :data:`kinodyn.evaluation.NO_FEATURE` (an empty map) counts in N but for no row, so the
     shares sum to 1 less the share of empty maps.
     """
     rows = np.asarray(top, dtype=np.int64)

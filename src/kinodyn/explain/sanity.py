@@ -24,10 +24,10 @@ import pandas as pd
 import torch
 from torch import nn
 
+from kinodyn.evaluation import main_feature
 from kinodyn.explain.attributions import Explainer, _check_inputs, _predicted, gradcam_maps
 from kinodyn.explain.rows import nan_mean, rank_correlation, row_scores, top_feature_shares
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
-from kinodyn.report.evaluation import main_feature
 
 logger = logging.getLogger(__name__)
 
@@ -46,11 +46,11 @@ class MapComparison:
     the fraction of samples with the same main feature; ``reference_shares``, ``changed_shares``
     ``(L,)`` the share of samples whose main feature is each row (utilisation over all
     samples; an all-zero map's main feature is row 0, by
-    :func:`kinodyn.report.evaluation.main_feature`'s tie rule), ``share_distance`` their
+    :func:`kinodyn.evaluation.main_feature`'s tie rule), ``share_distance`` their
     total-variation distance ``0.5 * sum |p - q|`` in [0, 1]; ``prediction_agreement`` the
     fraction of samples predicted the same class;
     ``changed_maps`` ``(N, L, M)`` the changed model's display maps and ``changed_predicted``
-    ``(N,)`` its predictions (for :func:`kinodyn.report.evaluation.feature_utilisation` per
+    ``(N,)`` its predictions (for :func:`kinodyn.evaluation.feature_utilisation` per
     outcome).
 
     ``judged_spearman`` decides ``passes``: the mean rank correlation over the samples whose

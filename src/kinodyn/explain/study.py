@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from kinodyn.evaluation import NO_FEATURE, f1_per_class, feature_utilisation
 from kinodyn.explain.attributions import (
     gradcam_rows,
     hirescam_rows,
@@ -45,17 +46,16 @@ from kinodyn.learn.experiment import (
     side_inputs,
     side_labels,
 )
-from kinodyn.learn.protocols import loop_selection
 from kinodyn.learn.reduced import build_reduced
 from kinodyn.learn.training import (
     TrainConfig,
     predict_logits,
     train_classifier,
 )
+from kinodyn.names.protocols import loop_selection
 from kinodyn.pipeline.artifacts import read_npz, read_parquet
 from kinodyn.pipeline.parallel import parallel_map
 from kinodyn.pipeline.vocabulary import Params, TrustParams
-from kinodyn.report.evaluation import NO_FEATURE, f1_per_class, feature_utilisation
 
 logger = logging.getLogger(__name__)
 

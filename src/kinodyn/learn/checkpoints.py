@@ -15,8 +15,8 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
+from kinodyn.errors import ArtifactError
 from kinodyn.pipeline.artifacts import atomic_path
-from kinodyn.pipeline.errors import ArtifactError
 
 MetadataValue = str | int | float
 METADATA_KEY = "kinodyn"

@@ -27,7 +27,6 @@ from torch import nn
 from torch.nn import functional
 
 from kinodyn.learn.ensemble_forward import Parameters, eventnet_c_logits
-from kinodyn.learn.ensemble_lstm import batched_forward_of
 from kinodyn.learn.models import EventNetC
 from kinodyn.learn.training import (
     EpochRecord,
@@ -51,10 +50,7 @@ def batched_forward(model: nn.Module) -> BatchedForward:
     """The batched forward pass of ``model``'s architecture (ValueError if there is none)."""
     if type(model) is EventNetC:
         return eventnet_c_logits
-    forward = batched_forward_of(model)
-    if forward is None:
-        raise ValueError(f"no vectorised ensemble for {type(model).__name__}")
-    return forward
+    raise ValueError(f"no vectorised ensemble for {type(model).__name__}")
 
 
 class StackedParameters:

@@ -25,7 +25,6 @@ import torch
 from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.ensemble import Member, train_ensemble
 from kinodyn.learn.models import model_input_kind
-from kinodyn.learn.protocols import carves_validation, loop_selection
 from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import (
     TrainConfig,
@@ -34,6 +33,7 @@ from kinodyn.learn.training import (
     split_validation_trials,
     train_classifier,
 )
+from kinodyn.names.protocols import carves_validation, loop_selection
 from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.vocabulary import Params
 
@@ -178,7 +178,7 @@ def prepare_run(spec: RunSpec, images_dir: Path, labels: pd.DataFrame) -> Prepar
 
     Validation trials are carved from the training trials and the test side is never loaded,
     except under the authors' protocol (``selection: test``), which trains on every training
-    trial and validates on the test side (:mod:`kinodyn.learn.protocols`).
+    trial and validates on the test side (:mod:`kinodyn.names.protocols`).
     """
     keys = ("train_images",) if carves_validation(spec.selection) else ("train_images",
                                                                            "test_images")
@@ -305,10 +305,9 @@ def train_run(
     return finish_run(run, result, checkpoint)
 
 
-#: Architectures trained as vectorised ensembles. The ConvLSTM's batched forward
-#: (:mod:`kinodyn.learn.ensemble_lstm`) is exact but slower on one CPU thread than its own
-#: bfloat16 ``conv2d`` loop (260 against 520 samples/s per member at 3 members, contended),
-#: so its runs still train one by one.
+#: Architectures trained as vectorised ensembles (:mod:`kinodyn.learn.ensemble_forward` has
+#: their batched forward pass). A batched ConvLSTM was exact but slower on one CPU thread than
+#: its own one-model loop (docs/performance.md), so its runs train one by one.
 VECTORISED: frozenset[str] = frozenset({"eventnet_c"})
 
 

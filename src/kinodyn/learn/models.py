@@ -13,7 +13,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
-from kinodyn.learn.registry import InputKind, architecture
+from kinodyn.names.architectures import InputKind, architecture
 
 ModelInputKind = InputKind
 

@@ -13,7 +13,7 @@ convolution as ``target_layer`` so :func:`kinodyn.explain.gradcam.grad_cam` work
 * ``reduced_net3`` (:class:`ReducedNet3`): a single Conv(3->16, (1,5)) -> Linear, so the whole
   network is affine in its input; Grad-CAM layer ``conv1``, ``(B, 16, L, M - 4)``.
 
-They are registered (:mod:`kinodyn.learn.registry`) with role ``reduced``: not for
+They are registered (:mod:`kinodyn.names.architectures`) with role ``reduced``: not for
 :func:`kinodyn.learn.models.build_model`; use :func:`build_reduced`.
 """
 
@@ -22,7 +22,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from kinodyn.learn.registry import architecture, names
+from kinodyn.names.architectures import architecture, names
 
 
 def _check_sizes(name: str, n_features: int, block_size: int, n_classes: int,

@@ -23,9 +23,9 @@ import pandas as pd
 import torch
 
 from kinodyn.data.ingest import Trial
+from kinodyn.errors import ConfigError, KinodynError
 from kinodyn.online.predictor import METHODS, Predictor
 from kinodyn.pipeline.artifacts import atomic_path, write_parquet
-from kinodyn.pipeline.errors import ConfigError, KinodynError
 from kinodyn.pipeline.stage import setup_logging
 from kinodyn.report.timeline import (
     block_ends,
@@ -50,7 +50,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--params", type=Path)
     parser.add_argument("--trial", type=Path, action="append", default=[],
                         help="a trial folder <day>/<trial> of raw files (repeatable)")
-    parser.add_argument("--methods", nargs="+", default=["gradcam"], choices=list(METHODS))
+    parser.add_argument("--methods", nargs="+", default=["paper"], choices=list(METHODS))
     parser.add_argument("--out", type=Path, help="folder of the tables and figures")
     parser.add_argument("--onnx", type=Path, help="also export the model as ONNX here")
     args = parser.parse_args(argv)

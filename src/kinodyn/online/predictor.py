@@ -7,7 +7,7 @@ ConvLSTM, the sequence of blocks k-2, k-1, k: docs/pipeline.md item 11) is evalu
 the robot evaluates it. Batched convolutions round differently from single-block ones (by about
 1e-7), so the batch path too evaluates one block at a time: streaming results then equal the
 batch results bit for bit. The main feature of a method is the row of its map's maximum
-(:func:`kinodyn.report.evaluation.main_feature`; ``NO_FEATURE`` = -1 where no cell is above 0).
+(:func:`kinodyn.evaluation.main_feature`; ``NO_FEATURE`` = -1 where no cell is above 0).
 """
 
 from __future__ import annotations
@@ -27,6 +27,8 @@ from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.encoding import encode_images
 from kinodyn.data.ingest import Trial, read_trial
 from kinodyn.data.labels import binary_labels, inhibited_blocks
+from kinodyn.errors import ConfigError
+from kinodyn.evaluation import NO_FEATURE, main_feature
 from kinodyn.explain.attributions import (
     gradcam_maps,
     gradcam_result,
@@ -39,15 +41,14 @@ from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import predict_logits
 from kinodyn.online.run import RunFiles, TrainedRun, load_trained, run_files
 from kinodyn.online.stream import CompletedBlock, Row, RowStream
-from kinodyn.pipeline.errors import ConfigError
-from kinodyn.report.evaluation import NO_FEATURE, main_feature
 
 logger = logging.getLogger(__name__)
 
-#: ``(model, inputs (1, ...)) -> maps (1, L, M')`` whose row of the maximum is the main feature.
+#: ``(model, inputs (1, ...)) -> maps (1, L, M')`` whose row of the maximum is the main feature,
+#: by the method's name in :mod:`kinodyn.names.methods` (``paper``: the paper's Grad-CAM).
 Method = Callable[[nn.Module, torch.Tensor], np.ndarray]
 METHODS: dict[str, Method] = {
-    "gradcam": lambda model, x: gradcam_maps(model, x),
+    "paper": lambda model, x: gradcam_maps(model, x),
     "integrated_gradients": lambda model, x: integrated_gradients_rows(model, x)[:, :, None],
 }
 
@@ -72,7 +73,7 @@ class Predictor:
     The per-block convolutions are tiny: run torch on one thread (``torch.set_num_threads(1)``,
     as ``kinodyn predict`` does); the predictor leaves torch's settings alone."""
 
-    def __init__(self, trained: TrainedRun, methods: Sequence[str] = ("gradcam",),
+    def __init__(self, trained: TrainedRun, methods: Sequence[str] = ("paper",),
                  trial: str = "stream") -> None:
         unknown = [m for m in methods if m not in METHODS]
         if unknown or not methods:
@@ -87,13 +88,13 @@ class Predictor:
 
     @classmethod
     def from_run(cls, dataset: str, model: str, seed: int, root: Path = Path("."),
-                 methods: Sequence[str] = ("gradcam",)) -> Predictor:
+                 methods: Sequence[str] = ("paper",)) -> Predictor:
         """The run ``<model>-s<seed>`` of the pipeline checkout ``root`` (dataset checked)."""
         return cls(load_trained(run_files(root, dataset, model, seed)), methods)
 
     @classmethod
     def from_files(cls, checkpoint: Path, scalers: Path, params: Path,
-                   methods: Sequence[str] = ("gradcam",)) -> Predictor:
+                   methods: Sequence[str] = ("paper",)) -> Predictor:
         return cls(load_trained(RunFiles(checkpoint, scalers, params)), methods)
 
     def images(self, relative: np.ndarray) -> np.ndarray:
@@ -105,15 +106,15 @@ class Predictor:
         ``(1, T, 3, L, M)``. Grad-CAM's own forward pass gives the logits (one forward and
         one backward pass per block)."""
         model, mains = self.trained.model, {}
-        if "gradcam" in self.methods:
+        if "paper" in self.methods:
             result = gradcam_result(model, x)
             logits = result.logits
             maps = display_maps(result.signed.numpy(), (int(x.shape[-2]), int(x.shape[-1])))
-            mains["gradcam"] = int(main_feature(maps)[0])
+            mains["paper"] = int(main_feature(maps)[0])
         else:
             logits = predict_logits(model, x)
         for name in self.methods:
-            if name != "gradcam":
+            if name != "paper":
                 mains[name] = int(main_feature(METHODS[name](model, x))[0])
         probability = float(torch.softmax(logits, dim=1)[0, 1])
         return probability, int(logits.argmax(dim=1)[0]), {m: mains[m] for m in self.methods}

@@ -18,10 +18,10 @@ import yaml
 
 from kinodyn.data.encoding import ColorTable, color_table
 from kinodyn.data.scaling import MinMaxScaler, scalers_from_json
+from kinodyn.errors import ArtifactError, ConfigError
 from kinodyn.explain.maps import load_model
 from kinodyn.learn.experiment import Run
 from kinodyn.pipeline.artifacts import read_json
-from kinodyn.pipeline.errors import ArtifactError, ConfigError
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.vocabulary import Params, read_params
 

@@ -3,7 +3,7 @@
 A *row* is one synchronous timestep, as a ROS callback receives it: a mapping with ``seq``
 (``field.header.seq``), ``stamp_ns`` (``field.header.stamp``) and one value per feature name
 of the layout (``p_x`` ... ``u_z``), numbers or text. A row is refused with the
-:class:`~kinodyn.pipeline.errors.RawDataError` ingest would raise on the same file line
+:class:`~kinodyn.errors.RawDataError` ingest would raise on the same file line
 (:func:`kinodyn.data.rawformat.cell_reason`, :func:`~kinodyn.data.rawformat.backwards_reason`):
 ``line`` is the line the row would have in its topic file (the n-th row pushed, refused ones
 included, is line n + 1 under the header). A refused row changes nothing: the stream goes on
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinodyn.data.blocks import relative_blocks
-from kinodyn.data.features import FeatureLayout
 from kinodyn.data.rawformat import SEQ_COLUMN, STAMP_COLUMN, backwards_reason, parse_cell
-from kinodyn.pipeline.errors import RawDataError
+from kinodyn.errors import RawDataError
+from kinodyn.names.features import FeatureLayout
 
 logger = logging.getLogger(__name__)
 

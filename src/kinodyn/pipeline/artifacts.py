@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import pyarrow
 
-from kinodyn.pipeline.errors import ArtifactError
+from kinodyn.errors import ArtifactError
 
 
 @contextlib.contextmanager

@@ -7,7 +7,7 @@ from typing import Any
 
 import yaml
 
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
 from kinodyn.pipeline.schema import validate_params
 
 

@@ -12,9 +12,9 @@ from typing import Any
 
 import matplotlib
 
-import kinodyn.data.colormaps  # noqa: F401  (registers the project's colormaps, e.g. seismic_offset)
-from kinodyn.learn.registry import ARCHITECTURES
-from kinodyn.pipeline.errors import ConfigError
+import kinodyn.names.colormaps  # noqa: F401  (registers the project's colormaps, e.g. seismic_offset)
+from kinodyn.errors import ConfigError
+from kinodyn.names.architectures import ARCHITECTURES
 
 
 def integer_at_least(key: str, value: Any, minimum: int, why: str = "") -> int:
@@ -27,7 +27,7 @@ def integer_at_least(key: str, value: Any, minimum: int, why: str = "") -> int:
 
 def colormap(name: Any, key: str = "encode.colormap") -> matplotlib.colors.Colormap:
     """The registered matplotlib colormap called ``name`` (matplotlib's own and the project's,
-    :mod:`kinodyn.data.colormaps`); else a ConfigError naming ``key``."""
+    :mod:`kinodyn.names.colormaps`); else a ConfigError naming ``key``."""
     if not isinstance(name, str) or name not in matplotlib.colormaps:
         raise ConfigError(f"{key}: unknown colormap {name!r} (any name of "
                           "matplotlib.colormaps, e.g. seismic, viridis, coolwarm)")

@@ -1,6 +1,6 @@
 """Typed checks of the composed parameters, run before any stage computes anything.
 
-Each violation is one :class:`~kinodyn.pipeline.errors.ConfigError` line naming the key, the
+Each violation is one :class:`~kinodyn.errors.ConfigError` line naming the key, the
 value and what is allowed.
 """
 
@@ -10,14 +10,14 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from kinodyn.data.features import PAPER_FEATURES, FeatureLayout, layout_from_params
-from kinodyn.learn.protocols import PROTOCOLS
-from kinodyn.learn.registry import names
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
+from kinodyn.names.architectures import names
+from kinodyn.names.features import PAPER_FEATURES, FeatureLayout, layout_from_params
+from kinodyn.names.methods import ALL_METHODS, CAM_METHODS
+from kinodyn.names.protocols import PROTOCOLS
 from kinodyn.pipeline.rules import check_block_size, colormap, integer_at_least
 
 _DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
-GRADCAM_METHODS: tuple[str, ...] = ("paper", "hirescam", "released")
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 
 
@@ -157,18 +157,12 @@ def _check_trust(params: dict[str, Any]) -> None:
     _integer(params, "trust.label_randomisation_samples", 1)
 
 
-#: Methods of the ground-truth benchmark (kinodyn.explain.groundtruth): the pipeline's CAMs
-#: first, then the input-level ones and the random baseline.
-BENCHMARK_METHODS: tuple[str, ...] = ("paper", "hirescam", "released", "integrated_gradients",
-                                      "occlusion", "random")
-
-
 def _check_gradcam(params: dict[str, Any]) -> None:
     """gradcam.methods: distinct class-activation methods, the first the paper's figures'."""
-    methods = _names(params, "gradcam.methods", GRADCAM_METHODS)
+    methods = _names(params, "gradcam.methods", CAM_METHODS)
     if not methods or len(set(methods)) != len(methods):
         raise ConfigError(f"gradcam.methods must be a non-empty list of distinct names "
-                          f"from {', '.join(GRADCAM_METHODS)}, got {methods!r}")
+                          f"from {', '.join(CAM_METHODS)}, got {methods!r}")
     _integer(params, "gradcam.batch_size", 1)
 
 
@@ -198,7 +192,7 @@ def _check_explain_benchmark(params: dict[str, Any]) -> None:
     _number(params, f"{key}.shortcut.contrast", lambda v: 0 < v <= 0.5, "in (0, 0.5]")
     _integer(params, f"{key}.max_samples", 1)
     _integer(params, f"{key}.ig_steps", 1)
-    methods = _names(params, f"{key}.methods", BENCHMARK_METHODS)
+    methods = _names(params, f"{key}.methods", ALL_METHODS)
     if not methods or len(set(methods)) != len(methods):
         raise ConfigError(f"{key}.methods must be a non-empty list of distinct names from "
-                          f"{', '.join(BENCHMARK_METHODS)}, got {methods!r}")
+                          f"{', '.join(ALL_METHODS)}, got {methods!r}")

@@ -12,8 +12,8 @@ import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from kinodyn.errors import KinodynError
 from kinodyn.numerics import numerics_in_force, summary_line
-from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.vocabulary import Params, read_params
 

@@ -3,7 +3,7 @@
 :func:`read_params` checks the whole composition (:func:`kinodyn.pipeline.schema.
 validate_params`, where every check and its message live) and then reads each section into
 its dataclass, so a stage gets ``params.encode.block_size`` as an int and
-``params.dataset.layout`` as a :class:`~kinodyn.data.features.FeatureLayout`, never a key to
+``params.dataset.layout`` as a :class:`~kinodyn.names.features.FeatureLayout`, never a key to
 look up. ``raw`` keeps the composed mapping for what is recorded as such (the params digest of
 the provenance, the report's settings).
 """
@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from kinodyn.data.features import FeatureLayout, layout_from_params
+from kinodyn.names.features import FeatureLayout, layout_from_params
 from kinodyn.pipeline.schema import validate_params
 
 

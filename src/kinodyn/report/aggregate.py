@@ -13,15 +13,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.learn.protocols import OPTIMISTIC
-from kinodyn.learn.registry import model_title
+from kinodyn.evaluation import (
+    OUTCOME_CONVENTION,
+)
+from kinodyn.names.architectures import model_title
+from kinodyn.names.protocols import OPTIMISTIC
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.vocabulary import Params, TransitionParams
 from kinodyn.report.believe import BelieveInputs, ReportView, believe_metrics, believe_section
 from kinodyn.report.dvcplots import write_dvc_plots
-from kinodyn.report.evaluation import (
-    OUTCOME_CONVENTION,
-)
 from kinodyn.report.figures import (
     plot_training_curves,
     plot_transition,

@@ -6,7 +6,7 @@ paper's Grad-CAM.
 The recommendation is computed, never written in: the method (random baseline excluded) of the
 highest *ground-truth score*, the mean of its top-row precision, area under precision, area
 under recall and shortcut detection rate (each in [0, 1], higher is better); ties go to the
-earlier method of :data:`~kinodyn.pipeline.schema.BENCHMARK_METHODS`.
+earlier method of :data:`~kinodyn.names.methods.ALL_METHODS`.
 """
 
 from __future__ import annotations
@@ -18,12 +18,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import run_specs
-from kinodyn.learn.registry import model_title
+from kinodyn.names.architectures import model_title
+from kinodyn.names.features import FeatureLayout
+from kinodyn.names.methods import ALL_METHODS, METHODS
 from kinodyn.pipeline.artifacts import read_npz
-from kinodyn.pipeline.schema import BENCHMARK_METHODS
 from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.figures import plot_utilisation_grid
 from kinodyn.report.markdown import figure_link, markdown_table
@@ -31,11 +31,8 @@ from kinodyn.report.methods import MethodView, methods_section
 from kinodyn.report.metrics import utilisation_of
 from kinodyn.report.runs import RunResult, SideResult
 
-#: How the report names each method (the trust study's names where it has them).
-TITLES: dict[str, str] = {"paper": "Grad-CAM", "hirescam": "HiResCAM",
-                          "released": "Grad-CAM (released code)",
-                          "integrated_gradients": "Integrated Gradients",
-                          "occlusion": "Occlusion", "random": "random map"}
+#: How the report names each method (:mod:`kinodyn.names.methods`).
+TITLES: dict[str, str] = {name: method.title for name, method in METHODS.items()}
 #: The ground-truth columns whose mean is the score.
 SCORE_COLUMNS: tuple[str, ...] = ("top-row precision", "AUP", "AUR", "shortcut detection")
 #: The standard metrics (kinodyn.explain.quantus_metrics) shown beside them, not scored.
@@ -87,7 +84,7 @@ def ground_truth_table(benchmark: dict[str, Any]) -> pd.DataFrame:
     planted, shortcut = benchmark["planted"]["methods"], benchmark["shortcut"]["methods"]
     rows = []
     # the JSON's keys are sorted: show them in the benchmark's order, the baseline last
-    order = [m for m in BENCHMARK_METHODS if m in planted and m != "random"]
+    order = [m for m in ALL_METHODS if m in planted and METHODS[m].kind != "baseline"]
     order += sorted(m for m in planted if m not in order and m != "random")
     order += ["random"] if "random" in planted else []
     for method in order:

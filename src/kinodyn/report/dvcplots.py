@@ -10,8 +10,8 @@ from typing import Any
 
 import pandas as pd
 
+from kinodyn.evaluation import OUTCOMES
 from kinodyn.pipeline.artifacts import write_json
-from kinodyn.report.evaluation import OUTCOMES
 from kinodyn.report.runs import RunResult
 
 #: The class names DVC's confusion matrix shows for C = 0 and C = 1.

@@ -21,8 +21,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
+from kinodyn.evaluation import OUTCOMES, outcomes
 from kinodyn.pipeline.artifacts import atomic_path
-from kinodyn.report.evaluation import OUTCOMES, outcomes
 
 #: Resolution of every PNG, dots per inch.
 DPI: int = 100
@@ -75,7 +75,7 @@ def _utilisation_totals(
 ) -> dict[str, int]:
     """Sample count of each outcome: ``totals`` if given, else the per-outcome sum of counts.
 
-    The sum is the outcome's sample count for :func:`kinodyn.report.evaluation.feature_utilisation`,
+    The sum is the outcome's sample count for :func:`kinodyn.evaluation.feature_utilisation`,
     where every sample has exactly one main feature.
     """
     if totals is not None:
@@ -134,7 +134,7 @@ def plot_utilisation(
 ) -> None:
     """Write the feature-utilisation bar chart of one model (paper Fig. 5/7) to ``path``.
 
-    ``utilisation`` is a :func:`kinodyn.report.evaluation.feature_utilisation` frame (columns
+    ``utilisation`` is a :func:`kinodyn.evaluation.feature_utilisation` frame (columns
     outcome, feature, count, share). The legend shows each outcome's sample count: ``totals``
     if given, else the per-outcome sum of ``count`` (which is the sample count for that frame).
     The y axis is 0-100 % so that figures of different models compare directly. PNG of

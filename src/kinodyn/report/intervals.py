@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.learn.registry import model_title
-from kinodyn.report.evaluation import NO_FEATURE, OUTCOMES, main_feature
+from kinodyn.evaluation import NO_FEATURE, OUTCOMES, main_feature
+from kinodyn.names.architectures import model_title
+from kinodyn.names.features import FeatureLayout
 from kinodyn.report.runs import RunResult
 from kinodyn.report.uncertainty import (
     Resampling,
@@ -102,7 +102,7 @@ def _utilisation_counts(run: RunResult, trials: Sequence[str],
                         n_features: int) -> tuple[np.ndarray, np.ndarray]:
     """Per trial, the samples of each (outcome, main feature) ``(T, 4 * L)`` and of each
     outcome repeated over the features ``(T, 4 * L)``; an empty map counts in its outcome's
-    total only (as :func:`~kinodyn.report.evaluation.feature_utilisation`)."""
+    total only (as :func:`~kinodyn.evaluation.feature_utilisation`)."""
     side = run.sides["test"]
     trial = trial_index(side.trial, trials)
     outcome = _OUTCOME_POSITION[np.asarray(side.predicted) * 2 + np.asarray(side.label)]

@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.learn.registry import model_title
-from kinodyn.report.evaluation import OUTCOMES, main_feature
+from kinodyn.evaluation import OUTCOMES, main_feature
+from kinodyn.names.architectures import model_title
+from kinodyn.names.features import FeatureLayout
 from kinodyn.report.figures import plot_transition
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.metrics import (

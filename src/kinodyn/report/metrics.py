@@ -13,13 +13,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.learn.protocols import OPTIMISTIC
-from kinodyn.learn.registry import model_title
-from kinodyn.pipeline.errors import ConfigError
-from kinodyn.pipeline.provenance import compact_provenance
-from kinodyn.pipeline.vocabulary import Params
-from kinodyn.report.evaluation import (
+from kinodyn.errors import ConfigError
+from kinodyn.evaluation import (
     OUTCOMES,
     above_threshold_counts,
     confusion_counts,
@@ -32,6 +27,11 @@ from kinodyn.report.evaluation import (
     seed_summary,
     utilisation_distance,
 )
+from kinodyn.names.architectures import model_title
+from kinodyn.names.features import FeatureLayout
+from kinodyn.names.protocols import OPTIMISTIC
+from kinodyn.pipeline.provenance import compact_provenance
+from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.figures import (
     TransitionRow,
 )

@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
+from kinodyn.errors import ArtifactError
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.pipeline.artifacts import read_npz, read_tsv
-from kinodyn.pipeline.errors import ArtifactError
 from kinodyn.pipeline.vocabulary import Params
 
 SIDES = ("train", "test")

@@ -10,9 +10,9 @@ from typing import Any
 
 import pandas as pd
 
-from kinodyn.learn.protocols import OPTIMISTIC
-from kinodyn.learn.registry import model_title
-from kinodyn.report.evaluation import OUTCOME_CONVENTION, OUTCOMES, format_mean_std
+from kinodyn.evaluation import OUTCOME_CONVENTION, OUTCOMES, format_mean_std
+from kinodyn.names.architectures import model_title
+from kinodyn.names.protocols import OPTIMISTIC
 from kinodyn.report.intervals import format_interval
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.sweeps import SAME_SAMPLES, SAME_TRIALS, SweepNumbers

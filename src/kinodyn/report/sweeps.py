@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
+from kinodyn.evaluation import OUTCOMES, f1_per_class, seed_summary, utilisation_distance
+from kinodyn.names.features import FeatureLayout
 from kinodyn.pipeline.vocabulary import Params
-from kinodyn.report.evaluation import OUTCOMES, f1_per_class, seed_summary, utilisation_distance
 from kinodyn.report.intervals import (
     LEVEL,
     f1_difference_record,
@@ -199,7 +199,7 @@ def f1_difference(point: SweepPoint, reference: SweepPoint, resampling: Resampli
 
 def js_to_reference(utilisation: pd.DataFrame, reference: pd.DataFrame) -> dict[str, float | None]:
     """Per outcome, the Jensen-Shannon distance (base 2) between two seed-mean test
-    utilisations (:func:`~kinodyn.report.evaluation.utilisation_distance`, as the model
+    utilisations (:func:`~kinodyn.evaluation.utilisation_distance`, as the model
     comparison); None where either has no sample of the outcome."""
     frame = utilisation_distance(utilisation, reference)
     return {o: None if np.isnan(d) else float(d)

@@ -21,11 +21,11 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.learn.registry import model_title
+from kinodyn.evaluation import main_feature
+from kinodyn.names.architectures import model_title
+from kinodyn.names.features import FeatureLayout
 from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.vocabulary import Params
-from kinodyn.report.evaluation import main_feature
 from kinodyn.report.figures import _save, feature_label
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.runs import RunResult, SideResult

@@ -8,9 +8,9 @@ from typing import Any
 
 import pandas as pd
 
-from kinodyn.data.features import FeatureLayout
-from kinodyn.learn.registry import model_title
-from kinodyn.report.evaluation import f1_per_class, feature_utilisation
+from kinodyn.evaluation import f1_per_class, feature_utilisation
+from kinodyn.names.architectures import model_title
+from kinodyn.names.features import FeatureLayout
 from kinodyn.report.markdown import markdown_table
 from kinodyn.report.metrics import main_features_table
 from kinodyn.report.runs import RunResult

@@ -71,7 +71,7 @@ def trial_confusion(label: np.ndarray, predicted: np.ndarray, trial: np.ndarray,
 
 def f1_from_confusion(confusion: np.ndarray) -> np.ndarray:
     """F1 of class 0 and class 1 from confusion counts ``(..., 2, 2)`` -> ``(..., 2)``; 0.0
-    where a class has no true and no predicted sample (as :func:`~kinodyn.report.evaluation.
+    where a class has no true and no predicted sample (as :func:`~kinodyn.evaluation.
     f1_per_class`)."""
     confusion = np.asarray(confusion, dtype=np.float64)
     hits = np.diagonal(confusion, axis1=-2, axis2=-1)

@@ -46,8 +46,8 @@ from typing import Any
 import yaml
 
 from kinodyn.config import compose_params
+from kinodyn.errors import KinodynError
 from kinodyn.numerics.record import ACROSS_NUMERICS, metrics_beyond, numerics_differences
-from kinodyn.pipeline.errors import KinodynError
 from kinodyn.pipeline.provenance import params_digest, tree_md5s
 
 logger = logging.getLogger("kinodyn.audit")

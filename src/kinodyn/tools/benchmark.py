@@ -27,18 +27,17 @@ from torch.nn import functional
 from kinodyn.config import compose_params
 from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.encoding import color_table
-from kinodyn.data.features import layout_from_params
 from kinodyn.data.ingest import ingest
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks
 from kinodyn.explain.benchmark import run_benchmark
 from kinodyn.explain.gradcam import grad_cam, grad_cam_and_hires_cam, grad_cam_sequence
 from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
+from kinodyn.names.features import layout_from_params
 from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.pipeline.stage import setup_logging
 from kinodyn.pipeline.vocabulary import explain_benchmark_params, read_params
 from kinodyn.tools.benchmark_ensemble import (
-    convlstm_ensemble_benchmark,
     ensemble_benchmarks,
     seed_pipelines,
 )
@@ -226,7 +225,6 @@ def convlstm_benchmarks(n_samples: int, block_size: int, device: torch.device,
         info_row("matmul peak, float32, one thread", peak32 / 1e9, "GFLOP/s", "1024 x 1024"),
         info_row("matmul peak, bfloat16, one thread", peak16 / 1e9, "GFLOP/s", "1024 x 1024"),
     ]
-    rows.insert(2, convlstm_ensemble_benchmark(n_samples, block_size, device, peak16))
     for row in rows:
         logger.info("%s: %.4g %s (%s)", row["measurement"], row["value"], row["unit"],
                     row["note"])

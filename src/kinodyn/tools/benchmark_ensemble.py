@@ -98,27 +98,3 @@ def seed_pipelines(project: Path, data: Path, cutting: list[str],
                          f"{' '.join(default) or 'none'}"))
     return rows
 
-
-def convlstm_ensemble_benchmark(n_samples: int, block_size: int, device: torch.device,
-                                peak_bf16: float) -> dict[str, Any]:
-    """EventNetCLSTM members trained as one bfloat16 ensemble (3 members, random sequences of
-    ``n_samples / 4``): samples per second per member and the share of the bfloat16 matmul
-    peak. The train stage does not use it (:data:`kinodyn.learn.experiment.VECTORISED`)."""
-    n = max(n_samples // 4, 32)
-    generator = torch.Generator().manual_seed(0)
-    x = torch.rand(n, 3, 3, 9, block_size, generator=generator).to(device)
-    y = torch.randint(0, 2, (n,), generator=generator).to(device)
-    members = [Member(seeded_model("eventnet_clstm", 9, block_size, seed=k).to(device), x, y,
-                      None, None, TrainConfig(learning_rate=1e-3, epochs=1, seed=k,
-                                              selection="last", precision="bfloat16"))
-               for k in range(3)]
-    train_ensemble([Member(m.model, x[:32], y[:32], None, None, m.config) for m in members])
-    started = time.perf_counter()
-    train_ensemble(members)
-    seconds = (time.perf_counter() - started) / len(members)
-    model = members[0].model
-    flops = 3 * 2 * measure.convlstm_forward_macs(model, 3) * n  # type: ignore[arg-type]
-    return measure.info_row("EventNetCLSTM ensemble of 3, bfloat16, per member", n / seconds,
-                            "samples/s", f"{flops / seconds / peak_bf16:.0%} of the bfloat16 "
-                            "matmul peak; not used by the train stage (slower than the "
-                            "one-model loop above)")

@@ -21,9 +21,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from kinodyn.errors import ConfigError
 from kinodyn.numerics.record import ACROSS_NUMERICS, numerics_differences, numerics_of_provenance
 from kinodyn.pipeline.artifacts import write_text
-from kinodyn.pipeline.errors import ConfigError
 from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import setup_logging
 

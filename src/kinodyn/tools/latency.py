@@ -20,18 +20,18 @@ import numpy as np
 import torch
 
 from kinodyn.data.encoding import color_table
-from kinodyn.data.features import FeatureLayout
 from kinodyn.data.ingest import Trial, read_trial
 from kinodyn.data.splits import fit_split_scalers
+from kinodyn.evaluation import main_feature
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import SEQUENCE_LENGTH
 from kinodyn.learn.training import seeded_model
+from kinodyn.names.features import FeatureLayout
 from kinodyn.online.export import export_onnx, onnx_session
 from kinodyn.online.predictor import Predictor
 from kinodyn.online.run import TrainedRun
 from kinodyn.online.stream import RowStream
 from kinodyn.pipeline.vocabulary import Params
-from kinodyn.report.evaluation import main_feature
 
 logger = logging.getLogger(__name__)
 

@@ -21,6 +21,7 @@ from typing import Any
 import torch
 
 from kinodyn.config import compose_params
+from kinodyn.evaluation import f1_per_class, seed_summary
 from kinodyn.explain.maps import load_model
 from kinodyn.learn.experiment import (
     RunSpec,
@@ -30,11 +31,10 @@ from kinodyn.learn.experiment import (
     side_labels,
     train_ensemble_runs,
 )
-from kinodyn.learn.protocols import PROTOCOLS
 from kinodyn.learn.training import predict_logits
+from kinodyn.names.protocols import PROTOCOLS
 from kinodyn.pipeline.artifacts import read_npz, read_parquet, write_json
 from kinodyn.pipeline.vocabulary import Params, read_params
-from kinodyn.report.evaluation import f1_per_class, seed_summary
 
 logger = logging.getLogger("kinodyn.protocols")
 

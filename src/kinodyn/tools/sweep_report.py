@@ -34,9 +34,9 @@ from typing import Any
 
 import yaml
 
+from kinodyn.errors import ConfigError, KinodynError
 from kinodyn.learn.experiment import run_specs
 from kinodyn.pipeline.artifacts import read_npz, write_json, write_text
-from kinodyn.pipeline.errors import ConfigError, KinodynError
 from kinodyn.pipeline.provenance import params_digest
 from kinodyn.pipeline.vocabulary import Params, read_params
 from kinodyn.report.figures import plot_utilisation_grid

@@ -17,7 +17,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from kinodyn.pipeline.errors import ConfigError
+from kinodyn.errors import ConfigError
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 _FIELDS = ("name", "file", "column", "group", "relative", "symbol")
@@ -138,7 +138,7 @@ class FeatureLayout:
 def layout_from_params(entries: Sequence[Mapping[str, Any]]) -> FeatureLayout:
     """The layout of ``dataset.features``: a list of mappings with the keys of :class:`Feature`.
 
-    Every problem is a :class:`~kinodyn.pipeline.errors.ConfigError` naming the entry and the key.
+    Every problem is a :class:`~kinodyn.errors.ConfigError` naming the entry and the key.
     """
     if not isinstance(entries, Sequence) or isinstance(entries, str):
         raise ConfigError("dataset.features must be a list of features")
