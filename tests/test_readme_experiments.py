@@ -1,9 +1,11 @@
-"""README "Experiments", run as written on a fresh clone: every quoted output line is produced.
+"""docs/experiments.md "Experiments", run as written on a fresh clone: every quoted output line
+is produced.
 
 Each ```bash block of the section runs in order (one shell line each); a ```text block right
 after it lists lines its output must contain, whitespace runs and abbreviated commit hashes
 aside. The section's own commands make the smoke baseline, three experiments, their table and
-the diff report.
+the diff report. A ``kinodyn <subcommand>`` line runs in its module form where the console
+script is not installed (tests/doc_commands.py).
 """
 
 from __future__ import annotations
@@ -16,14 +18,16 @@ from pathlib import Path
 
 import pytest
 from conftest import PROJECT_ROOT
+from doc_commands import runnable
 from pipeline_copy import copy_project
 
+GUIDE = PROJECT_ROOT / "docs" / "experiments.md"
 SECTION = "## Experiments: change one thing, compare\n"
 
 
 def section_blocks() -> list[tuple[str, str]]:
     """``(language, body)`` of each fenced block of the section, in order."""
-    text = (PROJECT_ROOT / "README.md").read_text()
+    text = GUIDE.read_text()
     start = text.index(SECTION)
     section = text[start:text.index("\n## ", start + 1)]
     return re.findall(r"```(\w+)\n(.*?)```", section, flags=re.S)
@@ -39,8 +43,8 @@ def test_the_section_quotes_output_for_each_experiment_command():
     blocks = section_blocks()
     assert [language for language, _ in blocks] == ["bash"] + ["bash", "text"] * 5
     assert [body.split()[:3] for language, body in blocks if language == "bash"] == [
-        ["python", "-m", "kinodyn.config"], ["dvc", "exp", "run"], ["dvc", "exp", "run"],
-        ["dvc", "exp", "run"], ["dvc", "exp", "show"], ["python", "-m", "kinodyn.diff;"]]
+        ["kinodyn", "config", "dataset=smoke"], ["dvc", "exp", "run"], ["dvc", "exp", "run"],
+        ["dvc", "exp", "run"], ["dvc", "exp", "show"], ["kinodyn", "diff;", "head"]]
 
 
 @pytest.mark.slow
@@ -56,7 +60,8 @@ def test_readme_experiments_reproduce_on_a_fresh_clone(tmp_path):
         if language == "bash":
             output = ""
             for command in body.strip().splitlines():
-                result = subprocess.run(command, shell=True, cwd=project, env=env,  # noqa: S602
+                result = subprocess.run(runnable(command, env["PATH"]), shell=True,  # noqa: S602
+                                        cwd=project, env=env,
                                         capture_output=True, text=True)
                 output += result.stdout + result.stderr
                 assert result.returncode == 0, f"{command}:\n{output[-3000:]}"
@@ -65,5 +70,5 @@ def test_readme_experiments_reproduce_on_a_fresh_clone(tmp_path):
             produced = {normalised(line) for line in output.splitlines()}
             for line in body.strip().splitlines():
                 assert normalised(line) in produced, (
-                    f"README line not in the output of {blocks[index - 1][1].strip()!r}:\n"
+                    f"guide line not in the output of {blocks[index - 1][1].strip()!r}:\n"
                     f"{line}\n--- output ---\n{output[-4000:]}")
