@@ -1,8 +1,10 @@
-"""README "Your own data", followed literally: its files, its commands, a dataset of four features.
+"""docs/own-data.md followed literally: its files, its commands, a dataset of four features.
 
-The config files and commands are read from the README itself, so the recipe cannot drift from
+The config files and commands are read from the guide itself, so the recipe cannot drift from
 what works. The trials are simulated pushing trials (the simulator's format is the authors'),
-described in the README's minimal descriptions format and read with the README's four features.
+described in the guide's minimal descriptions format and read with the guide's four features.
+A ``kinodyn <subcommand>`` line runs in its module form where the console script is not
+installed (tests/doc_commands.py).
 """
 
 from __future__ import annotations
@@ -17,16 +19,18 @@ from pathlib import Path
 
 import pytest
 from conftest import PROJECT_ROOT
+from doc_commands import runnable
 from pipeline_copy import copy_project
 
 from kinodyn.data.simulated_files import DATASET_FOLDER, write_pushing_dataset
 
+GUIDE = PROJECT_ROOT / "docs" / "own-data.md"
 
-def readme_section(title: str) -> str:
-    text = (PROJECT_ROOT / "README.md").read_text()
-    start = text.index(f"## {title}\n")
-    end = text.find("\n## ", start + 1)
-    return text[start:end]
+
+def guide() -> str:
+    text = GUIDE.read_text()
+    assert text.startswith("# Your own data\n")
+    return text
 
 
 def fenced_blocks(section: str, language: str) -> list[str]:
@@ -34,7 +38,7 @@ def fenced_blocks(section: str, language: str) -> list[str]:
 
 
 def recipe_files(section: str) -> dict[str, str]:
-    """``{conf path: text}`` of the README's YAML blocks that start ``# conf/….yaml``."""
+    """``{conf path: text}`` of the guide's YAML blocks that start ``# conf/….yaml``."""
     files = {}
     for block in fenced_blocks(section, "yaml"):
         match = re.match(r"# (conf/\S+\.yaml)", block)
@@ -44,14 +48,19 @@ def recipe_files(section: str) -> dict[str, str]:
 
 
 def test_the_recipe_has_the_six_files():
-    assert sorted(recipe_files(readme_section("Your own data"))) == [
+    assert sorted(recipe_files(guide())) == [
         "conf/aggregate/mine.yaml", "conf/dataset/mine.yaml", "conf/features/mine.yaml",
         "conf/label/mine.yaml", "conf/models/mine.yaml", "conf/trust/mine.yaml"]
 
 
+def test_the_recipe_runs_one_command_block_config_then_repro():
+    (commands,) = fenced_blocks(guide(), "bash")
+    assert commands.strip().splitlines() == ["kinodyn config dataset=mine", "dvc repro"]
+
+
 @pytest.mark.slow
 def test_the_readme_recipe_runs_on_a_four_feature_dataset(tmp_path):
-    section = readme_section("Your own data")
+    section = guide()
     project = copy_project(tmp_path / "repo", None)
     for name, text in recipe_files(section).items():
         (project / name).write_text(text)
@@ -71,13 +80,14 @@ def test_the_readme_recipe_runs_on_a_four_feature_dataset(tmp_path):
     subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm",
                     "my dataset's config"], cwd=project, check=True, capture_output=True)
 
-    # step 4: the README's commands, as written
+    # step 4: the guide's commands, as written
     env = {**os.environ, "PYTHONPATH": f"{project / 'src'}{os.pathsep}{project}",
            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     (commands,) = fenced_blocks(section, "bash")
     for command in commands.strip().splitlines():
-        result = subprocess.run(command, shell=True, cwd=project, env=env, capture_output=True,
-                                text=True)  # noqa: S602 - the README's own command line
+        result = subprocess.run(runnable(command, env["PATH"]), shell=True, cwd=project,
+                                env=env, capture_output=True,
+                                text=True)  # noqa: S602 - the guide's own command line
         assert result.returncode == 0, f"{command}:\n{(result.stdout + result.stderr)[-3000:]}"
 
     report = (project / "reports" / "mine" / "report.md").read_text()
