@@ -133,11 +133,11 @@ def test_every_committed_report_leads_back_to_its_run(dataset):
     assert any(note.startswith("overrides [") for note in notes)
 
 
-def test_the_readme_quotes_what_the_audit_of_the_cutting_report_prints():
-    """README "Auditing a past run" quotes the audit of reports/cutting line for line (the data
-    lines need the real data linked into data/raw, as CI does)."""
-    readme = (PROJECT_ROOT / "README.md").read_text()
-    section = readme[readme.index("## Auditing a past run"):]
+def test_the_guide_quotes_what_the_audit_of_the_cutting_report_prints():
+    """docs/auditing.md "Auditing a past run" quotes the audit of reports/cutting line for line
+    (the data lines need the real data linked into data/raw, as CI does)."""
+    guide = (PROJECT_ROOT / "docs" / "auditing.md").read_text()
+    section = guide[guide.index("## Auditing a past run\n"):]
     quoted = section[section.index("```\n") + 4:section.index("```", section.index("```\n") + 4)]
     notes = audit(PROJECT_ROOT / "reports" / "cutting")
     notes[0] = notes[0].replace(str(PROJECT_ROOT) + "/", "")

@@ -165,7 +165,8 @@ def test_onnx_logits_equal_pytorchs_on_every_real_test_image(
 
 def test_sidecar_rebuilds_the_predictors_images_from_rows(
         checkout: Path, real_data: Path, exported: dict[str, tuple[Path, Path]]) -> None:
-    """The README's recipe, in numpy from the JSON alone, gives the network's input exactly."""
+    """docs/online.md's recipe ("Without Python"), in numpy from the JSON alone, gives the
+    network's input exactly."""
     predictor = Predictor.from_run("cutting", "c1", 0, checkout)
     _, meta = exported["c1"]
     spec = json.loads(meta.read_text())
