@@ -1,7 +1,7 @@
 """What users run, on a throwaway copy with the real dvc and the tiny simulated dataset.
 
-The README's own experiment commands (exp run, exp show, kinodyn.diff) are run as written by
-tests/test_readme_experiments.py."""
+The own experiment commands of docs/experiments.md (exp run, exp show, kinodyn diff) are run as
+written by tests/test_readme_experiments.py."""
 
 from __future__ import annotations
 
@@ -99,8 +99,9 @@ def git(project, *args: str) -> str:
 
 @pytest.mark.slow
 def test_a_teammate_pulls_the_results_instead_of_recomputing(smoke_project, tmp_path):
-    """`dvc push` to the default remote (its path set per clone, as README says), a fresh
-    clone, `dvc pull`: every output is back, `dvc status` is clean, `dvc repro` runs nothing."""
+    """`dvc push` to the default remote (its path set per clone, as docs/experiments.md says), a
+    fresh clone, `dvc pull`: every output is back, `dvc status` is clean, `dvc repro` runs
+    nothing."""
     storage = tmp_path / "storage"
     dvc(smoke_project, "remote", "modify", "--local", "shared", "url", str(storage))
     assert "Everything is up to date" not in dvc(smoke_project, "push")
