@@ -140,8 +140,6 @@ def test_the_docs_write_commands_in_the_console_script_form():
     <subcommand>`` a ```bash block names is one the console script has."""
     old = re.compile(r"python -m kinodyn\b")
     for path in [README, *guide_paths()]:
-        if path.name == "pipeline.md":
-            continue
         text = path.read_text()
         assert not old.search(text), f"{path.name}: {old.search(text).group()}"
         for sub in re.findall(r"(?:^|&&|;)\s*kinodyn ([a-z][a-z-]*)", "\n".join(
