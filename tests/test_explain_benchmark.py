@@ -85,7 +85,7 @@ def test_integrated_gradients_and_occlusion_of_a_linear_model_are_weight_times_i
     np.testing.assert_allclose(maps["integrated_gradients"], np.full((2, 2, 3), 3.0), rtol=1e-5)
     np.testing.assert_allclose(maps["occlusion"], np.full((2, 2, 3), 3.0), rtol=1e-6)
     assert maps["random"].shape == (2, 2, 3)
-    with pytest.raises(ValueError, match="unknown method 'guided'"):
+    with pytest.raises(ValueError, match="unknown explanation method 'guided': one of paper, "):
         method_maps(model, images, ["guided"], torch.zeros(3, 2, 3), 8,
                     np.random.default_rng(0))
 
