@@ -1,22 +1,18 @@
 # Root of the Hydra composition. params.yaml is this composition, written out by
 # `python -m kinodyn.config [OVERRIDE ...]` (which records its overrides below) or by DVC on
 # `dvc exp run -S ...`; tests/test_params.py checks that the committed params.yaml equals the
-# composition of its recorded overrides. The dataset choice selects its label rule, its models,
-# its report settings and (simulated data only) its simulation settings.
+# composition of its recorded overrides. The dataset choice is one file, conf/dataset/<name>.yaml
+# (`# @package _global_`): its dataset section and its label rule, models, trust study, report
+# settings and (simulated data only) its simulation and benchmark sizes.
 defaults:
   - _self_
-  - dataset: pushing
   - encode: seismic
-  - label: ${dataset}
   - train: default
-  - models: ${dataset}
   - gradcam: paper
   - explain_benchmark: default
-  # a dataset's own sizes of that benchmark, where it has any (conf/benchmark_size/smoke.yaml)
-  - optional benchmark_size@explain_benchmark: ${dataset}
-  - trust: ${dataset}
-  - aggregate: ${dataset}
-  - optional simulation: ${dataset}
+  # last: what the dataset sets (its trust and report settings, the smoke dataset's benchmark
+  # sizes and simulation) is merged over the shared values above and below
+  - dataset: pushing
 
 # The Hydra overrides this composition was made with: written by `python -m kinodyn.config`
 # (a list, [] for the defaults); null when something else composed it (`dvc exp run -S`, whose
@@ -24,7 +20,7 @@ defaults:
 overrides: null
 # The simulate stage's settings (the pushing simulator, kinodyn.simulator): 48 trials (4 added
 # masses x 5 surfaces, repeated), the generalisation folders holding out one surface. A dataset
-# of simulated trials may change them in conf/simulation/<dataset>.yaml; real data needs none.
+# of simulated trials may change them in its conf/dataset/<name>.yaml; real data needs none.
 simulation:
   seed: 0
   n_trials: 48
@@ -49,3 +45,52 @@ simulation:
 diff:
   tolerance: 0.0
   numerics_tolerance: 0.1
+# The sections the dataset's file (conf/dataset/<name>.yaml) and the groups above fill, named here
+# so that params.yaml lists them in this order; `???` marks what every dataset must set.
+dataset: {}
+encode: {}
+# C = 1 (inhibited) when |feature| at the last row of block k + H is <= threshold; feature names
+# the row (any of dataset.features by name); horizon is H for the random split, heldout_horizon
+# for the held-out-object splits.
+label: {}
+train: {}
+# key -> a model (conf/model/: architecture, split, learning_rate, epochs, precision), each
+# trained once per seed
+models: {}
+gradcam: {}
+explain_benchmark: {}
+# Can the explanations be trusted? (stage trust) Models analysed (their first seed; [] for no
+# study), the model whose training the reduced networks repeat, the reduced networks
+# (reduced_net1..3, the paper's; [] for none), and the study's sizes.
+trust:
+  models: ???
+  reduction_reference: ???
+  reduced: ???
+  # test samples explained by every method (a seeded choice)
+  max_samples: 512
+  # a sanity check passes when the randomised maps' rank correlation falls below this
+  max_rank_correlation: 0.5
+  label_randomisation_epochs: 5
+  label_randomisation_samples: 4000
+# The report's settings (stage aggregate).
+aggregate:
+  # Feature utilisation: a feature row "is used" by a sample when its normalised map has a cell
+  # above this threshold (the authors' notebook used 0.7).
+  threshold: 0.7
+  # Models compared in the transition figure and the comparison section (keys of `models`).
+  compared: ???
+  # Leave-one-object-out models (keys of `models`), one per held-out object.
+  heldout: ???
+  # Transition sequence (Fig. 4): a test trial of the random split and the block b where its
+  # label switches; "auto" picks the first trial (in id order) with a 0 -> 1 switch that every
+  # compared model has samples around. Blocks shown: b + each offset.
+  transition:
+    trial: auto
+    block: auto
+    offsets: ???
+  # Published F1 (C = 0, C = 1) per model key, shown beside ours ({} for none).
+  paper_f1: {}
+  # trial-level 95 % intervals: a cluster bootstrap over the test trials and the seeds
+  bootstrap:
+    resamples: 2000
+    seed: 0

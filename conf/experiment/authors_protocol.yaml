@@ -6,9 +6,10 @@
 # its report goes to reports/cutting_authors_protocol/, never over the honest one.
 defaults:
   - override /dataset: cutting
-  - override /label: cutting
-  - override /models: table1
-  - override /aggregate: cutting
+  # Table I's models (experiment/table1.yaml): the cutting dataset's without the held-out ones
+  - override /model@models.gen_zucchini: null
+  - override /model@models.gen_potato: null
+  - override /model@models.gen_carrot: null
   - _self_
 dataset:
   name: cutting_authors_protocol
