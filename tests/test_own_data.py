@@ -34,19 +34,19 @@ def fenced_blocks(section: str, language: str) -> list[str]:
 
 
 def recipe_files(section: str) -> dict[str, str]:
-    """``{conf path: text}`` of the README's YAML blocks that start ``# conf/….yaml``."""
+    """``{conf path: text}`` of the README's YAML blocks that start ``# conf/….yaml`` (after a
+    ``# @package`` line, which Hydra reads only above any other comment)."""
     files = {}
     for block in fenced_blocks(section, "yaml"):
-        match = re.match(r"# (conf/\S+\.yaml)", block)
+        match = re.match(r"(?:# @package \S+\n)?# (conf/\S+\.yaml)", block)
         if match:
             files[match.group(1)] = block
     return files
 
 
-def test_the_recipe_has_the_six_files():
+def test_the_recipe_is_one_dataset_file_and_its_features():
     assert sorted(recipe_files(readme_section("Your own data"))) == [
-        "conf/aggregate/mine.yaml", "conf/dataset/mine.yaml", "conf/features/mine.yaml",
-        "conf/label/mine.yaml", "conf/models/mine.yaml", "conf/trust/mine.yaml"]
+        "conf/dataset/mine.yaml", "conf/features/mine.yaml"]
 
 
 @pytest.mark.slow

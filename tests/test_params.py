@@ -38,7 +38,7 @@ def test_dvc_exp_run_composes_what_kinodyn_config_composes(tmp_path, overrides):
 
 
 @pytest.mark.parametrize(("dataset", "sizes"), [
-    ("smoke", (1, 32, 4)),  # conf/benchmark_size/smoke.yaml
+    ("smoke", (1, 32, 4)),  # conf/dataset/smoke.yaml's explain_benchmark
     ("pushing", (4, 256, 16)), ("cutting", (4, 256, 16)), ("pushing_joints", (4, 256, 16))])
 def test_only_the_smoke_dataset_shrinks_the_ground_truth_benchmark(dataset, sizes):
     default = composed_params(PROJECT_ROOT / "conf", [])["explain_benchmark"]

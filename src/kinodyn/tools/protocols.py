@@ -99,9 +99,9 @@ def measure(params: Params, protocols: list[str], folder: Path) -> dict[str, Any
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--protocols", nargs="+", default=list(PROTOCOLS), choices=PROTOCOLS)
-    parser.add_argument("overrides", nargs="*", default=["dataset=cutting", "models=table1"],
-                        help="Hydra overrides of the composition (default: dataset=cutting "
-                        "models=table1)")
+    parser.add_argument("overrides", nargs="*", default=["+experiment=table1"],
+                        help="Hydra overrides of the composition (default: "
+                        "+experiment=table1)")
     parser.add_argument("--out", type=Path, default=Path("reports/protocols.json"))
     arguments = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(name)s %(message)s")
