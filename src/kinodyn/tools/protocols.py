@@ -100,9 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="kinodyn protocols",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--protocols", nargs="+", default=list(PROTOCOLS), choices=PROTOCOLS)
-    parser.add_argument("overrides", nargs="*", default=["dataset=cutting", "models=table1"],
-                        help="Hydra overrides of the composition (default: dataset=cutting "
-                        "models=table1)")
+    parser.add_argument("overrides", nargs="*", default=["+experiment=table1"],
+                        help="Hydra overrides of the composition (default: "
+                        "+experiment=table1)")
     parser.add_argument("--out", type=Path, default=Path("reports/protocols.json"))
     arguments = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s %(message)s")
