@@ -33,10 +33,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
     params:
       - simulation
     outs:
@@ -70,10 +67,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - ${dataset.raw_dir}
       - ${dataset.descriptions}
     params:
@@ -114,10 +108,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
@@ -152,10 +143,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
       - ${processed}/scalers.json
@@ -192,10 +180,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
     params:
@@ -241,10 +226,7 @@ stages:
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - ${processed}/images
       - ${processed}/labels.parquet
     params:
@@ -298,10 +280,7 @@ stages:
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - ${processed}/images
       - ${processed}/labels.parquet
       - models
@@ -351,10 +330,7 @@ stages:
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/evaluation.py
       - ${processed}/images
@@ -413,10 +389,7 @@ stages:
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/progress.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/evaluation.py
     params:
@@ -469,10 +442,7 @@ stages:
       - src/kinodyn/pipeline/provenance.py
       - src/kinodyn/numerics/fingerprint.py
       - src/kinodyn/numerics/record.py
-      - src/kinodyn/pipeline/rules.py
-      - src/kinodyn/pipeline/schema.py
       - src/kinodyn/pipeline/stage.py
-      - src/kinodyn/pipeline/vocabulary.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/aggregate.py
       - src/kinodyn/report/believe.py

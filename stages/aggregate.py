@@ -6,9 +6,9 @@ from pathlib import Path
 from typing import Any
 
 from kinodyn.pipeline.artifacts import read_json, read_parquet, write_json
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
-from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
 from kinodyn.report.contact import report_section

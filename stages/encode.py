@@ -8,8 +8,8 @@ from kinodyn.data.encoding import color_table
 from kinodyn.data.scaling import scalers_from_json
 from kinodyn.data.splits import encode_blocks, side_blocks
 from kinodyn.pipeline.artifacts import read_json, read_parquet, write_npz
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def main(params: Params, rows: Path, splits: Path, scalers: Path, out: Path) -> None:

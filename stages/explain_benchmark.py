@@ -6,8 +6,8 @@ from pathlib import Path
 
 from kinodyn.explain.benchmark import run_benchmark
 from kinodyn.pipeline.artifacts import write_json
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def main(params: Params, out: Path) -> None:

@@ -9,8 +9,8 @@ from kinodyn.explain.maps import explain_run
 from kinodyn.learn.experiment import RunSpec, longest_first, run_specs
 from kinodyn.pipeline.artifacts import read_parquet
 from kinodyn.pipeline.parallel import parallel_map
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def explain_one(spec: RunSpec, images: Path, labels: Path, models: Path, out: Path,

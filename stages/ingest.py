@@ -6,8 +6,8 @@ from pathlib import Path
 
 from kinodyn.data.ingest import ingest
 from kinodyn.pipeline.artifacts import write_json, write_parquet
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def main(params: Params, rows: Path, trials: Path, splits: Path) -> None:

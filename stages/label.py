@@ -9,8 +9,8 @@ import pandas as pd
 from kinodyn.data.labels import check_trial_length
 from kinodyn.data.splits import label_blocks, side_blocks
 from kinodyn.pipeline.artifacts import read_json, read_parquet, write_parquet
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def main(params: Params, rows: Path, splits: Path, out: Path) -> None:

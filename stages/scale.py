@@ -6,8 +6,8 @@ from pathlib import Path
 
 from kinodyn.data.splits import fit_split_scalers
 from kinodyn.pipeline.artifacts import read_json, read_parquet, write_json
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def main(params: Params, rows: Path, splits: Path, out: Path) -> None:

@@ -15,8 +15,8 @@ from kinodyn.data.simulated_files import (
     write_pushing_dataset,
 )
 from kinodyn.data.simulator import PushParams
+from kinodyn.pipeline.params import Params, SimulationParams
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params, SimulationParams
 
 
 def push_params(settings: SimulationParams) -> PushParams:

@@ -13,8 +13,8 @@ from kinodyn.learn.live import write_live
 from kinodyn.learn.training import warn_if_precision_is_slow
 from kinodyn.pipeline.artifacts import write_tsv
 from kinodyn.pipeline.parallel import parallel_then
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def main(params: Params, images: Path, labels: Path, models: Path, curves: Path,

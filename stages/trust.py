@@ -6,8 +6,8 @@ from pathlib import Path
 
 from kinodyn.explain.study import json_ready, trust_study
 from kinodyn.pipeline.artifacts import write_json
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage
-from kinodyn.pipeline.vocabulary import Params
 
 
 def main(params: Params, images: Path, labels: Path, models: Path, out: Path) -> None:

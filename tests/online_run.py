@@ -13,7 +13,7 @@ from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
 from kinodyn.learn.experiment import RunSpec, train_run
-from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.pipeline.params import read_params
 from stages import encode, ingest, label, scale
 
 

@@ -10,7 +10,7 @@ from kinodyn.config import compose_params
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.pipeline.artifacts import read_json, write_json
-from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.pipeline.params import read_params
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.metrics import (
     choose_transition,

@@ -21,7 +21,7 @@ from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.experiment import run_specs
 from kinodyn.learn.training import seeded_model
 from kinodyn.pipeline.artifacts import read_npz, write_json, write_npz, write_tsv
-from kinodyn.pipeline.vocabulary import Params, read_params
+from kinodyn.pipeline.params import Params, read_params
 from stages import aggregate, encode, gradcam, label, scale, train, trust
 
 

@@ -27,7 +27,7 @@ from kinodyn.explain.quantus_metrics import (
     sparseness,
     uniform_noise,
 )
-from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
+from kinodyn.pipeline.params import ExplainBenchmarkParams
 from kinodyn.report.believe import drawn_method, ground_truth_table, recommended
 
 SETTINGS = ExplainBenchmarkParams(

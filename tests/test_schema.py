@@ -13,8 +13,7 @@ from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
 from kinodyn.errors import ConfigError
-from kinodyn.pipeline.params import load_params
-from kinodyn.pipeline.schema import validate_params
+from kinodyn.pipeline.params import load_params, validate_params
 
 PARAMS = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
 

@@ -23,7 +23,7 @@ from kinodyn.data.blocks import relative_blocks, trial_blocks
 from kinodyn.data.ingest import IngestResult, ingest, read_topic
 from kinodyn.data.labels import inhibited_blocks
 from kinodyn.names.features import PAPER_FEATURES
-from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.pipeline.params import read_params
 from kinodyn.report.contact import read_contact
 from stages import simulate
 

@@ -10,7 +10,7 @@ from conftest import PROJECT_ROOT
 from rawfactory import minimal_trials, write_dataset
 
 from kinodyn.config import compose_params
-from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.pipeline.params import read_params
 from stages import encode, ingest, label, scale
 
 

@@ -15,8 +15,7 @@ from conftest import KINODYN, PROJECT_ROOT
 
 from kinodyn.errors import ConfigError
 from kinodyn.learn.experiment import RunSpec
-from kinodyn.pipeline.params import load_params
-from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.pipeline.params import load_params, read_params
 from kinodyn.report.runs import RunResult, SideResult
 from kinodyn.report.sweep_markdown import f1_frame
 from kinodyn.report.sweeps import (

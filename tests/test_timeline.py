@@ -14,7 +14,7 @@ from matplotlib.image import imread
 from kinodyn.config import compose_params
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.pipeline.artifacts import write_npz
-from kinodyn.pipeline.vocabulary import read_params
+from kinodyn.pipeline.params import read_params
 from kinodyn.report.runs import RunResult, SideResult
 from kinodyn.report.timeline import (
     TrialLead,

@@ -9,7 +9,7 @@ from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
 from kinodyn.errors import ConfigError
-from kinodyn.pipeline.vocabulary import (
+from kinodyn.pipeline.params import (
     AggregateParams,
     BootstrapParams,
     EncodeParams,

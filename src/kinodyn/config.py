@@ -1,7 +1,7 @@
 """Composing the pipeline's parameters: conf/ (Hydra) -> params.yaml, checked before writing.
 
 ``kinodyn config [--reset] [OVERRIDE ...]`` is the command line. Reading and checking
-params.yaml in a stage is :mod:`kinodyn.pipeline.params` and :mod:`kinodyn.pipeline.schema`.
+params.yaml in a stage is :mod:`kinodyn.pipeline.params`.
 """
 
 from __future__ import annotations
@@ -72,9 +72,9 @@ def recorded_overrides(path: str | Path) -> list[str]:
 
 
 def composed_params(conf_dir: str | Path, overrides: list[str]) -> dict[str, Any]:
-    """The composition with ``overrides``, recording them under ``overrides``, checked by the
-    schema (a violation is one :class:`ConfigError` line)."""
-    from kinodyn.pipeline.schema import validate_params
+    """The composition with ``overrides``, recording them under ``overrides``, checked by
+    :func:`~kinodyn.pipeline.params.read_params` (a violation is one :class:`ConfigError` line)."""
+    from kinodyn.pipeline.params import validate_params
 
     params = compose_params(conf_dir, overrides)
     params[OVERRIDES_KEY] = list(overrides)

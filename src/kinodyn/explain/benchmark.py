@@ -49,7 +49,7 @@ from kinodyn.explain.quantus_metrics import (
 )
 from kinodyn.learn.training import TrainConfig, predict_logits, seeded_model, train_classifier
 from kinodyn.names.features import PAPER_FEATURES
-from kinodyn.pipeline.vocabulary import ExplainBenchmarkParams
+from kinodyn.pipeline.params import ExplainBenchmarkParams
 
 logger = logging.getLogger(__name__)
 

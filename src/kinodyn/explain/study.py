@@ -55,7 +55,7 @@ from kinodyn.learn.training import (
 from kinodyn.names.protocols import loop_selection
 from kinodyn.pipeline.artifacts import read_npz, read_parquet
 from kinodyn.pipeline.parallel import parallel_map
-from kinodyn.pipeline.vocabulary import Params, TrustParams
+from kinodyn.pipeline.params import Params, TrustParams
 
 logger = logging.getLogger(__name__)
 

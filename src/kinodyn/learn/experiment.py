@@ -35,7 +35,7 @@ from kinodyn.learn.training import (
 )
 from kinodyn.names.protocols import carves_validation, loop_selection
 from kinodyn.pipeline.artifacts import read_npz
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.params import Params
 
 logger = logging.getLogger(__name__)
 

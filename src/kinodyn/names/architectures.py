@@ -1,9 +1,10 @@
 """The one registry of network architectures: name -> class, input kind, title, smallest block.
 
-The schema (which names ``models.*.architecture`` and ``trust.reduced`` accept), training
-(:func:`kinodyn.learn.models.build_model`, :func:`kinodyn.learn.reduced.build_reduced`), the
-trust study and the report (titles) all read it. It imports no torch, so the schema (run by
-every stage) stays light: a class is imported from its module when it is built.
+The params' rules (:mod:`kinodyn.pipeline.params`: which names ``models.*.architecture`` and
+``trust.reduced`` accept), training (:func:`kinodyn.learn.models.build_model`,
+:func:`kinodyn.learn.reduced.build_reduced`), the trust study and the report (titles) all read
+it. It imports no torch, so the params' checks (run
+by every stage) stay light: a class is imported from its module when it is built.
 """
 
 from __future__ import annotations

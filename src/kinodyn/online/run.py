@@ -22,8 +22,7 @@ from kinodyn.errors import ArtifactError, ConfigError
 from kinodyn.explain.maps import load_model
 from kinodyn.learn.experiment import Run
 from kinodyn.pipeline.artifacts import read_json
-from kinodyn.pipeline.params import load_params
-from kinodyn.pipeline.vocabulary import Params, read_params
+from kinodyn.pipeline.params import Params, load_params, read_params
 
 logger = logging.getLogger(__name__)
 

@@ -1,18 +1,461 @@
-"""Reading the pipeline's parameters (params.yaml, composed from conf/ by :mod:`kinodyn.config`)."""
+"""The pipeline's parameters, one typed vocabulary: each parameter is a field of a frozen
+dataclass, with the rule its value must follow beside it.
+
+:func:`read_params` reads the composed params (params.yaml, written by ``kinodyn config`` or by
+DVC from conf/) section by section into :class:`Params`: every field's value is looked up at
+its key, checked by its rule and converted, so a stage gets ``params.encode.block_size`` as an
+int and ``params.dataset.layout`` as a :class:`~kinodyn.names.features.FeatureLayout`, never a
+key to look up. A violation is one :class:`~kinodyn.errors.ConfigError` line naming the key,
+the value and what is allowed, raised before any stage computes anything. The rules that span
+sections (a label feature of the dataset's layout, a model's split among the dataset's) follow
+the sections. ``raw`` keeps the composed mapping for what is recorded as such (the params
+digest of the provenance, the report's settings).
+
+The checks are plain functions rather than OmegaConf structured configs: DVC composes conf/
+itself on ``dvc exp run`` without loading this package (no schema of ours in its defaults
+list), and OmegaConf would turn ``"10"`` into ``10`` and ``1.5`` into a refusal that names no
+rule. The library applies the same rules to the arguments of a direct call (:func:`colormap`,
+:func:`check_block_size`), so a notebook gets the same message as a stage.
+"""
 
 from __future__ import annotations
 
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import MISSING, dataclass, field, fields
+from numbers import Integral
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
+import matplotlib
 import yaml
 
+import kinodyn.names.colormaps  # noqa: F401  (registers the project's colormaps, e.g. seismic_offset)
 from kinodyn.errors import ConfigError
-from kinodyn.pipeline.schema import validate_params
+from kinodyn.names.architectures import ARCHITECTURES, names
+from kinodyn.names.features import PAPER_FEATURES, FeatureLayout, layout_from_params
+from kinodyn.names.methods import ALL_METHODS, CAM_METHODS
+from kinodyn.names.protocols import PROTOCOLS
+
+#: A field's rule: ``(key, value) -> the value as the field holds it``; ConfigError otherwise.
+Rule = Callable[[str, Any], Any]
+T = TypeVar("T")
+
+PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
+_DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+#: The smallest block (M columns) every registered network accepts (7: EventNetC's (1,5) and
+#: (1,3) kernels remove 6 columns).
+MIN_BLOCK_SIZE = max(spec.min_block_size for spec in ARCHITECTURES.values())
+
+
+# -- the rules, each with its one message --------------------------------------------------
+
+def integer_at_least(key: str, value: Any, minimum: int, why: str = "") -> int:
+    """``value`` when it is an integer (not a bool) >= ``minimum``; else a ConfigError naming
+    ``key`` (``why`` says what needs the minimum)."""
+    if not isinstance(value, Integral) or isinstance(value, bool) or value < minimum:
+        raise ConfigError(f"{key} must be an integer >= {minimum}{why}, got {value!r}")
+    return int(value)
+
+
+def colormap(name: Any, key: str = "encode.colormap") -> matplotlib.colors.Colormap:
+    """The registered matplotlib colormap called ``name`` (matplotlib's own and the project's,
+    :mod:`kinodyn.names.colormaps`); else a ConfigError naming ``key``."""
+    if not isinstance(name, str) or name not in matplotlib.colormaps:
+        raise ConfigError(f"{key}: unknown colormap {name!r} (any name of "
+                          "matplotlib.colormaps, e.g. seismic, viridis, coolwarm)")
+    return matplotlib.colormaps[name]
+
+
+def check_block_size(value: Any, key: str = "encode.block_size") -> int:
+    """M when it is an int >= :data:`MIN_BLOCK_SIZE`; else a ConfigError naming ``key``."""
+    return integer_at_least(key, value, MIN_BLOCK_SIZE,
+                            " (the CNN's kernels (1,5) and (1,3) need it)")
+
+
+def integer(minimum: int) -> Rule:
+    return lambda key, value: integer_at_least(key, value, minimum)
+
+
+def number(test: Callable[[float], bool], rule: str) -> Rule:
+    """A number (not a bool) for which ``test`` holds, as a float; ``rule`` says which."""
+    def check(key: str, value: Any) -> float:
+        if not isinstance(value, int | float) or isinstance(value, bool) or not test(value):
+            raise ConfigError(f"{key} must be {rule}, got {value!r}")
+        return float(value)
+    return check
+
+
+def one_of(allowed: tuple[str, ...]) -> Rule:
+    def check(key: str, value: Any) -> str:
+        if value not in allowed:
+            raise ConfigError(f"{key} must be one of {', '.join(allowed)}, got {value!r}")
+        return value
+    return check
+
+
+def names_from(allowed: tuple[str, ...], distinct: bool = False) -> Rule:
+    """A list of names from ``allowed`` as a tuple; ``distinct``: also non-empty, no repeat."""
+    def check(key: str, value: Any) -> tuple[str, ...]:
+        if not isinstance(value, list) or any(item not in allowed for item in value):
+            raise ConfigError(f"{key} must be a list of names from {', '.join(allowed)}, "
+                              f"got {value!r}")
+        if distinct and (not value or len(set(value)) != len(value)):
+            raise ConfigError(f"{key} must be a non-empty list of distinct names from "
+                              f"{', '.join(allowed)}, got {value!r}")
+        return tuple(value)
+    return check
+
+
+def as_is(key: str, value: Any) -> Any:
+    return value
+
+
+def text(key: str, value: Any) -> str:
+    return str(value)
+
+
+def strings(key: str, value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list):
+        raise ConfigError(f"{key} must be a list, got {value!r}")
+    return tuple(value)
+
+
+def colormap_name(key: str, value: Any) -> str:
+    colormap(value, key)
+    return value
+
+
+def seeds(key: str, value: Any) -> tuple[int, ...]:
+    if not isinstance(value, list) or not value or not all(
+            isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in value):
+        raise ConfigError(f"{key} must be a non-empty list of integers >= 0, got {value!r}")
+    return tuple(value)
+
+
+def dataset_name(key: str, value: Any) -> str:
+    if not isinstance(value, str) or not _DATASET_NAME.fullmatch(value):
+        raise ConfigError(f"{key} must be a letter or digit followed by letters, digits, _ or - "
+                          f"(it names reports/<name>/), got {value!r}")
+    return value
+
+
+def objects(key: str, value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list) or len(set(value)) != len(value) or not all(
+            isinstance(o, str) and o for o in value):
+        raise ConfigError(f"{key} must be a list of distinct names ([] for a dataset without "
+                          f"leave-one-object-out folds), got {value!r}")
+    return tuple(value)
+
+
+def command_delay(key: str, value: Any) -> float:
+    return number(lambda v: v >= 0 and abs(v * 200 - round(v * 200)) < 1e-9,
+                  "a multiple of 0.005 s (one controller tick) >= 0")(key, value)
+
+
+def setting(rule: Rule, at: str | None = None, default: Any = MISSING) -> Any:
+    """A field read from ``at`` (dotted, inside its section; default: the field's name) and
+    checked by ``rule``; where the key may be absent, ``default`` is what the rule reads."""
+    return field(metadata={"rule": rule, "at": at, "default": default})
+
+
+# -- the sections ---------------------------------------------------------------------------
+
+@dataclass(frozen=True, kw_only=True)
+class DatasetParams:
+    name: str = setting(dataset_name)
+    simulated: bool = setting(lambda key, value: bool(value), default=False)
+    raw_dir: str = setting(text)
+    descriptions: str = setting(text)
+    objects: tuple[str, ...] = setting(objects)  # () for no leave-one-object-out folds
+    unknown_object_fold: str | None = setting(as_is)
+    generalization_split: str | None = setting(as_is)  # None: no generalization folders
+    layout: FeatureLayout = setting(lambda key, value: layout_from_params(value), "features")
+
+    @property
+    def splits(self) -> tuple[str, ...]:
+        """The dataset's split names: random, the generalization split, each loo_<object>."""
+        return ("random", *([self.generalization_split] if self.generalization_split else ()),
+                *(f"loo_{o}" for o in self.objects))
+
+
+@dataclass(frozen=True, kw_only=True)
+class EncodeParams:
+    colormap: str = setting(colormap_name)
+    block_size: int = setting(lambda key, value: check_block_size(value, key))
+
+
+@dataclass(frozen=True, kw_only=True)
+class LabelParams:
+    feature: str = setting(text)
+    threshold: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+    horizon: int = setting(integer(1))
+    heldout_horizon: int = setting(integer(1))
+
+    def horizon_of(self, split: str) -> int:
+        """H of a split: ``horizon`` for the random split, ``heldout_horizon`` otherwise."""
+        return self.horizon if split == "random" else self.heldout_horizon
+
+    @property
+    def max_horizon(self) -> int:
+        return max(self.horizon, self.heldout_horizon)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelParams:
+    architecture: str = setting(one_of(names("model")))
+    split: str = setting(text)  # one of the dataset's splits (checked with the dataset)
+    learning_rate: float = setting(number(lambda v: v > 0, "a number > 0"))
+    epochs: int = setting(integer(1))
+    precision: str = setting(one_of(PRECISIONS))
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainParams:
+    seeds: tuple[int, ...] = setting(seeds)
+    batch_size: int = setting(integer(1))
+    selection: str = setting(one_of(PROTOCOLS))
+    validation_fraction: float = setting(number(lambda v: 0 < v < 1, "in (0, 1)"))
+    workers: int = setting(integer(1))
+
+
+@dataclass(frozen=True, kw_only=True)
+class GradcamParams:
+    methods: tuple[str, ...] = setting(names_from(CAM_METHODS, distinct=True))  # first: figures'
+    batch_size: int = setting(integer(1))
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExplainBenchmarkParams:
+    """``explain_benchmark``: the ground-truth benchmark's sizes, label rule, planted window
+    and shortcut (docs/pipeline.md item 18)."""
+
+    seed: int = setting(integer(0))
+    n_trials: int = setting(integer(2))
+    test_trials: int = setting(integer(1))
+    epochs: int = setting(integer(1))
+    learning_rate: float = setting(number(lambda v: v > 0, "a number > 0"))
+    label_feature: str = setting(one_of(PAPER_FEATURES.names), "label.feature")
+    label_threshold: float = setting(number(lambda v: v >= 0, "a number >= 0"), "label.threshold")
+    label_horizon: int = setting(integer(1), "label.horizon")
+    planted_row: str = setting(one_of(PAPER_FEATURES.names), "planted.row")
+    planted_start: int = setting(integer(0), "planted.start")
+    planted_width: int = setting(integer(1), "planted.width")
+    amplitude: float = setting(number(lambda v: v > 0, "a number > 0"), "planted.amplitude")
+    agreement: float = setting(number(lambda v: 0.5 <= v <= 1, "in [0.5, 1]"),
+                               "shortcut.agreement")
+    contrast: float = setting(number(lambda v: 0 < v <= 0.5, "in (0, 0.5]"), "shortcut.contrast")
+    max_samples: int = setting(integer(1))
+    ig_steps: int = setting(integer(1))
+    methods: tuple[str, ...] = setting(names_from(ALL_METHODS, distinct=True))
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrustParams:
+    """``trust``: the models analysed (at their first seed) and the reduced networks."""
+
+    models: tuple[str, ...] = setting(strings)  # keys of ``models`` (checked with them)
+    reduction_reference: str = setting(as_is)
+    reduced: tuple[str, ...] = setting(names_from(names("reduced")))
+    max_samples: int = setting(integer(1))
+    max_rank_correlation: float = setting(number(lambda v: -1 <= v <= 1, "in [-1, 1]"))
+    label_randomisation_epochs: int = setting(integer(1))
+    label_randomisation_samples: int = setting(integer(1))
+
+
+@dataclass(frozen=True, kw_only=True)
+class TransitionParams:
+    """``aggregate.transition``: the sample of the transition figure (``"auto"``: chosen)."""
+
+    trial: str = setting(text)
+    block: int | str = setting(lambda key, value: value if value == "auto" else int(value))
+    offsets: tuple[int, ...] = setting(lambda key, value: tuple(int(o) for o in value))
+
+
+@dataclass(frozen=True, kw_only=True)
+class BootstrapParams:
+    """``aggregate.bootstrap``: the cluster bootstrap of the report's intervals."""
+
+    resamples: int = setting(integer(1))
+    seed: int = setting(integer(0))
+
+
+def paper_f1(key: str, value: Any) -> dict[str, dict[str, tuple[float, float]]]:
+    """``{model: {side: (F1 of C = 0, F1 of C = 1)}}``; absent: no published scores."""
+    return {model: {side: (float(f1[0]), float(f1[1])) for side, f1 in sides.items()}
+            for model, sides in (value or {}).items()}
+
+
+@dataclass(frozen=True, kw_only=True)
+class AggregateParams:
+    """``aggregate``: what the report compares, and the paper's Table I beside it
+    (``paper_f1[model][side]`` = (F1 of C = 0, F1 of C = 1))."""
+
+    threshold: float = setting(number(lambda v: 0 <= v <= 1, "in [0, 1]"))
+    compared: tuple[str, ...] = setting(strings)
+    heldout: tuple[str, ...] = setting(strings)
+    transition: TransitionParams = setting(as_is)
+    paper_f1: dict[str, dict[str, tuple[float, float]]] = setting(paper_f1, default=None)
+    bootstrap: BootstrapParams = setting(as_is)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimulationParams:
+    """``simulation``: the dataset (seed, trials, held-out surface) and the robot calibrated on
+    the real trials (kinodyn.data.calibration): Kp (1/s), the command's pure delay (s), the
+    force sensor's noise (N), its lag-1 autocorrelation and the per-trial bias (N)."""
+
+    seed: int = setting(integer(0))
+    n_trials: int = setting(integer(3))
+    held_out: str = setting(text)
+    kp: float = setting(number(lambda v: v > 0, "a number > 0"))
+    command_delay_s: float = setting(command_delay)
+    force_noise_n: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+    force_noise_rho: float = setting(number(lambda v: 0 <= v < 1, "in [0, 1)"))
+    force_bias_n: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class DiffParams:
+    """``diff``: how far a metric may move in ``kinodyn diff`` and CI, with the same numerics
+    and across numerics (kinodyn.numerics.record)."""
+
+    tolerance: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+    numerics_tolerance: float | None = setting(
+        lambda key, value: None if value is None else number(lambda v: v >= 0,
+                                                             "a number >= 0")(key, value),
+        default=None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Params:
+    """Every section a stage reads; a section absent from the composition is None."""
+
+    dataset: DatasetParams
+    encode: EncodeParams
+    label: LabelParams
+    models: dict[str, ModelParams] | None
+    train: TrainParams | None
+    gradcam: GradcamParams | None
+    simulation: SimulationParams | None
+    trust: TrustParams | None
+    aggregate: AggregateParams | None
+    raw: dict[str, Any]
+    explain_benchmark: ExplainBenchmarkParams | None = None
+    diff: DiffParams | None = None
+
+
+# -- reading --------------------------------------------------------------------------------
+
+def _at(node: Any, dotted: str, key: str, default: Any = MISSING) -> Any:
+    for part in dotted.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            if default is not MISSING:
+                return default
+            raise ConfigError(f"{key}: missing from params.yaml (compose it from conf/)")
+        node = node[part]
+    return node
+
+
+#: The sections nested inside a section's field (read as sections themselves).
+_NESTED: dict[str, type] = {"aggregate.transition": TransitionParams,
+                            "aggregate.bootstrap": BootstrapParams}
+
+
+def read_section(cls: type[T], node: Any, prefix: str) -> T:
+    """The section at ``prefix`` of the params (its mapping ``node``) as ``cls``: each field
+    from its key, checked by its rule."""
+    values = {}
+    for spec in fields(cls):  # type: ignore[arg-type]
+        at = spec.metadata["at"] or spec.name
+        key = f"{prefix}.{at}"
+        if key in _NESTED:
+            values[spec.name] = read_section(_NESTED[key], _at(node, at, key), key)
+            continue
+        values[spec.name] = spec.metadata["rule"](key, _at(node, at, key,
+                                                           spec.metadata["default"]))
+    return cls(**values)
+
+
+def _models(raw: dict[str, Any], dataset: DatasetParams) -> dict[str, ModelParams]:
+    models = raw["models"]
+    if not isinstance(models, dict) or not models:
+        raise ConfigError("models must map at least one model key to its settings")
+    read = {key: read_section(ModelParams, value, f"models.{key}")
+            for key, value in models.items()}
+    for key, model in read.items():
+        one_of(dataset.splits)(f"models.{key}.split", model.split)
+    return read
+
+
+def _check_dataset(dataset: DatasetParams) -> None:
+    if dataset.objects and dataset.unknown_object_fold not in dataset.objects:
+        raise ConfigError(f"dataset.unknown_object_fold must be one of dataset.objects "
+                          f"({', '.join(dataset.objects)}), got {dataset.unknown_object_fold!r}")
+    generalization = dataset.generalization_split
+    if generalization is not None and (not isinstance(generalization, str) or generalization in (
+            "random", *(f"loo_{o}" for o in dataset.objects))):
+        raise ConfigError(f"dataset.generalization_split must be null (no generalization_train/ "
+                          f"and generalization_test/ folders) or a split name other than random "
+                          f"and loo_<object>, got {generalization!r}")
+
+
+def _check_trust(trust: TrustParams, models: dict[str, ModelParams] | None) -> None:
+    """trust.models and trust.reduction_reference name configured models (keys of
+    ``models``); the reduced networks repeat the training of an analysed model."""
+    names_from(tuple(models or ()))("trust.models", list(trust.models))
+    if trust.reduced:
+        one_of(trust.models)("trust.reduction_reference", trust.reduction_reference)
+
+
+def _check_explain_benchmark(settings: ExplainBenchmarkParams, block_size: int) -> None:
+    key = "explain_benchmark"
+    if settings.test_trials >= settings.n_trials:
+        raise ConfigError(f"{key}.test_trials must be below {key}.n_trials "
+                          f"({settings.n_trials}), got {settings.test_trials}")
+    if settings.planted_start + settings.planted_width > block_size:
+        raise ConfigError(f"{key}.planted.start + width must be <= encode.block_size "
+                          f"({block_size}), got {settings.planted_start} + "
+                          f"{settings.planted_width}")
+
+
+def _optional(raw: dict[str, Any], name: str, cls: type[T]) -> T | None:
+    return read_section(cls, raw[name], name) if name in raw else None
+
+
+def read_params(raw: dict[str, Any]) -> Params:
+    """Check ``raw`` (the composed params) and read it into :class:`Params`; the first
+    violation is a ConfigError."""
+    dataset = read_section(DatasetParams, _at(raw, "dataset", "dataset"), "dataset")
+    _check_dataset(dataset)
+    encode = read_section(EncodeParams, _at(raw, "encode", "encode"), "encode")
+    label = read_section(LabelParams, _at(raw, "label", "label"), "label")
+    if label.feature not in dataset.layout.names:
+        raise ConfigError(f"label.feature must be one of dataset.features' names "
+                          f"({', '.join(dataset.layout.names)}), got {label.feature!r}")
+    models = _models(raw, dataset) if "models" in raw else None
+    trust = _optional(raw, "trust", TrustParams)
+    if trust is not None:
+        _check_trust(trust, models)
+    explain_benchmark = _optional(raw, "explain_benchmark", ExplainBenchmarkParams)
+    if explain_benchmark is not None:
+        _check_explain_benchmark(explain_benchmark, encode.block_size)
+    return Params(
+        dataset=dataset, encode=encode, label=label, models=models,
+        train=_optional(raw, "train", TrainParams),
+        gradcam=_optional(raw, "gradcam", GradcamParams),
+        simulation=_optional(raw, "simulation", SimulationParams),
+        trust=trust, aggregate=_optional(raw, "aggregate", AggregateParams), raw=raw,
+        explain_benchmark=explain_benchmark, diff=_optional(raw, "diff", DiffParams))
+
+
+def validate_params(raw: dict[str, Any]) -> None:
+    """Check every section that is present (:func:`read_params`, the result dropped)."""
+    read_params(raw)
 
 
 def load_params(path: str | Path = "params.yaml", validate: bool = True) -> dict[str, Any]:
-    """Parse params.yaml with the safe loader and check it (:mod:`kinodyn.pipeline.schema`)."""
+    """Parse params.yaml with the safe loader and, unless ``validate`` is False, check it."""
     with open(path, encoding="utf-8") as handle:
         params = yaml.safe_load(handle)
     if not isinstance(params, dict):

@@ -14,8 +14,7 @@ from pathlib import Path
 
 from kinodyn.errors import KinodynError
 from kinodyn.numerics import numerics_in_force, summary_line
-from kinodyn.pipeline.params import load_params
-from kinodyn.pipeline.vocabulary import Params, read_params
+from kinodyn.pipeline.params import Params, load_params, read_params
 
 #: Where the stages run torch: its default device. The report and its provenance name it.
 DEVICE = "cpu"
@@ -39,7 +38,7 @@ def stage_paths(description: str | None, names: Sequence[str],
 
 def run_stage(main: Callable[..., None], *names: str, argv: Sequence[str] | None = None) -> None:
     """``main(params, **paths)`` with the paths ``--<name>`` of the command line and params.yaml
-    checked and read into :class:`~kinodyn.pipeline.vocabulary.Params`; a :class:`KinodynError`
+    checked and read into :class:`~kinodyn.pipeline.params.Params`; a :class:`KinodynError`
     becomes one error line and exit code 1."""
     setup_logging()
     # what this process computes with, as the libraries report it (tests/test_numerics.py)

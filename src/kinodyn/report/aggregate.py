@@ -19,7 +19,7 @@ from kinodyn.evaluation import (
 from kinodyn.names.architectures import model_title
 from kinodyn.names.protocols import OPTIMISTIC
 from kinodyn.pipeline.artifacts import write_text
-from kinodyn.pipeline.vocabulary import Params, TransitionParams
+from kinodyn.pipeline.params import Params, TransitionParams
 from kinodyn.report.believe import BelieveInputs, ReportView, believe_metrics, believe_section
 from kinodyn.report.dvcplots import write_dvc_plots
 from kinodyn.report.figures import (

@@ -24,7 +24,7 @@ from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
 from kinodyn.names.methods import ALL_METHODS, METHODS
 from kinodyn.pipeline.artifacts import read_npz
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.params import Params
 from kinodyn.report.figures import plot_utilisation_grid
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.methods import MethodView, methods_section

@@ -18,7 +18,7 @@ import pandas as pd
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.labels import inhibited_blocks
 from kinodyn.pipeline.artifacts import read_npz
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.params import Params
 from kinodyn.report.markdown import markdown_table
 
 CONTACT_ARRAYS = ("trial", "surface", "added_mass_g", "p_y", "p_y_frictionless")

@@ -30,8 +30,8 @@ from kinodyn.evaluation import (
 from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
 from kinodyn.names.protocols import OPTIMISTIC
+from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.provenance import compact_provenance
-from kinodyn.pipeline.vocabulary import Params
 from kinodyn.report.figures import (
     TransitionRow,
 )

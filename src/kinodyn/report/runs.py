@@ -13,7 +13,7 @@ from kinodyn.errors import ArtifactError
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.pipeline.artifacts import read_npz, read_tsv
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.params import Params
 
 SIDES = ("train", "test")
 

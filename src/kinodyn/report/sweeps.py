@@ -30,7 +30,7 @@ import pandas as pd
 from kinodyn.errors import ConfigError
 from kinodyn.evaluation import OUTCOMES, f1_per_class, seed_summary, utilisation_distance
 from kinodyn.names.features import FeatureLayout
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.params import Params
 from kinodyn.report.intervals import (
     LEVEL,
     f1_difference_record,

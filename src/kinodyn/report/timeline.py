@@ -25,7 +25,7 @@ from kinodyn.evaluation import main_feature
 from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
 from kinodyn.pipeline.artifacts import read_npz
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.params import Params
 from kinodyn.report.figures import _save, feature_label
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.runs import RunResult, SideResult

@@ -33,10 +33,9 @@ from kinodyn.explain.benchmark import run_benchmark
 from kinodyn.explain.gradcam import grad_cam, grad_cam_and_hires_cam, grad_cam_sequence
 from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
-from kinodyn.names.features import layout_from_params
 from kinodyn.pipeline.artifacts import read_json, write_json
+from kinodyn.pipeline.params import Params, read_params
 from kinodyn.pipeline.stage import setup_logging
-from kinodyn.pipeline.vocabulary import explain_benchmark_params, read_params
 from kinodyn.tools.benchmark_ensemble import (
     ensemble_benchmarks,
     seed_pipelines,
@@ -88,9 +87,8 @@ def tight_loop_epoch(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, l
 def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repeats: int,
                    epochs: int) -> list[dict[str, Any]]:
     torch.set_num_threads(1)
-    params = compose_params("conf", ["dataset=cutting"])  # the real data's settings
-    objects = params["dataset"]["objects"]
-    block_size = params["encode"]["block_size"]
+    params = read_params(compose_params("conf", ["dataset=cutting"]))  # the real data's
+    objects, block_size = params.dataset.objects, params.encode.block_size
     results: list[dict[str, Any]] = []
 
     def record(name: str, value: float, unit: str, reference: float, kind: str,
@@ -102,7 +100,7 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
                         "met": met, "note": note})
         logger.info("%s: %.3g %s (%s %.3g; ratio %.2f)", name, value, unit, kind, reference, ratio)
 
-    layout = layout_from_params(params["dataset"]["features"])
+    layout = params.dataset.layout
     seconds = median_seconds(lambda: ingest(raw_dir, descriptions, objects, "zucchini",
                                             block_size, 3, layout=layout), repeats)
     record("ingest, 44 trials", seconds, "s", 3.0, "at most")
@@ -111,13 +109,13 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
     training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size,
                                                        layout)
     blocks = trial_blocks(data.rows, members["train"], block_size, layout)
-    table = color_table(params["encode"]["colormap"])
+    table = color_table(params.encode.colormap)
     seconds = median_seconds(lambda: encode_blocks(blocks, training_scaler, visual_scaler, table),
                              repeats)
     record("encode (network + visual images)", 2 * len(blocks) / seconds, "images/s", 200_000,
            "at least", f"{len(blocks)} blocks, two images each")
 
-    labelled = label_blocks(blocks, 3, params["label"]["feature"], params["label"]["threshold"],
+    labelled = label_blocks(blocks, 3, params.label.feature, params.label.threshold,
                             layout)
     images = encode_blocks(blocks, training_scaler, visual_scaler, table)["images"]
     x = torch.from_numpy(images[labelled["image_index"].to_numpy()]).to(device)
@@ -148,13 +146,13 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
            "reference = 1.25 x the tight loop above; interleaved epochs, median")
     results += ensemble_benchmarks(x, y, block_size, epochs)
     results += convlstm_benchmarks(len(x), block_size, device, repeats)
-    latency_benchmarks(read_params(params), data.rows, members["train"],
+    latency_benchmarks(params, data.rows, members["train"],
                        raw_dir / "test" / members["test"][0], record,
                        lambda *row: results.append(info_row(*row)))
     return results
 
 
-def explanation_benchmarks(params: dict[str, Any], x: torch.Tensor,
+def explanation_benchmarks(params: Params, x: torch.Tensor,
                            repeats: int) -> list[dict[str, Any]]:
     """What the explanation-method family (issue 14) adds to the cutting pipeline: the
     gradcam stage's HiResCAM (shared with Grad-CAM's pass), the explain_benchmark stage.
@@ -162,8 +160,9 @@ def explanation_benchmarks(params: dict[str, Any], x: torch.Tensor,
     ``x`` ``(N, 3, L, M)`` real images. The ConvLSTM is timed on ``N // 8`` random sequences
     (its time does not depend on the values). Target: the whole addition at most 60 s.
     """
-    settings = explain_benchmark_params(params["explain_benchmark"])
-    block_size, colormap = params["encode"]["block_size"], params["encode"]["colormap"]
+    assert params.explain_benchmark is not None  # conf/config.yaml composes it
+    settings = params.explain_benchmark
+    block_size, colormap = params.encode.block_size, params.encode.colormap
     stage = median_seconds(lambda: run_benchmark(settings, block_size, colormap), 1)
     rows = [target_row("explain_benchmark stage (both tasks, every method)", stage, "s", 45.0,
                  "at most", "simulated trials; the issue-14 budget is 60 s in all")]

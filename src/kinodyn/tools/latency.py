@@ -31,7 +31,7 @@ from kinodyn.online.export import export_onnx, onnx_session
 from kinodyn.online.predictor import Predictor
 from kinodyn.online.run import TrainedRun
 from kinodyn.online.stream import RowStream
-from kinodyn.pipeline.vocabulary import Params
+from kinodyn.pipeline.params import Params
 
 logger = logging.getLogger(__name__)
 

@@ -34,7 +34,7 @@ from kinodyn.learn.experiment import (
 from kinodyn.learn.training import predict_logits
 from kinodyn.names.protocols import PROTOCOLS
 from kinodyn.pipeline.artifacts import read_npz, read_parquet, write_json
-from kinodyn.pipeline.vocabulary import Params, read_params
+from kinodyn.pipeline.params import Params, read_params
 
 logger = logging.getLogger("kinodyn.protocols")
 

@@ -132,7 +132,7 @@ def job(config: DictConfig) -> str:
     """One sweep job: validate the composed config, then run it as a DVC experiment."""
     from omegaconf import OmegaConf
 
-    from kinodyn.pipeline.schema import validate_params
+    from kinodyn.pipeline.params import validate_params
 
     params = OmegaConf.to_container(config, resolve=True)
     validate_params(params)  # fail before any compute

@@ -37,8 +37,8 @@ import yaml
 from kinodyn.errors import ConfigError, KinodynError
 from kinodyn.learn.experiment import run_specs
 from kinodyn.pipeline.artifacts import read_npz, write_json, write_text
+from kinodyn.pipeline.params import Params, read_params
 from kinodyn.pipeline.provenance import params_digest
-from kinodyn.pipeline.vocabulary import Params, read_params
 from kinodyn.report.figures import plot_utilisation_grid
 from kinodyn.report.runs import load_run
 from kinodyn.report.sweep_figures import DrawnSample, plot_f1_against, plot_samples
