@@ -367,7 +367,7 @@ stages:
       - src/kinodyn/data/trajectories.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/attributions.py
-      - src/kinodyn/explain/benchmark.py
+      - src/kinodyn/explain/groundtruth_tasks.py
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/groundtruth.py
       - src/kinodyn/explain/maps.py

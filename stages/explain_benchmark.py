@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from kinodyn.explain.benchmark import run_benchmark
+from kinodyn.explain.groundtruth_tasks import run_benchmark
 from kinodyn.pipeline.artifacts import write_json
 from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.stage import run_stage

@@ -8,7 +8,7 @@ import pytest
 import torch
 from torch import nn
 
-from kinodyn.explain.benchmark import (
+from kinodyn.explain.groundtruth_tasks import (
     Blocks,
     _marker,
     planted_task,

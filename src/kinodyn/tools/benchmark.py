@@ -29,7 +29,7 @@ from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.encoding import color_table
 from kinodyn.data.ingest import ingest
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks
-from kinodyn.explain.benchmark import run_benchmark
+from kinodyn.explain.groundtruth_tasks import run_benchmark
 from kinodyn.explain.gradcam import grad_cam, grad_cam_and_hires_cam, grad_cam_sequence
 from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
