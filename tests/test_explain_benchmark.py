@@ -8,17 +8,17 @@ import pytest
 import torch
 from torch import nn
 
+from kinodyn.explain.groundtruth import (
+    area_under_precision_recall,
+    method_maps,
+    top_row_precision,
+)
 from kinodyn.explain.groundtruth_tasks import (
     Blocks,
     _marker,
     planted_task,
     run_benchmark,
     with_marker,
-)
-from kinodyn.explain.groundtruth import (
-    area_under_precision_recall,
-    method_maps,
-    top_row_precision,
 )
 from kinodyn.explain.quantus_metrics import (
     cell_noise,

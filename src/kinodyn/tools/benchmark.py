@@ -29,8 +29,8 @@ from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.encoding import color_table
 from kinodyn.data.ingest import ingest
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks
-from kinodyn.explain.groundtruth_tasks import run_benchmark
 from kinodyn.explain.gradcam import grad_cam, grad_cam_and_hires_cam, grad_cam_sequence
+from kinodyn.explain.groundtruth_tasks import run_benchmark
 from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
 from kinodyn.pipeline.artifacts import read_json, write_json
