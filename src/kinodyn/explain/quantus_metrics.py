@@ -8,7 +8,7 @@ every layer of the model is re-initialised), the infidelity of a map
 predicts the change of the target logit) and its max-sensitivity (captum ``sensitivity_max``,
 Yeh et al. 2019: the largest relative change of the map under a small input perturbation).
 
-Why not more of Quantus 0.6.0 (README, "Which explanation to believe"): its pixel-flipping
+Why not more of Quantus 0.6.0 (docs/explanations.md): its pixel-flipping
 curve loops in Python per sample (23 s for 256 samples of one method on this machine: the
 benchmark's whole budget); ``return_auc_per_sample`` calls ``np.trapz``, gone from NumPy 2;
 ROAD's ``noisy_linear_imputation`` indexes an ``(H * W)`` mask with ``(C * H * W)`` indices and

@@ -1,13 +1,13 @@
 """The train stage's jobs in two halves, for :func:`kinodyn.pipeline.parallel.parallel_then`.
 
 A job is one group of :func:`kinodyn.learn.experiment.ensembles`. A run that trains alone under
-``selection: refit`` (a ConvLSTM) trains twice: :func:`first_half` chooses the number of
-epochs on its validation trials, :func:`second_half` trains again from the same initial weights
-on every training trial and writes the checkpoint. As separate tasks, a seed's second training
-starts on whichever worker frees first (3 % off the cutting train stage in CI, README
-"Performance"). Every other job trains in :func:`first_half` and :func:`second_half` passes its
-curves on. Each half is the computation :func:`kinodyn.learn.experiment.train_run` does, in the
-same order from the same seeds, so the checkpoints are byte-identical to it.
+``selection: refit`` (a ConvLSTM) trains twice: :func:`first_half` chooses the number of epochs
+on its validation trials, :func:`second_half` trains again from the same initial weights on
+every training trial and writes the checkpoint. As separate tasks, a seed's second training
+starts on whichever worker frees first (docs/performance.md has what it saves). Every other job
+trains in :func:`first_half` and :func:`second_half` passes its curves on. Each half is the
+computation :func:`kinodyn.learn.experiment.train_run` does, in the same order from the same
+seeds, so the checkpoints are byte-identical to it.
 """
 
 from __future__ import annotations

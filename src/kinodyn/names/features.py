@@ -6,7 +6,7 @@ and becomes one image row, in the order listed. A *relative* feature (a position
 relative to the last row of the previous block; the others are taken as they are. The visual
 scaler gives every feature of a *group* one common range, so that Δp, F and u each keep their
 relative magnitudes. The paper's nine features are :data:`PAPER_FEATURES`; a dataset config
-lists its own under ``dataset.features`` (README, "Your own data").
+lists its own under ``dataset.features`` (docs/own-data.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""ONNX export of a trained run, for a controller without Python (README "Using a trained model").
+"""ONNX export of a trained run, for a controller without Python (docs/online.md).
 
 ``<out>.onnx`` takes one float32 input ``images``: ``(B, 3, L, M)`` for EventNetC, ``(B, 3, 3,
 L, M)`` for EventNetCLSTM (blocks k-2, k-1, k, oldest first) and returns ``logits`` ``(B, 2)``;

@@ -154,7 +154,7 @@ def run_benchmarks(raw_dir: Path, descriptions: Path, device: torch.device, repe
 
 def explanation_benchmarks(params: Params, x: torch.Tensor,
                            repeats: int) -> list[dict[str, Any]]:
-    """What the explanation-method family (issue 14) adds to the cutting pipeline: the
+    """What the explanation methods add to the cutting pipeline: the
     gradcam stage's HiResCAM (shared with Grad-CAM's pass), the explain_benchmark stage.
 
     ``x`` ``(N, 3, L, M)`` real images. The ConvLSTM is timed on ``N // 8`` random sequences
@@ -165,7 +165,7 @@ def explanation_benchmarks(params: Params, x: torch.Tensor,
     block_size, colormap = params.encode.block_size, params.encode.colormap
     stage = median_seconds(lambda: run_benchmark(settings, block_size, colormap), 1)
     rows = [target_row("explain_benchmark stage (both tasks, every method)", stage, "s", 45.0,
-                 "at most", "simulated trials; the issue-14 budget is 60 s in all")]
+                 "at most", "simulated trials; the explanation methods' budget is 60 s in all")]
     model = seeded_model("eventnet_c", 9, block_size, seed=0)
     lstm = seeded_model("eventnet_clstm", 9, block_size, seed=0)
     sequences = torch.rand(max(len(x) // 8, 32), 3, *x.shape[1:],

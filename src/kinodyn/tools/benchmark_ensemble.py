@@ -19,7 +19,7 @@ from kinodyn.tools import measure
 
 logger = logging.getLogger("kinodyn.benchmark")
 
-#: The target of one member's EventNetC1 epoch inside a three-seed ensemble (issue 16).
+#: The target of one member's EventNetC1 epoch inside a three-seed ensemble.
 MEMBER_EPOCH_TARGET_S = 0.40
 THREE_SEEDS_TARGET_S, FRESH_CLONE_TARGET_S = 240.0, 180.0
 
