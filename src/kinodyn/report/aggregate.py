@@ -329,7 +329,7 @@ def _provenance(provenance: dict[str, Any]) -> list[str]:
                                              path.split(":", 1)[1].startswith(
                                                  ("src/", "stages/")))]
     overrides = provenance.get("overrides")
-    composed = ("Params composed by `python -m kinodyn.config "
+    composed = ("Params composed by `kinodyn config "
                 + (" ".join(overrides) if overrides else "--reset") + "`.\n"
                 if overrides is not None else
                 "Params composed by `dvc exp run` (its overrides are the experiment's `-S` "
@@ -343,6 +343,6 @@ def _provenance(provenance: dict[str, Any]) -> list[str]:
             "a folder; the code files' hashes too are in `provenance.json`):\n",
             markdown_table(pd.DataFrame(rows)),
             "\nThe git revision that produced this report, its composed params and its "
-            "stages' `dvc.lock` entries are in `provenance.json` beside it; `python -m "
-            "kinodyn.audit` checks them and `--reproduce` rebuilds the report from them "
-            "(README, \"Auditing a past run\").\n"]
+            "stages' `dvc.lock` entries are in `provenance.json` beside it; `kinodyn audit` "
+            "checks them and `--reproduce` rebuilds the report from them (docs/auditing.md)."
+            "\n"]

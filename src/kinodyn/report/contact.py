@@ -83,7 +83,7 @@ def contact_section(table: dict[str, np.ndarray], block_size: int, threshold: fl
         "## Where the inhibited blocks come from (SIMULATED)\n",
         "The simulated pushing trials are tuned to the authors' real robot: the controller's "
         "Kp = 1.0 1/s and its 62 ms command-to-velocity delay are fitted on the real cutting "
-        "trials (`python -m kinodyn.tools.calibrate`), the force sensor has the real trials' "
+        "trials (`kinodyn calibrate`), the force sensor has the real trials' "
         "bias and low-pass noise, the timestamps their jitter. The trajectory's phases and "
         "pauses are drawn per trial and its rests are short, and the friction varies along "
         "the track, between repetitions and with speed (Stribeck). So the labels come from "

@@ -114,7 +114,7 @@ def _introduction(numbers: SweepNumbers) -> list[str]:
         f"(`{numbers.model}`) on the {kind} {params.dataset.name} data, "
         f"{first.runs[0].spec.split} split, seeds {seeds}, one per value of "
         f"`{numbers.key}`: {', '.join(p.label for p in numbers.points)} (reference "
-        f"{numbers.reference}). Written by `python -m kinodyn.sweep_report` from the "
+        f"{numbers.reference}). Written by `kinodyn sweep-report` from the "
         "experiments' own commits and cached outputs; the last section names them. Every "
         f"interval is the trial-level 95 % cluster bootstrap ({bootstrap['resamples']} "
         f"resamples of the test trials and the seeds, seed {bootstrap['seed']}; "

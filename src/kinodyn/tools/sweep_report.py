@@ -239,7 +239,7 @@ def write_report(root: Path, out: Path, numbers: SweepNumbers, command: str,
 def canonical_command(args: argparse.Namespace, model: str, reference: str,
                       baselines: set[str]) -> str:
     """The command that regenerates the report, the same however it was asked for."""
-    words = ["python", "-m", "kinodyn.sweep_report", args.name, "--param", args.param,
+    words = ["kinodyn", "sweep-report", args.name, "--param", args.param,
              "--reference", reference, "--model", model]
     if args.sweep is not None:
         words += ["--sweep", *[o for o in args.sweep if not o.startswith("hydra")]]
