@@ -3,16 +3,21 @@
 from __future__ import annotations
 
 import copy
+from dataclasses import fields
 
 import pytest
 from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
 from kinodyn.errors import ConfigError
+from kinodyn.pipeline import params as params_module
 from kinodyn.pipeline.params import (
     AggregateParams,
     BootstrapParams,
+    DatasetParams,
+    DiffParams,
     EncodeParams,
+    ExplainBenchmarkParams,
     GradcamParams,
     LabelParams,
     ModelParams,
@@ -23,6 +28,8 @@ from kinodyn.pipeline.params import (
     read_params,
 )
 
+#: The sections read inside a section's field (aggregate.transition, aggregate.bootstrap).
+NESTED_SECTIONS = params_module._NESTED
 CUTTING = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
 #: The simulation section (conf/config.yaml): the dataset and the robot calibrated on real data.
 CALIBRATED = SimulationParams(seed=0, n_trials=48, held_out="felt", kp=1.0, command_delay_s=0.04,
@@ -113,3 +120,43 @@ def test_sections_a_stage_does_not_read_may_be_absent() -> None:
     params = read_params(partial)
     assert (params.trust, params.aggregate, params.gradcam, params.simulation) == (
         None, None, None, None)
+
+
+
+def _leaf_keys(node: dict, prefix: str = "") -> set[str]:
+    """Dotted keys of a composed section's leaves (the paper's F1 table is one leaf)."""
+    keys: set[str] = set()
+    for key, value in node.items():
+        if isinstance(value, dict) and key != "paper_f1":
+            keys |= _leaf_keys(value, f"{prefix}{key}.")
+        else:
+            keys.add(f"{prefix}{key}")
+    return keys
+
+
+def _field_keys(cls: type, section: str) -> set[str]:
+    """Dotted keys (inside ``section``) that the fields of ``cls`` read."""
+    keys: set[str] = set()
+    for spec in fields(cls):
+        at = spec.metadata["at"] or spec.name
+        nested = NESTED_SECTIONS.get(f"{section}.{at}")
+        keys |= ({f"{at}.{k}" for k in _field_keys(nested, f"{section}.{at}")} if nested
+                 else {at})
+    return keys
+
+
+@pytest.mark.parametrize("dataset", ["cutting", "pushing", "pushing_joints", "smoke"])
+def test_every_composed_key_is_one_field_and_every_field_a_composed_key(dataset) -> None:
+    """The vocabulary and the composition name the same parameters: no key that no field reads
+    (a typo in conf/, or a parameter read behind the vocabulary's back) and no field that
+    conf/ does not set."""
+    raw = compose_params(PROJECT_ROOT / "conf", [f"dataset={dataset}"])
+    sections = {"dataset": DatasetParams, "encode": EncodeParams, "label": LabelParams,
+                "train": TrainParams, "gradcam": GradcamParams, "simulation": SimulationParams,
+                "trust": TrustParams, "aggregate": AggregateParams, "diff": DiffParams,
+                "explain_benchmark": ExplainBenchmarkParams}
+    assert set(raw) == {*sections, "models", "overrides"}
+    for name, cls in sections.items():
+        assert _leaf_keys(raw[name]) == _field_keys(cls, name), name
+    for key, model in raw["models"].items():
+        assert set(model) == _field_keys(ModelParams, f"models.{key}"), key
