@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -25,6 +26,22 @@ LONG_MODULES: tuple[str, ...] = (
     "test_experiments", "test_readme_experiments", "test_sweep_report", "test_own_data",
     "test_audit_reproduce", "test_features", "test_online", "test_slurm", "test_fresh_clone",
     "test_explain_benchmark", "test_crash", "test_pipeline_hashing")
+
+
+def git(root: Path, *args: str) -> str:
+    """Run ``git *args`` in ``root`` as the test author ``t <t@t>`` (no global identity
+    needed); return its stdout, stripped, and fail loudly, with git's stderr, on an error."""
+    result = subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
+                            cwd=root, capture_output=True, text=True)
+    assert result.returncode == 0, f"git {' '.join(args)} failed in {root}:\n{result.stderr}"
+    return result.stdout.strip()
+
+
+def commit(root: Path, message: str, *flags: str) -> str:
+    """``git add -A`` and ``git commit -qm message *flags`` in ``root``; return the new HEAD."""
+    git(root, "add", "-A")
+    git(root, "commit", "-qm", message, *flags)
+    return git(root, "rev-parse", "HEAD")
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

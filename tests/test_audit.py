@@ -5,12 +5,11 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
 import yaml
-from conftest import PROJECT_ROOT
+from conftest import PROJECT_ROOT, commit, git
 
 from kinodyn.config import write_params
 from kinodyn.pipeline.provenance import run_provenance
@@ -19,17 +18,6 @@ from kinodyn.tools.audit import AuditError, audit, compare_folders, main
 OVERRIDES = ["dataset=smoke", "dataset.raw_dir=data/raw/mine",
              "dataset.descriptions=data/raw/mine.csv"]
 STAGE_CODE = b"print('ingest')\n"
-
-
-def git(root: Path, *args: str) -> str:
-    return subprocess.run(["git", *args], cwd=root, check=True, capture_output=True,
-                          text=True).stdout.strip()
-
-
-def commit(root: Path, message: str) -> str:
-    git(root, "add", "-A")
-    git(root, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", message)
-    return git(root, "rev-parse", "HEAD")
 
 
 @pytest.fixture()

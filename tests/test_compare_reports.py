@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-import subprocess
 from pathlib import Path
 
 import pytest
+from conftest import git
 
 from kinodyn.tools.compare_reports import (
     compare_folder,
@@ -52,10 +52,6 @@ def test_metrics_masks_the_provenance_versions_only():
     assert '"torch": "2.13.0+cpu"\n  }\n}' in masked  # the one outside provenance is kept
 
 
-def git(root: Path, *args: str) -> None:
-    subprocess.run(["git", *args], cwd=root, check=True, capture_output=True)
-
-
 @pytest.fixture
 def repo(tmp_path: Path) -> Path:
     git(tmp_path, "init", "-q")
@@ -66,7 +62,7 @@ def repo(tmp_path: Path) -> Path:
     (folder / "provenance.json").write_text('{"git": "abc"}\n')
     (folder / "figures" / "a.png").write_bytes(b"\x89PNG one")
     git(tmp_path, "add", ".")
-    git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "report")
+    git(tmp_path, "commit", "-q", "-m", "report")
     return tmp_path
 
 
@@ -132,7 +128,7 @@ def recorded_repo(repo: Path) -> Path:
     scores = {"scores": {"p": {"test_f1_1": {"mean": 0.58}}}}
     (folder / "metrics.json").write_text(json.dumps(scores))
     (folder / "provenance.json").write_text(json.dumps({"numerics": numerics("389a")}))
-    git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-am", "numerics")
+    git(repo, "commit", "-q", "-am", "numerics")
     return repo
 
 

@@ -3,21 +3,15 @@
 from __future__ import annotations
 
 import json
-import subprocess
 from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
-from conftest import PROJECT_ROOT
+from conftest import PROJECT_ROOT, git
 
 from kinodyn.tools import diff
 from kinodyn.tools.diff import beyond_tolerance, metric_rows, metrics_targets
-
-
-def git(root: Path, *args: str) -> None:
-    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=root,
-                   check=True, capture_output=True)
 
 
 def write(root: Path, path: str, text: str = "{}\n") -> None:

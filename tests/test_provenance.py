@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import hashlib
 import platform
-import subprocess
 from pathlib import Path
 
 import pytest
+from conftest import git
 
 from kinodyn.pipeline.provenance import (
     PACKAGES,
@@ -92,11 +92,6 @@ def test_stable_and_compact_provenance(tmp_path: Path):
     unrecorded = compact_provenance({**full, "overrides": None, "seeds": None, "inputs": {}})
     assert (unrecorded["overrides"], unrecorded["seeds"], unrecorded["raw_data_md5"],
             unrecorded["models_md5"]) == ("not recorded", "", "", None)
-
-
-def git(root: Path, *args: str) -> str:
-    return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
-                          cwd=root, check=True, capture_output=True, text=True).stdout.strip()
 
 
 @pytest.fixture
