@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
 import sys
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -17,14 +20,16 @@ SHARED_DATA = PROJECT_ROOT.parent / "shared" / "data"
 #: environment; a test runs it as a user would, with PYTHONPATH naming a copy's src/ first.
 KINODYN = str(Path(sys.executable).parent / "kinodyn")
 
-#: The test modules that take minutes, longest first (``python -m pytest --durations=0``).
-#: pytest-xdist hands whole modules to the workers in collection order (pyproject's
-#: ``--no-loadscope-reorder``; its default puts the modules with the most tests first, so
-#: these few-test, long modules started last and one ran alone at the end), so the long ones
-#: start first and the short ones fill in around them.
+#: The test modules that take minutes, in the order they start (``python -m pytest
+#: --durations=0``). pytest-xdist hands whole modules to the workers in collection order
+#: (pyproject's ``--no-loadscope-reorder``; its default puts the modules with the most tests
+#: first, so these few-test, long modules started last and one ran alone at the end), so the
+#: long ones start first and the short ones fill in around them. test_experiments comes
+#: first: it builds the session's smoke baseline (:func:`smoke_baseline`), while the other
+#: worker runs the long modules that need none; the other users of the baseline follow.
 LONG_MODULES: tuple[str, ...] = (
-    "test_experiments", "test_readme_experiments", "test_sweep_report", "test_own_data",
-    "test_audit_reproduce", "test_features", "test_online", "test_slurm", "test_fresh_clone",
+    "test_experiments", "test_readme_experiments", "test_own_data", "test_fresh_clone",
+    "test_sweep_report", "test_audit_reproduce", "test_features", "test_slurm", "test_online",
     "test_explain_benchmark", "test_crash", "test_pipeline_hashing")
 
 
@@ -70,3 +75,55 @@ def one_torch_thread() -> Iterator[None]:
         yield
     finally:
         torch.set_num_threads(previous)
+
+
+@dataclass(frozen=True)
+class SmokeBaseline:
+    """A copy of the repository at a committed smoke baseline (:func:`smoke_baseline`)."""
+
+    root: Path
+    #: what its ``dvc repro`` printed (stdout and stderr)
+    repro_log: str
+
+
+@pytest.fixture(scope="session")
+def smoke_baseline(tmp_path_factory: pytest.TempPathFactory) -> SmokeBaseline:
+    """A copy of the repository (no raw data) at a committed smoke baseline, built once per
+    test session: ``kinodyn config dataset=smoke`` committed ("smoke params": the code and
+    params the run is made from), the whole ``dvc repro``, then its lock and reports
+    committed ("smoke baseline"). Look at it, run dvc commands that change nothing; a test
+    that changes it takes :func:`smoke_copy`.
+
+    The pytest-xdist workers of one session share it: it lies in their common temporary
+    folder, and the first worker to ask builds it while any other that asks waits on a lock
+    (the long modules that need no smoke project come between, conftest.LONG_MODULES)."""
+    import fcntl
+
+    from pipeline_copy import compose, copy_project, dvc
+
+    shared = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        shared = shared.parent  # the session's folder, above each worker's own
+    folder = shared / "smoke-baseline"
+    log_file = folder / "repro.log"
+    with (shared / "smoke-baseline.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not log_file.is_file():
+            if folder.exists():  # a build that failed: start again
+                shutil.rmtree(folder)
+            project = copy_project(folder / "repo", None)
+            compose(project, "dataset=smoke")
+            commit(project, "smoke params")
+            log = dvc(project, "repro")
+            commit(project, "smoke baseline")
+            log_file.write_text(log)
+    return SmokeBaseline(folder / "repo", log_file.read_text())
+
+
+@pytest.fixture()
+def smoke_copy(smoke_baseline: SmokeBaseline, tmp_path: Path) -> Path:
+    """This test's own copy of :func:`smoke_baseline` (``tmp_path``/repo), its DVC cache
+    included: the same commits and outputs, free to change."""
+    from pipeline_copy import copy_built
+
+    return copy_built(smoke_baseline.root, tmp_path / "repo")

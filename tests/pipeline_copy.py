@@ -41,6 +41,24 @@ def copy_project(destination: Path, data: Path | None) -> Path:
     return destination
 
 
+def copy_built(source: Path, destination: Path) -> Path:
+    """A copy of a built project, to change: its git history, params, dvc.lock, outputs and
+    DVC cache, so ``source`` is left as it was and nothing is recomputed.
+
+    The cache is ``.dvc/cache`` inside the project (.dvc/config names no other), so the copy's
+    outputs are backed by the copy's own cache. ``.dvc/tmp`` (DVC's state database, keyed to
+    the source's inodes, its locks and its experiment queue) is left out: DVC makes it anew.
+    The raw-data links stay links.
+    """
+    dvc_folder = source / ".dvc"
+
+    def ignored(folder: str, names: list[str]) -> list[str]:
+        return ["tmp"] if Path(folder) == dvc_folder else []
+
+    shutil.copytree(source, destination, symlinks=True, ignore=ignored)
+    return destination
+
+
 def dvc_executable() -> str:
     """The ``dvc`` of the running environment (beside ``sys.executable``), else PATH's."""
     beside = Path(sys.executable).with_name("dvc")

@@ -7,8 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from conftest import KINODYN
-from pipeline_copy import copy_project, dvc
+from conftest import KINODYN, SmokeBaseline, commit
 
 
 def kinodyn(project: Path, *args: str) -> subprocess.CompletedProcess[str]:
@@ -17,19 +16,13 @@ def kinodyn(project: Path, *args: str) -> subprocess.CompletedProcess[str]:
                           capture_output=True, text=True)
 
 
-def commit(project: Path, message: str) -> None:
-    for command in (["git", "add", "-A"],
-                    ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", message]):
-        subprocess.run(command, cwd=project, check=True, capture_output=True)
-
-
 @pytest.mark.slow
-def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(tmp_path):
-    project = copy_project(tmp_path / "repo", None)
-    assert kinodyn(project, "config", "dataset=smoke").returncode == 0
-    commit(project, "smoke params")  # the code and params the run is made from
-    dvc(project, "repro")
-    commit(project, "smoke report")
+def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(smoke_baseline: SmokeBaseline,
+                                                           smoke_copy: Path):
+    # the baseline: `kinodyn config dataset=smoke` committed (the code and params the run is
+    # made from), `dvc repro`, its report committed
+    assert "Running stage 'aggregate'" in smoke_baseline.repro_log
+    project = smoke_copy
     audited = kinodyn(project, "audit", "reports/smoke")
     assert audited.returncode == 0, audited.stderr
     assert "overrides [dataset=smoke] compose at" in audited.stderr

@@ -12,32 +12,20 @@ import subprocess
 import time
 
 import pytest
-from conftest import KINODYN
-from pipeline_copy import compose, copy_project, dvc, ran_stages
+from conftest import KINODYN, SmokeBaseline, commit, git
+from pipeline_copy import copy_project, dvc, ran_stages
 
 from kinodyn.numerics import cpu_flags, x86_avx2
 from kinodyn.tools.sweep import experiment_name
 
 SMOKE = "dataset=smoke"
-#: The smoke baseline's `dvc repro` log (the fixture's), read by the progress test.
-BASELINE_LOG: dict[str, str] = {}
-
-
-@pytest.fixture(scope="module")
-def smoke_project(tmp_path_factory):
-    """A copy at a committed smoke baseline: params composed, pipeline run, lock committed."""
-    project = copy_project(tmp_path_factory.mktemp("experiments") / "repo", None)
-    compose(project, SMOKE)
-    BASELINE_LOG["repro"] = dvc(project, "repro")
-    subprocess.run(["git", "add", "-A"], cwd=project, check=True, capture_output=True)
-    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm",
-                    "smoke baseline"], cwd=project, check=True, capture_output=True)
-    return project
+# The tests that change the project (experiments, remotes) take their own copy of the smoke
+# baseline (conftest.smoke_copy); those that only read it share it (conftest.smoke_baseline).
 
 
 @pytest.mark.slow
-def test_queued_two_experiment_sweep_completes(smoke_project):
-    project = smoke_project
+def test_queued_two_experiment_sweep_completes(smoke_copy):
+    project = smoke_copy
     dvc(project, "exp", "run", "--queue", "-S", SMOKE, "-S", "train.seeds=[7],[8]")
     dvc(project, "queue", "start", "-j", "2")
     deadline = time.monotonic() + 600
@@ -57,8 +45,8 @@ def test_queued_two_experiment_sweep_completes(smoke_project):
     # it on smoke data and reads both jobs' experiments from dvc exp show (CI time, #16)
     (["hydra/launcher=submitit_local"], (21, 22)),
 ])
-def test_hydra_multirun_two_jobs_land_in_dvc_exp_show(smoke_project, launcher, seeds):
-    project = smoke_project
+def test_hydra_multirun_two_jobs_land_in_dvc_exp_show(smoke_copy, launcher, seeds):
+    project = smoke_copy
     sweep = f"train.seeds=[{seeds[0]}],[{seeds[1]}]"
     result = subprocess.run([KINODYN, "sweep", "--multirun", *launcher,
                              SMOKE, sweep], cwd=project, capture_output=True, text=True)
@@ -79,33 +67,23 @@ def test_horizon_experiment_on_the_default_dataset_leaves_ingest(tmp_path):
     """`dvc exp run -S label.horizon=4` on the default (pushing) data, up to the label stage."""
     project = copy_project(tmp_path / "repo", None)
     dvc(project, "repro", "label")
-    subprocess.run(["git", "add", "-A"], cwd=project, check=True, capture_output=True)
     # --allow-empty: where the committed dvc.lock is this very run's, nothing has changed
-    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit",
-                    "--allow-empty", "-qm", "data stages"], cwd=project, check=True,
-                   capture_output=True)
+    commit(project, "data stages", "--allow-empty")
     output = dvc(project, "exp", "run", "-S", "label.horizon=4", "label")
     assert "Stage 'simulate' didn't change" in output
     assert "Stage 'ingest' didn't change" in output
     assert ran_stages(output) == {"label"}
 
 
-def git(project, *args: str) -> str:
-    result = subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
-                            cwd=project, capture_output=True, text=True)
-    assert result.returncode == 0, f"git {' '.join(args)} failed:\n{result.stderr}"
-    return result.stdout
-
-
 @pytest.mark.slow
-def test_a_teammate_pulls_the_results_instead_of_recomputing(smoke_project, tmp_path):
+def test_a_teammate_pulls_the_results_instead_of_recomputing(smoke_copy, tmp_path):
     """`dvc push` to the default remote (its path set per clone, as README says), a fresh
     clone, `dvc pull`: every output is back, `dvc status` is clean, `dvc repro` runs nothing."""
     storage = tmp_path / "storage"
-    dvc(smoke_project, "remote", "modify", "--local", "shared", "url", str(storage))
-    assert "Everything is up to date" not in dvc(smoke_project, "push")
+    dvc(smoke_copy, "remote", "modify", "--local", "shared", "url", str(storage))
+    assert "Everything is up to date" not in dvc(smoke_copy, "push")
     clone = tmp_path / "clone"
-    git(tmp_path, "clone", "-q", str(smoke_project), str(clone))
+    git(tmp_path, "clone", "-q", str(smoke_copy), str(clone))
     dvc(clone, "remote", "modify", "--local", "shared", "url", str(storage))
     dvc(clone, "pull")
     assert "Data and pipelines are up to date" in dvc(clone, "status")
@@ -115,17 +93,17 @@ def test_a_teammate_pulls_the_results_instead_of_recomputing(smoke_project, tmp_
 
 
 @pytest.mark.slow
-def test_experiments_travel_through_a_git_remote(smoke_project, tmp_path):
+def test_experiments_travel_through_a_git_remote(smoke_copy, tmp_path):
     """`dvc exp push` to a bare git repository (and its outputs to the DVC remote); a fresh
     clone's `dvc exp pull` lists the experiment with its params and metrics."""
     storage, bare = tmp_path / "storage", tmp_path / "team.git"
-    dvc(smoke_project, "remote", "modify", "--local", "shared", "url", str(storage))
+    dvc(smoke_copy, "remote", "modify", "--local", "shared", "url", str(storage))
     git(tmp_path, "init", "-q", "--bare", str(bare))
-    git(smoke_project, "remote", "add", "team", str(bare))
-    git(smoke_project, "push", "-q", "team", "HEAD:refs/heads/main")
-    dvc(smoke_project, "exp", "run", "--temp", "--name", "shared-seed", "-S", SMOKE,
+    git(smoke_copy, "remote", "add", "team", str(bare))
+    git(smoke_copy, "push", "-q", "team", "HEAD:refs/heads/main")
+    dvc(smoke_copy, "exp", "run", "--temp", "--name", "shared-seed", "-S", SMOKE,
         "-S", "train.seeds=[31]")
-    dvc(smoke_project, "exp", "push", "team", "shared-seed")
+    dvc(smoke_copy, "exp", "push", "team", "shared-seed")
     clone = tmp_path / "clone"
     git(tmp_path, "clone", "-q", "--branch", "main", str(bare), str(clone))
     dvc(clone, "remote", "modify", "--local", "shared", "url", str(storage))
@@ -140,10 +118,10 @@ def test_experiments_travel_through_a_git_remote(smoke_project, tmp_path):
 
 
 @pytest.mark.slow
-def test_progress_lines_in_the_repro_log(smoke_project):
+def test_progress_lines_in_the_repro_log(smoke_baseline: SmokeBaseline):
     """Outside a terminal every finished epoch is one line naming its runs, with the time
     left; `dvc repro` shows the stages' lines."""
-    log = BASELINE_LOG["repro"]
+    log = smoke_baseline.repro_log
     lines = re.findall(r"train ([^:\n]+): epoch (\d+)/(\d+) .*\(\d+ s, about \d+ s left\)", log)
     assert lines, log[-3000:]
     runs = {name for group, _, _ in lines for name in group.split(", ")}
@@ -152,9 +130,9 @@ def test_progress_lines_in_the_repro_log(smoke_project):
 
 
 @pytest.mark.slow
-def test_dvc_sees_the_dvclive_curves(smoke_project):
+def test_dvc_sees_the_dvclive_curves(smoke_baseline: SmokeBaseline):
     """`dvc plots show` renders the dvclive curves; `dvc exp show` lists its metrics."""
-    plots = json.loads(dvc(smoke_project, "plots", "show", "--json"))["data"]
+    plots = json.loads(dvc(smoke_baseline.root, "plots", "show", "--json"))["data"]
     curve = "reports/smoke/live/plots/metrics/p-s0/val_macro_f1.tsv"
     assert curve in plots, sorted(plots)
     values = json.dumps(plots[curve])
@@ -162,7 +140,7 @@ def test_dvc_sees_the_dvclive_curves(smoke_project):
     # the report's confusion and utilisation bars (stage aggregate) are DVC plots too
     assert {"reports/smoke/plots/confusion/p.json",
             "reports/smoke/plots/utilisation/p.json"} <= set(plots), sorted(plots)
-    shown = json.loads(dvc(smoke_project, "exp", "show", "--json"))
+    shown = json.loads(dvc(smoke_baseline.root, "exp", "show", "--json"))
     workspace = next(entry for entry in shown if entry["rev"] == "workspace")
     live = workspace["data"]["metrics"]["reports/smoke/live/metrics.json"]["data"]
     assert live["p-s0"]["selected_epoch"] >= 1
@@ -170,10 +148,10 @@ def test_dvc_sees_the_dvclive_curves(smoke_project):
 
 
 @pytest.mark.slow
-def test_every_stage_of_dvc_repro_runs_with_the_pins(smoke_project):
+def test_every_stage_of_dvc_repro_runs_with_the_pins(smoke_baseline: SmokeBaseline):
     """Each stage that `dvc repro` started logged the numerics its libraries report: on an
     x86-64 CPU with AVX2 the AVX2 kernels and one thread per library, whatever the shell set."""
-    log = BASELINE_LOG["repro"]
+    log = smoke_baseline.repro_log
     started = re.findall(r"Running stage '(\w+)'", log)
     lines = re.findall(r"kinodyn\.numerics INFO (numerics .*)", log)
     assert len(lines) == len(started) > 0, log[-3000:]

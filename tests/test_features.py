@@ -177,15 +177,17 @@ def test_eleven_rows_from_images_to_grad_cam(simulated: Path) -> None:
 
 
 @pytest.mark.slow
-def test_eleven_feature_smoke_pipeline_with_the_real_dvc(tmp_path: Path) -> None:
-    """Every stage, ingest to report, on dataset=smoke with the 11-feature list."""
-    from pipeline_copy import compose, copy_project, dvc, set_param
+def test_eleven_feature_smoke_pipeline_with_the_real_dvc(smoke_copy: Path) -> None:
+    """Every stage, ingest to report, on dataset=smoke with the 11-feature list (a copy of the
+    committed smoke baseline: its simulated trials are reused, every later stage reruns)."""
+    from pipeline_copy import dvc, ran_stages, set_param
 
-    project = copy_project(tmp_path / "repo", None)
-    compose(project, "dataset=smoke")
+    project = smoke_copy
     features = yaml.safe_load((CONF / "paper_joint_velocities.yaml").read_text())
     set_param(project, "dataset.features", features)
-    dvc(project, "repro")
+    output = dvc(project, "repro")
+    assert {"ingest", "scale", "encode", "label", "train", "gradcam", "trust",
+            "aggregate"} <= ran_stages(output), output[-3000:]
     with np.load(project / "data" / "processed" / "images" / "random.npz") as images:
         assert images["train_images"].shape[1:] == (3, 11, 10)
     report = (project / "reports" / "smoke" / "report.md").read_text()

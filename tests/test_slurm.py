@@ -13,7 +13,7 @@ import subprocess
 
 import pytest
 from conftest import KINODYN
-from pipeline_copy import compose, copy_project, dvc
+from pipeline_copy import dvc
 from slurm_cluster import local_cluster, missing_programs, survivors
 
 from kinodyn.tools.sweep import dvc_exp_command, experiment_name
@@ -54,18 +54,6 @@ def test_a_daemon_that_fails_to_start_is_named_with_its_log():
     assert "fatal: mkdir(/proc/no-such-spool): No such file or directory" in message
 
 
-@pytest.fixture
-def smoke_project(tmp_path):
-    """A copy at a committed smoke baseline: params composed, pipeline run, lock committed."""
-    project = copy_project(tmp_path / "repo", None)
-    compose(project, SMOKE)
-    dvc(project, "repro")
-    for command in (["add", "-A"], ["commit", "-qm", "smoke baseline"]):
-        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *command],
-                       cwd=project, check=True, capture_output=True)
-    return project
-
-
 def launcher_overrides(partition: str, folder: str) -> list[str]:
     """What a user sets for submitit_slurm: partition, time, CPUs and memory per job."""
     return ["hydra/launcher=submitit_slurm", f"hydra.launcher.partition={partition}",
@@ -75,9 +63,10 @@ def launcher_overrides(partition: str, folder: str) -> list[str]:
 
 @pytest.mark.slow
 @needs_slurm
-def test_submitit_slurm_sweep_runs_each_job_under_slurm(smoke_project, tmp_path):
-    """Two jobs, each a `dvc exp run --temp` in its own SLURM batch job; both in exp show."""
-    project, folder = smoke_project, tmp_path / "submitit"
+def test_submitit_slurm_sweep_runs_each_job_under_slurm(smoke_copy, tmp_path):
+    """Two jobs, each a `dvc exp run --temp` in its own SLURM batch job; both in exp show.
+    The project is this test's copy of the committed smoke baseline (conftest.smoke_copy)."""
+    project, folder = smoke_copy, tmp_path / "submitit"
     sweep = f"train.seeds=[{SEEDS[0]}],[{SEEDS[1]}]"
     with local_cluster() as cluster:
         result = subprocess.run(

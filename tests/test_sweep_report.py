@@ -269,13 +269,11 @@ def sweep_report(project: Path, out: str) -> None:
 
 
 @pytest.mark.slow
-def test_a_two_value_sweep_gives_the_report_and_its_repeat_trains_nothing(tmp_path):
-    from pipeline_copy import compose, copy_project, ran_stages
+def test_a_two_value_sweep_gives_the_report_and_its_repeat_trains_nothing(smoke_copy,
+                                                                           tmp_path):
+    from pipeline_copy import ran_stages
 
-    project = copy_project(tmp_path / "repo", None)
-    compose(project, "dataset=smoke")  # the baseline commit: smoke params, nothing run yet
-    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qam",
-                    "smoke params"], cwd=project, check=True, capture_output=True)
+    project = smoke_copy  # the committed smoke baseline (conftest.smoke_baseline), a copy
     multirun(project, tmp_path / "first")
     # the report outside the workspace: `dvc exp run` takes the workspace's uncommitted files
     # into its experiments, so a report written into the clone's reports/sweeps/ (committed
