@@ -6,7 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -78,52 +78,84 @@ def one_torch_thread() -> Iterator[None]:
 
 
 @dataclass(frozen=True)
-class SmokeBaseline:
-    """A copy of the repository at a committed smoke baseline (:func:`smoke_baseline`)."""
+class BuiltProject:
+    """A copy of the repository with a pipeline run in it, built once per session
+    (:func:`smoke_baseline`, :func:`cutting_data_stages`)."""
 
     root: Path
     #: what its ``dvc repro`` printed (stdout and stderr)
     repro_log: str
 
 
-@pytest.fixture(scope="session")
-def smoke_baseline(tmp_path_factory: pytest.TempPathFactory) -> SmokeBaseline:
-    """A copy of the repository (no raw data) at a committed smoke baseline, built once per
-    test session: ``kinodyn config dataset=smoke`` committed ("smoke params": the code and
-    params the run is made from), the whole ``dvc repro``, then its lock and reports
-    committed ("smoke baseline"). Look at it, run dvc commands that change nothing; a test
-    that changes it takes :func:`smoke_copy`.
+def built_once(tmp_path_factory: pytest.TempPathFactory, name: str,
+               build: Callable[[Path], str]) -> tuple[Path, str]:
+    """``build(project)`` run once per test session, its project and returned log shared.
 
     The pytest-xdist workers of one session share it: it lies in their common temporary
-    folder, and the first worker to ask builds it while any other that asks waits on a lock
-    (the long modules that need no smoke project come between, conftest.LONG_MODULES)."""
+    folder (``name``/repo), and the first worker to ask builds it while any other that asks
+    waits on a lock (conftest.LONG_MODULES puts the long modules that need none between)."""
     import fcntl
-
-    from pipeline_copy import compose, copy_project, dvc
 
     shared = tmp_path_factory.getbasetemp()
     if os.environ.get("PYTEST_XDIST_WORKER"):
         shared = shared.parent  # the session's folder, above each worker's own
-    folder = shared / "smoke-baseline"
-    log_file = folder / "repro.log"
-    with (shared / "smoke-baseline.lock").open("w") as lock:
+    folder = shared / name
+    log_file = folder / "build.log"
+    with (shared / f"{name}.lock").open("w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not log_file.is_file():
             if folder.exists():  # a build that failed: start again
                 shutil.rmtree(folder)
-            project = copy_project(folder / "repo", None)
-            compose(project, "dataset=smoke")
-            commit(project, "smoke params")
-            log = dvc(project, "repro")
-            commit(project, "smoke baseline")
-            log_file.write_text(log)
-    return SmokeBaseline(folder / "repo", log_file.read_text())
+            folder.mkdir()
+            log_file.write_text(build(folder / "repo"))  # written last: the build is whole
+    return folder / "repo", log_file.read_text()
+
+
+@pytest.fixture(scope="session")
+def smoke_baseline(tmp_path_factory: pytest.TempPathFactory) -> BuiltProject:
+    """A copy of the repository (no raw data) at a committed smoke baseline, built once per
+    test session (:func:`built_once`): ``kinodyn config dataset=smoke`` committed ("smoke
+    params": the code and params the run is made from), the whole ``dvc repro``, then its
+    lock and reports committed ("smoke baseline"). Look at it, run dvc commands that change
+    nothing; a test that changes it takes :func:`smoke_copy`."""
+    from pipeline_copy import compose, copy_project, dvc
+
+    def build(project: Path) -> str:
+        copy_project(project, None)
+        compose(project, "dataset=smoke")
+        commit(project, "smoke params")
+        log = dvc(project, "repro")
+        commit(project, "smoke baseline")
+        return log
+
+    return BuiltProject(*built_once(tmp_path_factory, "smoke-baseline", build))
 
 
 @pytest.fixture()
-def smoke_copy(smoke_baseline: SmokeBaseline, tmp_path: Path) -> Path:
+def smoke_copy(smoke_baseline: BuiltProject, tmp_path: Path) -> Path:
     """This test's own copy of :func:`smoke_baseline` (``tmp_path``/repo), its DVC cache
     included: the same commits and outputs, free to change."""
     from pipeline_copy import copy_built
 
     return copy_built(smoke_baseline.root, tmp_path / "repo")
+
+
+#: The stages that turn raw trials into images and labels.
+DATA_STAGES = frozenset({"ingest", "scale", "encode", "label"})
+
+
+@pytest.fixture(scope="session")
+def cutting_data_stages(tmp_path_factory: pytest.TempPathFactory,
+                        real_data: Path) -> BuiltProject:
+    """A copy of the repository linked to the authors' cutting data, ``kinodyn config
+    dataset=cutting`` composed (not committed), and ``dvc repro`` of :data:`DATA_STAGES` run:
+    built once per session (:func:`built_once`). A test copies it before it changes anything
+    (pipeline_copy.copy_built)."""
+    from pipeline_copy import compose, copy_project, dvc
+
+    def build(project: Path) -> str:
+        copy_project(project, real_data)
+        compose(project, "dataset=cutting")
+        return dvc(project, "repro", *sorted(DATA_STAGES))
+
+    return BuiltProject(*built_once(tmp_path_factory, "cutting-data-stages", build))

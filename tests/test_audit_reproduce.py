@@ -7,7 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from conftest import KINODYN, SmokeBaseline, commit
+from conftest import KINODYN, BuiltProject, commit
 
 
 def kinodyn(project: Path, *args: str) -> subprocess.CompletedProcess[str]:
@@ -17,7 +17,7 @@ def kinodyn(project: Path, *args: str) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.mark.slow
-def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(smoke_baseline: SmokeBaseline,
+def test_smoke_report_is_audited_and_rebuilt_byte_for_byte(smoke_baseline: BuiltProject,
                                                            smoke_copy: Path):
     # the baseline: `kinodyn config dataset=smoke` committed (the code and params the run is
     # made from), `dvc repro`, its report committed

@@ -9,7 +9,8 @@ import time
 
 import pytest
 import yaml
-from pipeline_copy import compose, copy_project, dvc, dvc_executable
+from conftest import BuiltProject
+from pipeline_copy import copy_built, dvc, dvc_executable
 
 
 def reduce_to_one_model(project) -> None:
@@ -23,9 +24,10 @@ def reduce_to_one_model(project) -> None:
 
 
 @pytest.mark.slow
-def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(tmp_path, real_data):
-    project = copy_project(tmp_path / "repo", real_data)
-    compose(project, "dataset=cutting")
+def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(
+        cutting_data_stages: BuiltProject, tmp_path):
+    # a copy of the session's cutting project (real data, composed, data stages run)
+    project = copy_built(cutting_data_stages.root, tmp_path / "repo")
     reduce_to_one_model(project)
     dvc(project, "repro", "label", "encode")
     process = subprocess.Popen([dvc_executable(), "repro", "train"], cwd=project,

@@ -12,7 +12,7 @@ import subprocess
 import time
 
 import pytest
-from conftest import KINODYN, SmokeBaseline, commit, git
+from conftest import KINODYN, BuiltProject, commit, git
 from pipeline_copy import copy_project, dvc, ran_stages
 
 from kinodyn.numerics import cpu_flags, x86_avx2
@@ -118,7 +118,7 @@ def test_experiments_travel_through_a_git_remote(smoke_copy, tmp_path):
 
 
 @pytest.mark.slow
-def test_progress_lines_in_the_repro_log(smoke_baseline: SmokeBaseline):
+def test_progress_lines_in_the_repro_log(smoke_baseline: BuiltProject):
     """Outside a terminal every finished epoch is one line naming its runs, with the time
     left; `dvc repro` shows the stages' lines."""
     log = smoke_baseline.repro_log
@@ -130,7 +130,7 @@ def test_progress_lines_in_the_repro_log(smoke_baseline: SmokeBaseline):
 
 
 @pytest.mark.slow
-def test_dvc_sees_the_dvclive_curves(smoke_baseline: SmokeBaseline):
+def test_dvc_sees_the_dvclive_curves(smoke_baseline: BuiltProject):
     """`dvc plots show` renders the dvclive curves; `dvc exp show` lists its metrics."""
     plots = json.loads(dvc(smoke_baseline.root, "plots", "show", "--json"))["data"]
     curve = "reports/smoke/live/plots/metrics/p-s0/val_macro_f1.tsv"
@@ -148,7 +148,7 @@ def test_dvc_sees_the_dvclive_curves(smoke_baseline: SmokeBaseline):
 
 
 @pytest.mark.slow
-def test_every_stage_of_dvc_repro_runs_with_the_pins(smoke_baseline: SmokeBaseline):
+def test_every_stage_of_dvc_repro_runs_with_the_pins(smoke_baseline: BuiltProject):
     """Each stage that `dvc repro` started logged the numerics its libraries report: on an
     x86-64 CPU with AVX2 the AVX2 kernels and one thread per library, whatever the shell set."""
     log = smoke_baseline.repro_log

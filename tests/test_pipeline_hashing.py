@@ -4,20 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pipeline_copy import compose, copy_project, dvc, ran_stages, set_param
+from conftest import DATA_STAGES, BuiltProject
+from pipeline_copy import copy_built, dvc, ran_stages, set_param
 
 from kinodyn.data.loader import load_split
 from kinodyn.pipeline.artifacts import read_npz, read_parquet
 
-DATA_STAGES = {"ingest", "scale", "encode", "label"}
-
 
 @pytest.mark.slow
-def test_selective_reruns_and_outputs_equal_the_loader(tmp_path, real_data):
-    project = copy_project(tmp_path / "repo", real_data)
-    compose(project, "dataset=cutting")
-    first = dvc(project, "repro", *DATA_STAGES)
+def test_selective_reruns_and_outputs_equal_the_loader(cutting_data_stages: BuiltProject,
+                                                       tmp_path, real_data):
+    # the session's copy with the real cutting data, composed, its data stages run once
+    first = cutting_data_stages.repro_log
     assert ran_stages(first) == DATA_STAGES
+    project = copy_built(cutting_data_stages.root, tmp_path / "repo")
     assert "up to date" in dvc(project, "status", *DATA_STAGES)
 
     # what the stages wrote is what the notebook loader returns
