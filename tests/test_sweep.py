@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import hashlib
 import json
-import subprocess
 
 import pytest
+from conftest import PROJECT_ROOT, git
 
 from kinodyn.tools.sweep import dvc_exp_command, experiment_name
 
@@ -42,6 +42,4 @@ def test_names_are_valid_git_ref_components(overrides):
     name = experiment_name(overrides)
     # DVC keeps experiments as git refs (refs/exps/...); one component, so no '/'
     assert "/" not in name and len(name) <= len("sweep-") + 80 + 11
-    checked = subprocess.run(["git", "check-ref-format", f"refs/exps/{name}"],
-                             capture_output=True)
-    assert checked.returncode == 0, name
+    git(PROJECT_ROOT, "check-ref-format", f"refs/exps/{name}")  # fails, naming it, if not

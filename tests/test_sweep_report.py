@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import KINODYN, PROJECT_ROOT
+from conftest import KINODYN, PROJECT_ROOT, git
 
 from kinodyn.errors import ConfigError
 from kinodyn.learn.experiment import RunSpec
@@ -323,5 +323,4 @@ def tree(project: Path, name: str) -> str:
     """The git tree of experiment ``name`` of the current commit."""
     ref = experiment_ref(project, name)
     assert ref is not None, name
-    return subprocess.run(["git", "rev-parse", f"{ref}^{{tree}}"], cwd=project,
-                          capture_output=True, text=True, check=True).stdout.strip()
+    return git(project, "rev-parse", f"{ref}^{{tree}}")
