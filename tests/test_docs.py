@@ -20,20 +20,15 @@ DATE = re.compile(r"20\d\d-\d\d-\d\d")
 
 CI = ".ci/run"
 #: Every command line of README.md's ```bash blocks, and what runs it: ``(".ci/run", None)``
-#: where CI runs the line itself; ``(test file, test function)`` where a test runs it; ``(None,
-#: reason)`` where nothing does.
-README_COMMANDS: dict[str, tuple[str | None, str | None]] = {
+#: where CI runs the line itself; ``(test file, test function)`` where a test runs it. Nothing
+#: else: a README command that nothing runs is a defect (the network's ``dvc get`` lines are in
+#: docs/architecture.md).
+README_COMMANDS: dict[str, tuple[str, str | None]] = {
     # offline: --no-index --no-deps --no-build-isolation, into a fresh venv
     "pip install -e '.[dev]'": ("tests/test_fresh_clone.py",
                                 "test_fresh_clone_installs_and_reproduces_offline"),
     "python -m pytest": (CI, None),
     "dvc repro": (CI, None),  # the default; tests/test_fresh_clone.py runs it on dataset=smoke
-    "dvc get https://github.com/imitsioni/interpretable_manipulation data/cutting_datasets "
-    "-o data/raw/cutting_datasets": (None, "needs the network, which neither CI nor the "
-                                           "tests have"),
-    "dvc get https://github.com/imitsioni/interpretable_manipulation "
-    "data/dataset_descriptions.csv -o data/raw/dataset_descriptions.csv": (
-        None, "needs the network, which neither CI nor the tests have"),
     'shared_data="$(cd ../shared/data && pwd)"': (CI, None),
     "mkdir -p data/raw": (CI, None),
     'ln -sfn "$shared_data/cutting_datasets" data/raw/cutting_datasets': (CI, None),
@@ -128,11 +123,9 @@ def test_what_runs_each_readme_command_runs_it():
     for command, (runner, detail) in README_COMMANDS.items():
         if runner == CI:
             assert command in ci, f"{command!r}: not a line of {CI}"
-        elif runner is not None:
+        else:
             source = (PROJECT_ROOT / runner).read_text()
             assert f"def {detail}(" in source, f"{command!r}: no {detail} in {runner}"
-        else:
-            assert detail, f"{command!r}: say why nothing runs it"
 
 
 def test_the_docs_write_commands_in_the_console_script_form():
