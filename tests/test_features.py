@@ -11,6 +11,7 @@ import torch
 import yaml
 from conftest import PROJECT_ROOT
 
+from kinodyn.config import compose_params
 from kinodyn.data.blocks import trial_blocks
 from kinodyn.data.ingest import ingest, read_topic
 from kinodyn.data.loader import load_split
@@ -27,6 +28,7 @@ from kinodyn.errors import ConfigError
 from kinodyn.explain.gradcam import grad_cam
 from kinodyn.learn.training import seeded_model
 from kinodyn.names.features import PAPER_FEATURES, layout_from_params
+from kinodyn.pipeline.params import read_params
 
 CONF = PROJECT_ROOT / "conf" / "features"
 OBJECTS = ["cork", "sandpaper", "felt", "gouache_paper", "crafting_paper"]
@@ -159,14 +161,14 @@ def test_a_four_feature_layout_reads_its_files_in_its_own_order(simulated: Path)
 
 
 def test_eleven_rows_from_images_to_grad_cam(simulated: Path) -> None:
-    layout = layout_from_params(
-        yaml.safe_load((CONF / "paper_joint_velocities.yaml").read_text()))
-    split = load_split(simulated / "pushing_datasets", "random", horizon=5, feature="p_y",
-                       threshold=8e-5, descriptions=simulated / "pushing_descriptions.csv",
-                       objects=tuple(OBJECTS), unknown_object_fold="felt", layout=layout)
-    nine = load_split(simulated / "pushing_datasets", "random", horizon=5, feature="p_y",
-                      threshold=8e-5, descriptions=simulated / "pushing_descriptions.csv",
-                      objects=tuple(OBJECTS), unknown_object_fold="felt")
+    # the same trials, label rule and folds, read with eleven features and with the paper's nine
+    files = {"raw_dir": simulated / "pushing_datasets",
+             "descriptions": simulated / "pushing_descriptions.csv"}
+    joints, pushing = (read_params(compose_params(PROJECT_ROOT / "conf", [f"dataset={name}"]))
+                       for name in ("pushing_joints", "pushing"))
+    assert (joints.label, joints.dataset.objects) == (pushing.label, tuple(OBJECTS))
+    split = load_split(joints, "random", **files)
+    nine = load_split(pushing, "random", **files)
     assert split.train.images.shape[1:] == (3, 11, 10)
     # the first nine rows are the paper's images, pixel for pixel; labels are the same
     np.testing.assert_array_equal(split.train.images[:, :, :9], nine.train.images)

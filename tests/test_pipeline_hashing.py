@@ -23,7 +23,8 @@ def test_selective_reruns_and_outputs_equal_the_loader(cutting_data_stages: Buil
     # what the stages wrote is what the notebook loader returns
     labels = read_parquet(project / "data/processed/labels.parquet")
     images = read_npz(project / "data/processed/images/random.npz")
-    loaded = load_split(real_data / "cutting_datasets", "random", horizon=3)
+    loaded = load_split(project / "params.yaml", "random", raw_dir=real_data / "cutting_datasets",
+                        descriptions=real_data / "dataset_descriptions.csv")
     train = labels[(labels["split"] == "random") & (labels["side"] == "train")]
     assert len(train) == 9179
     np.testing.assert_array_equal(

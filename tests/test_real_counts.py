@@ -5,10 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import PROJECT_ROOT
 
+from kinodyn.config import compose_params
 from kinodyn.data.ingest import ingest
 from kinodyn.data.loader import load_split
 from kinodyn.names.features import PAPER_FEATURES
+from kinodyn.pipeline.params import read_params
+
+#: The real data's settings (conf/dataset/cutting.yaml): M = 10, seismic, the label on p_z.
+CUTTING = read_params(compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"]))
 
 
 @pytest.fixture(scope="module")
@@ -23,8 +29,9 @@ def ingested(real_data):
     ("zucchini_out", 2, (5830, 5303), (811, 105)),
 ])
 def test_sample_counts_match_the_paper(real_data, split, horizon, train, test):
-    data = load_split(real_data / "cutting_datasets", split=split, horizon=horizon,
-                      block_size=10, colormap="seismic")
+    assert CUTTING.label.horizon_of(split) == horizon  # the split's own H
+    data = load_split(CUTTING, split, raw_dir=real_data / "cutting_datasets",
+                      descriptions=real_data / "dataset_descriptions.csv")
     assert len(data.train) == sum(train) and len(data.test) == sum(test)
     assert tuple(np.bincount(data.train.labels)) == train
     assert tuple(np.bincount(data.test.labels)) == test

@@ -16,9 +16,7 @@ from kinodyn.data.ingest import ingest
 from kinodyn.data.scaling import MinMaxScaler, VisualScaler
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks, side_blocks
 from kinodyn.errors import ConfigError
-from kinodyn.names.features import PAPER_FEATURES, FeatureLayout
-
-DEFAULT_OBJECTS: tuple[str, ...] = ("zucchini", "potato", "carrot")
+from kinodyn.pipeline.params import Params, load_params, read_params
 
 
 @dataclass(frozen=True)
@@ -64,39 +62,38 @@ class SplitData:
 
 
 def load_split(
-    raw_dir: str | Path,
+    params: Params | str | Path = "params.yaml",
     split: str = "random",
-    horizon: int = 3,
-    block_size: int = 10,
-    colormap: str = "seismic",
-    feature: str = "p_z",
-    threshold: float = 5e-5,
+    raw_dir: str | Path | None = None,
     descriptions: str | Path | None = None,
-    objects: tuple[str, ...] = DEFAULT_OBJECTS,
-    unknown_object_fold: str = "zucchini",
-    layout: FeatureLayout = PAPER_FEATURES,
+    horizon: int | None = None,
 ) -> SplitData:
     """Read the raw trials and return one split's images and labels, as the pipeline makes them.
 
-    ``raw_dir`` is the ``cutting_datasets`` folder; ``descriptions`` defaults to
-    ``dataset_descriptions.csv`` beside it. ``split`` is ``random``, ``zucchini_out`` or
-    ``loo_<object>``. ``feature`` is the label's feature (``label.feature``); ``layout`` the
-    dataset's features (``layout_from_params(params["dataset"]["features"])``).
+    Every setting comes from ``params`` (:class:`~kinodyn.pipeline.params.Params`, or the path
+    of a params.yaml, read and checked): the dataset's features, objects and folds, the block
+    size and colormap, the label rule. ``split`` is ``random``, the generalization split or
+    ``loo_<object>``. ``raw_dir`` and ``descriptions`` default to the dataset's own
+    (``dataset.raw_dir``, ``dataset.descriptions``), ``horizon`` to the split's H
+    (``label.horizon`` for random, ``label.heldout_horizon`` otherwise).
     """
-    raw_dir = Path(raw_dir)
-    if descriptions is None:
-        descriptions = raw_dir.parent / "dataset_descriptions.csv"
-    data = ingest(raw_dir, Path(descriptions), objects, unknown_object_fold, block_size, horizon,
+    if not isinstance(params, Params):
+        params = read_params(load_params(params, validate=False))
+    dataset, block_size = params.dataset, params.encode.block_size
+    horizon = params.label.horizon_of(split) if horizon is None else horizon
+    layout = dataset.layout
+    data = ingest(Path(raw_dir or dataset.raw_dir), Path(descriptions or dataset.descriptions),
+                  dataset.objects, dataset.unknown_object_fold, block_size, horizon,
                   layout=layout)
     if split not in data.splits:
         raise ConfigError(f"unknown split {split!r}: one of {', '.join(data.splits)}")
     members = data.splits[split]
     training_scaler, visual_scaler = fit_split_scalers(data.rows, members["train"], block_size,
                                                        layout)
-    table = color_table(colormap)
+    table = color_table(params.encode.colormap)
     sides = {}
     for side, blocks in side_blocks(data.rows, members, block_size, layout).items():
         encoded = encode_blocks(blocks, training_scaler, visual_scaler, table)
-        sides[side] = make_samples(encoded, label_blocks(blocks, horizon, feature, threshold,
-                                                         layout))
+        sides[side] = make_samples(encoded, label_blocks(blocks, horizon, params.label.feature,
+                                                         params.label.threshold, layout))
     return SplitData(split, sides["train"], sides["test"], training_scaler, visual_scaler)
