@@ -33,6 +33,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
     params:
       - simulation
@@ -67,6 +68,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
       - ${dataset.raw_dir}
       - ${dataset.descriptions}
@@ -108,6 +110,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
@@ -143,6 +146,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
@@ -180,6 +184,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json
@@ -226,6 +231,7 @@ stages:
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
       - ${processed}/images
       - ${processed}/labels.parquet
@@ -280,6 +286,7 @@ stages:
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
       - ${processed}/images
       - ${processed}/labels.parquet
@@ -330,6 +337,7 @@ stages:
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/evaluation.py
@@ -388,6 +396,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/stage.py
       - src/kinodyn/report/__init__.py
@@ -438,6 +447,7 @@ stages:
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
       - src/kinodyn/pipeline/params.py
+      - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/provenance.py
       - src/kinodyn/numerics/fingerprint.py

@@ -12,7 +12,8 @@ from conftest import PROJECT_ROOT
 
 from kinodyn.data.encoding import color_table, encode_images
 from kinodyn.names import colormaps
-from kinodyn.pipeline.params import colormap, load_params, validate_params
+from kinodyn.pipeline.params import load_params, validate_params
+from kinodyn.pipeline.rules import colormap
 
 
 def test_the_anchors_are_seismics_own():
@@ -69,7 +70,7 @@ def test_the_params_validation_accepts_it():
 
 def test_a_fresh_process_sees_it_through_the_rules_alone():
     """Only :mod:`kinodyn.pipeline.params` imported: what a stage's validation imports first."""
-    code = ("import matplotlib; from kinodyn.pipeline.params import colormap; "
+    code = ("import matplotlib; from kinodyn.pipeline.rules import colormap; "
             "print(colormap('seismic_offset').N, 'seismic_offset' in matplotlib.colormaps)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout

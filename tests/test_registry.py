@@ -12,7 +12,8 @@ from kinodyn.errors import ConfigError
 from kinodyn.learn.models import EventNetC, EventNetCLSTM, build_model
 from kinodyn.learn.reduced import ReducedNet1, ReducedNet2, ReducedNet3, build_reduced
 from kinodyn.names.architectures import ARCHITECTURES, architecture, model_title, names
-from kinodyn.pipeline.params import MIN_BLOCK_SIZE, validate_params
+from kinodyn.pipeline.params import validate_params
+from kinodyn.pipeline.rules import MIN_BLOCK_SIZE
 
 PARAMS = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
 

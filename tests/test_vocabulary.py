@@ -10,7 +10,6 @@ from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
 from kinodyn.errors import ConfigError
-from kinodyn.pipeline import params as params_module
 from kinodyn.pipeline.params import (
     AggregateParams,
     BootstrapParams,
@@ -28,8 +27,6 @@ from kinodyn.pipeline.params import (
     read_params,
 )
 
-#: The sections read inside a section's field (aggregate.transition, aggregate.bootstrap).
-NESTED_SECTIONS = params_module._NESTED
 CUTTING = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
 #: The simulation section (conf/config.yaml): the dataset and the robot calibrated on real data.
 CALIBRATED = SimulationParams(seed=0, n_trials=48, held_out="felt", kp=1.0, command_delay_s=0.04,
@@ -139,7 +136,7 @@ def _field_keys(cls: type, section: str) -> set[str]:
     keys: set[str] = set()
     for spec in fields(cls):
         at = spec.metadata["at"] or spec.name
-        nested = NESTED_SECTIONS.get(f"{section}.{at}")
+        nested = spec.metadata["section"]  # aggregate.transition and .bootstrap
         keys |= ({f"{at}.{k}" for k in _field_keys(nested, f"{section}.{at}")} if nested
                  else {at})
     return keys

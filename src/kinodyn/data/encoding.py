@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinodyn.pipeline.params import colormap
+from kinodyn.pipeline.rules import colormap
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ import numpy as np
 
 from kinodyn.errors import RawDataError
 from kinodyn.names.features import FeatureLayout
-from kinodyn.pipeline.params import integer_at_least
+from kinodyn.pipeline.rules import integer_at_least
 
 
 def inhibited_blocks(relative: np.ndarray, row: int, threshold: float) -> np.ndarray:

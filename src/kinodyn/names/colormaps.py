@@ -15,7 +15,7 @@ its table holds white exactly at 0.75 (``N = 4k + 1``: entry ``floor(0.75 N) = 3
 at ``3k / 4k``); seismic's own 256 entries put 0.5 on the map at 128/255, a near-white.
 
 Importing this module registers the colormaps (idempotently: a second import, or a second
-:func:`register`, changes nothing); :func:`kinodyn.pipeline.params.colormap` imports it, so the
+:func:`register`, changes nothing); :func:`kinodyn.pipeline.rules.colormap` imports it, so the
 params' validation, the encode stage and every other user of ``encode.colormap`` see them.
 """
 

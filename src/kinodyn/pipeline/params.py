@@ -6,157 +6,59 @@ DVC from conf/) section by section into :class:`Params`: every field's value is 
 its key, checked by its rule and converted, so a stage gets ``params.encode.block_size`` as an
 int and ``params.dataset.layout`` as a :class:`~kinodyn.names.features.FeatureLayout`, never a
 key to look up. A violation is one :class:`~kinodyn.errors.ConfigError` line naming the key,
-the value and what is allowed, raised before any stage computes anything. The rules that span
-sections (a label feature of the dataset's layout, a model's split among the dataset's) follow
-the sections. ``raw`` keeps the composed mapping for what is recorded as such (the params
-digest of the provenance, the report's settings).
+the value and what is allowed, raised before any stage computes anything; the rules that span
+sections follow the sections. ``raw`` keeps the composed mapping (the provenance's digest).
 
-The checks are plain functions rather than OmegaConf structured configs: DVC composes conf/
-itself on ``dvc exp run`` without loading this package (no schema of ours in its defaults
-list), and OmegaConf would turn ``"10"`` into ``10`` and ``1.5`` into a refusal that names no
-rule. The library applies the same rules to the arguments of a direct call (:func:`colormap`,
-:func:`check_block_size`), so a notebook gets the same message as a stage.
+Plain rules (:mod:`kinodyn.pipeline.rules`) rather than OmegaConf structured configs: DVC
+composes conf/ on ``dvc exp run`` without loading this package, and OmegaConf would turn
+``"10"`` into ``10``.
 """
 
 from __future__ import annotations
 
-import re
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, field, fields
-from numbers import Integral
 from pathlib import Path
 from typing import Any, TypeVar
 
-import matplotlib
 import yaml
 
-import kinodyn.names.colormaps  # noqa: F401  (registers the project's colormaps, e.g. seismic_offset)
 from kinodyn.errors import ConfigError
-from kinodyn.names.architectures import ARCHITECTURES, names
+from kinodyn.names.architectures import names
 from kinodyn.names.features import PAPER_FEATURES, FeatureLayout, layout_from_params
 from kinodyn.names.methods import ALL_METHODS, CAM_METHODS
 from kinodyn.names.protocols import PROTOCOLS
+from kinodyn.pipeline.rules import (
+    Rule,
+    as_is,
+    check_block_size,
+    colormap_name,
+    dataset_name,
+    integer,
+    names_from,
+    number,
+    objects,
+    one_of,
+    optional,
+    seeds,
+    strings,
+    text,
+)
 
-#: A field's rule: ``(key, value) -> the value as the field holds it``; ConfigError otherwise.
-Rule = Callable[[str, Any], Any]
 T = TypeVar("T")
 
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
-_DATASET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
-#: The smallest block (M columns) every registered network accepts (7: EventNetC's (1,5) and
-#: (1,3) kernels remove 6 columns).
-MIN_BLOCK_SIZE = max(spec.min_block_size for spec in ARCHITECTURES.values())
-
-
-# -- the rules, each with its one message --------------------------------------------------
-
-def integer_at_least(key: str, value: Any, minimum: int, why: str = "") -> int:
-    """``value`` when it is an integer (not a bool) >= ``minimum``; else a ConfigError naming
-    ``key`` (``why`` says what needs the minimum)."""
-    if not isinstance(value, Integral) or isinstance(value, bool) or value < minimum:
-        raise ConfigError(f"{key} must be an integer >= {minimum}{why}, got {value!r}")
-    return int(value)
-
-
-def colormap(name: Any, key: str = "encode.colormap") -> matplotlib.colors.Colormap:
-    """The registered matplotlib colormap called ``name`` (matplotlib's own and the project's,
-    :mod:`kinodyn.names.colormaps`); else a ConfigError naming ``key``."""
-    if not isinstance(name, str) or name not in matplotlib.colormaps:
-        raise ConfigError(f"{key}: unknown colormap {name!r} (any name of "
-                          "matplotlib.colormaps, e.g. seismic, viridis, coolwarm)")
-    return matplotlib.colormaps[name]
-
-
-def check_block_size(value: Any, key: str = "encode.block_size") -> int:
-    """M when it is an int >= :data:`MIN_BLOCK_SIZE`; else a ConfigError naming ``key``."""
-    return integer_at_least(key, value, MIN_BLOCK_SIZE,
-                            " (the CNN's kernels (1,5) and (1,3) need it)")
-
-
-def integer(minimum: int) -> Rule:
-    return lambda key, value: integer_at_least(key, value, minimum)
-
-
-def number(test: Callable[[float], bool], rule: str) -> Rule:
-    """A number (not a bool) for which ``test`` holds, as a float; ``rule`` says which."""
-    def check(key: str, value: Any) -> float:
-        if not isinstance(value, int | float) or isinstance(value, bool) or not test(value):
-            raise ConfigError(f"{key} must be {rule}, got {value!r}")
-        return float(value)
-    return check
-
-
-def one_of(allowed: tuple[str, ...]) -> Rule:
-    def check(key: str, value: Any) -> str:
-        if value not in allowed:
-            raise ConfigError(f"{key} must be one of {', '.join(allowed)}, got {value!r}")
-        return value
-    return check
-
-
-def names_from(allowed: tuple[str, ...], distinct: bool = False) -> Rule:
-    """A list of names from ``allowed`` as a tuple; ``distinct``: also non-empty, no repeat."""
-    def check(key: str, value: Any) -> tuple[str, ...]:
-        if not isinstance(value, list) or any(item not in allowed for item in value):
-            raise ConfigError(f"{key} must be a list of names from {', '.join(allowed)}, "
-                              f"got {value!r}")
-        if distinct and (not value or len(set(value)) != len(value)):
-            raise ConfigError(f"{key} must be a non-empty list of distinct names from "
-                              f"{', '.join(allowed)}, got {value!r}")
-        return tuple(value)
-    return check
-
-
-def as_is(key: str, value: Any) -> Any:
-    return value
-
-
-def text(key: str, value: Any) -> str:
-    return str(value)
-
-
-def strings(key: str, value: Any) -> tuple[str, ...]:
-    if not isinstance(value, list):
-        raise ConfigError(f"{key} must be a list, got {value!r}")
-    return tuple(value)
-
-
-def colormap_name(key: str, value: Any) -> str:
-    colormap(value, key)
-    return value
-
-
-def seeds(key: str, value: Any) -> tuple[int, ...]:
-    if not isinstance(value, list) or not value or not all(
-            isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in value):
-        raise ConfigError(f"{key} must be a non-empty list of integers >= 0, got {value!r}")
-    return tuple(value)
-
-
-def dataset_name(key: str, value: Any) -> str:
-    if not isinstance(value, str) or not _DATASET_NAME.fullmatch(value):
-        raise ConfigError(f"{key} must be a letter or digit followed by letters, digits, _ or - "
-                          f"(it names reports/<name>/), got {value!r}")
-    return value
-
-
-def objects(key: str, value: Any) -> tuple[str, ...]:
-    if not isinstance(value, list) or len(set(value)) != len(value) or not all(
-            isinstance(o, str) and o for o in value):
-        raise ConfigError(f"{key} must be a list of distinct names ([] for a dataset without "
-                          f"leave-one-object-out folds), got {value!r}")
-    return tuple(value)
-
-
-def command_delay(key: str, value: Any) -> float:
-    return number(lambda v: v >= 0 and abs(v * 200 - round(v * 200)) < 1e-9,
-                  "a multiple of 0.005 s (one controller tick) >= 0")(key, value)
 
 
 def setting(rule: Rule, at: str | None = None, default: Any = MISSING) -> Any:
     """A field read from ``at`` (dotted, inside its section; default: the field's name) and
     checked by ``rule``; where the key may be absent, ``default`` is what the rule reads."""
-    return field(metadata={"rule": rule, "at": at, "default": default})
+    return field(metadata={"rule": rule, "at": at, "default": default, "section": None})
+
+
+def subsection(cls: type) -> Any:
+    """A field that is a section of its own, read as ``cls`` from the key of the field's name."""
+    return field(metadata={"rule": None, "at": None, "default": MISSING, "section": cls})
 
 
 # -- the sections ---------------------------------------------------------------------------
@@ -294,9 +196,9 @@ class AggregateParams:
     threshold: float = setting(number(lambda v: 0 <= v <= 1, "in [0, 1]"))
     compared: tuple[str, ...] = setting(strings)
     heldout: tuple[str, ...] = setting(strings)
-    transition: TransitionParams = setting(as_is)
+    transition: TransitionParams = subsection(TransitionParams)
     paper_f1: dict[str, dict[str, tuple[float, float]]] = setting(paper_f1, default=None)
-    bootstrap: BootstrapParams = setting(as_is)
+    bootstrap: BootstrapParams = subsection(BootstrapParams)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -309,7 +211,9 @@ class SimulationParams:
     n_trials: int = setting(integer(3))
     held_out: str = setting(text)
     kp: float = setting(number(lambda v: v > 0, "a number > 0"))
-    command_delay_s: float = setting(command_delay)
+    command_delay_s: float = setting(number(lambda v: v >= 0 and abs(v * 200 - round(v * 200))
+                                            < 1e-9, "a multiple of 0.005 s (one controller "
+                                            "tick) >= 0"))
     force_noise_n: float = setting(number(lambda v: v >= 0, "a number >= 0"))
     force_noise_rho: float = setting(number(lambda v: 0 <= v < 1, "in [0, 1)"))
     force_bias_n: float = setting(number(lambda v: v >= 0, "a number >= 0"))
@@ -322,9 +226,7 @@ class DiffParams:
 
     tolerance: float = setting(number(lambda v: v >= 0, "a number >= 0"))
     numerics_tolerance: float | None = setting(
-        lambda key, value: None if value is None else number(lambda v: v >= 0,
-                                                             "a number >= 0")(key, value),
-        default=None)
+        optional(number(lambda v: v >= 0, "a number >= 0")), default=None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -357,11 +259,6 @@ def _at(node: Any, dotted: str, key: str, default: Any = MISSING) -> Any:
     return node
 
 
-#: The sections nested inside a section's field (read as sections themselves).
-_NESTED: dict[str, type] = {"aggregate.transition": TransitionParams,
-                            "aggregate.bootstrap": BootstrapParams}
-
-
 def read_section(cls: type[T], node: Any, prefix: str) -> T:
     """The section at ``prefix`` of the params (its mapping ``node``) as ``cls``: each field
     from its key, checked by its rule."""
@@ -369,11 +266,11 @@ def read_section(cls: type[T], node: Any, prefix: str) -> T:
     for spec in fields(cls):  # type: ignore[arg-type]
         at = spec.metadata["at"] or spec.name
         key = f"{prefix}.{at}"
-        if key in _NESTED:
-            values[spec.name] = read_section(_NESTED[key], _at(node, at, key), key)
-            continue
-        values[spec.name] = spec.metadata["rule"](key, _at(node, at, key,
-                                                           spec.metadata["default"]))
+        if spec.metadata["section"] is not None:
+            values[spec.name] = read_section(spec.metadata["section"], _at(node, at, key), key)
+        else:
+            values[spec.name] = spec.metadata["rule"](key, _at(node, at, key,
+                                                               spec.metadata["default"]))
     return cls(**values)
 
 
