@@ -28,6 +28,7 @@ from torch import nn
 from torch.nn import functional
 
 from kinodyn.learn.models import eval_mode
+from kinodyn.names.methods import ExplanationMethod
 
 logger = logging.getLogger(__name__)
 
@@ -222,6 +223,26 @@ def hires_cam(
         model, inputs, layer, target, score, batch_size, _hires_terms
     )
     return GradCamResult(maps, logits, predicted, chosen)
+
+
+def image_cam(
+    model: nn.Module,
+    inputs: torch.Tensor,
+    method: ExplanationMethod,
+    target: int | torch.Tensor | None = None,
+    batch_size: int = 2048,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One class-activation method of the registry on EventNetC's ``target_layer``: its raw
+    map ``(N, L, M - 6)``, the logits ``(N, C)`` and the predicted class ``(N,)`` of ``inputs``
+    ``(N, 3, L, M)`` (:func:`released_grad_cam` for the released variant, else
+    :func:`hires_cam` or :func:`grad_cam` by the method's weighting, at their own score)."""
+    layer = model.target_layer
+    if method.released:
+        released = released_grad_cam(model, inputs, layer, target=target, batch_size=batch_size)
+        return released.maps, released.logits, released.predicted
+    explainer = hires_cam if method.weighting == "hirescam" else grad_cam
+    result = explainer(model, inputs, layer, target=target, batch_size=batch_size)
+    return result.signed, result.logits, result.predicted
 
 
 def grad_cam_sequence(

@@ -20,7 +20,7 @@ from captum.attr import IntegratedGradients, Occlusion
 from torch import nn
 
 from kinodyn.evaluation import main_feature
-from kinodyn.explain.gradcam import grad_cam, hires_cam, released_grad_cam, upsample_width
+from kinodyn.explain.gradcam import image_cam, upsample_width
 from kinodyn.learn.models import eval_mode
 from kinodyn.names.methods import method_named
 
@@ -30,12 +30,7 @@ KEPT_PERCENTS = np.arange(1, 101)
 
 def _cam(model: nn.Module, images: torch.Tensor, method: str,
          target: torch.Tensor | None = None) -> torch.Tensor:
-    layer, spec = model.target_layer, method_named(method)
-    if spec.released:
-        maps = released_grad_cam(model, images, layer, target=target).maps
-    else:
-        explain = hires_cam if spec.weighting == "hirescam" else grad_cam
-        maps = explain(model, images, layer, target=target).signed
+    maps = image_cam(model, images, method_named(method), target=target)[0]
     return upsample_width(maps, tuple(images.shape[-2:]))
 
 

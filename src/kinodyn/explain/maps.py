@@ -14,13 +14,10 @@ import torch
 
 from kinodyn.errors import ArtifactError, ConfigError
 from kinodyn.explain.gradcam import (
-    GradCamResult,
-    grad_cam,
     grad_cam_and_hires_cam,
     grad_cam_sequence,
-    hires_cam,
+    image_cam,
     normalise_per_sample,
-    released_grad_cam,
     relu,
     upsample_width,
 )
@@ -72,12 +69,7 @@ def cam_map(model: torch.nn.Module, x: torch.Tensor, method: str, sequence: bool
         result = grad_cam_sequence(model, x, score=spec.score, batch_size=batch_size,
                                    method=spec.weighting)
         return result.signed, result.logits, result.predicted
-    if spec.released:
-        released = released_grad_cam(model, x, model.target_layer, batch_size=batch_size)
-        return released.maps, released.logits, released.predicted
-    explainer = hires_cam if spec.weighting == "hirescam" else grad_cam
-    result: GradCamResult = explainer(model, x, model.target_layer, batch_size=batch_size)
-    return result.signed, result.logits, result.predicted
+    return image_cam(model, x, spec, batch_size=batch_size)
 
 
 def _family(model: torch.nn.Module, x: torch.Tensor, methods: tuple[str, ...], sequence: bool,
