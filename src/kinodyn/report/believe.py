@@ -84,7 +84,7 @@ def ground_truth_table(benchmark: dict[str, Any]) -> pd.DataFrame:
     planted, shortcut = benchmark["planted"]["methods"], benchmark["shortcut"]["methods"]
     rows = []
     # the JSON's keys are sorted: show them in the benchmark's order, the baseline last
-    order = [m for m in ALL_METHODS if m in planted and METHODS[m].kind != "baseline"]
+    order = [m for m in ALL_METHODS if m in planted and m != "random"]
     order += sorted(m for m in planted if m not in order and m != "random")
     order += ["random"] if "random" in planted else []
     for method in order:
