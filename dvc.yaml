@@ -217,6 +217,7 @@ stages:
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
       - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/identity.py
       - src/kinodyn/learn/jobs.py
       - src/kinodyn/learn/live.py
       - src/kinodyn/learn/models.py
@@ -274,6 +275,7 @@ stages:
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
       - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/identity.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/names/protocols.py
       - src/kinodyn/names/architectures.py
@@ -324,6 +326,7 @@ stages:
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
       - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/identity.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/learn/reduced.py
       - src/kinodyn/names/protocols.py
@@ -386,6 +389,7 @@ stages:
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
       - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/identity.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/names/protocols.py
       - src/kinodyn/names/architectures.py
@@ -437,6 +441,7 @@ stages:
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py
       - src/kinodyn/learn/experiment.py
+      - src/kinodyn/learn/identity.py
       - src/kinodyn/learn/models.py
       - src/kinodyn/names/protocols.py
       - src/kinodyn/names/architectures.py

@@ -12,7 +12,7 @@ import yaml
 from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
-from kinodyn.learn.experiment import RunSpec, train_run
+from kinodyn.learn.experiment import run_specs, train_run
 from kinodyn.pipeline.params import read_params
 from stages import encode, ingest, label, scale
 
@@ -24,6 +24,11 @@ def pipeline_checkout(root: Path, data: Path, runs: dict[str, str]) -> Path:
     composed = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
     composed["dataset"].update(raw_dir=str(data / "cutting_datasets"),
                                descriptions=str(data / "dataset_descriptions.csv"))
+    # one epoch, seed 0, the last epoch kept: the params say so, as the checkpoints' identity
+    # must be the params' runs (kinodyn.learn.identity)
+    composed["train"].update(seeds=[0], selection="last")
+    for key in runs:
+        composed["models"][key]["epochs"] = 1
     root.mkdir(parents=True, exist_ok=True)
     (root / "params.yaml").write_text(yaml.safe_dump(composed, allow_unicode=True))
     shutil.copy(PROJECT_ROOT / "dvc.yaml", root / "dvc.yaml")
@@ -38,9 +43,9 @@ def pipeline_checkout(root: Path, data: Path, runs: dict[str, str]) -> Path:
     label.main(params, interim / "rows.parquet", interim / "splits.json",
                processed / "labels.parquet")
     labels = pd.read_parquet(processed / "labels.parquet")
+    specs = {spec.model: spec for spec in run_specs(params)}
     for key, architecture in runs.items():
-        spec = RunSpec(model=key, seed=0, architecture=architecture, split="random",
-                       learning_rate=1e-3, epochs=1, batch_size=32, selection="last",
-                       validation_fraction=0.2)
+        spec = specs[key]
+        assert spec.architecture == architecture, (key, spec.architecture)
         train_run(spec, processed / "images", labels, spec.run.checkpoint(root / "models"))
     return root

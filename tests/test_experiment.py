@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 
+from kinodyn.learn.checkpoints import load_checkpoint
 from kinodyn.learn.experiment import RunSpec, side_inputs, train_run
 from kinodyn.pipeline.artifacts import write_npz
 
@@ -28,7 +30,7 @@ def toy_side(side: str, generator: np.random.Generator) -> tuple[np.ndarray, pd.
 def spec(architecture: str = "eventnet_c") -> RunSpec:
     return RunSpec(model="toy", seed=0, architecture=architecture, split="toy",
                    learning_rate=1e-3, epochs=2, batch_size=8, selection="validation",
-                   validation_fraction=0.4)
+                   validation_fraction=0.4, features=tuple(f"f{row}" for row in range(9)))
 
 
 def test_training_never_reads_the_test_side(tmp_path):
@@ -44,7 +46,13 @@ def test_training_never_reads_the_test_side(tmp_path):
     garbage = test_labels.assign(label=1 - test_labels["label"])
     curve_b = train_run(spec(), tmp_path / "with_test", pd.concat([train_labels, garbage]),
                         tmp_path / "b.safetensors")
-    assert (tmp_path / "a.safetensors").read_bytes() == (tmp_path / "b.safetensors").read_bytes()
+    # the same weights and training facts; only the digest of the files it read differs
+    state_a, metadata_a = load_checkpoint(tmp_path / "a.safetensors")
+    state_b, metadata_b = load_checkpoint(tmp_path / "b.safetensors")
+    assert list(state_a) == list(state_b)
+    assert all(torch.equal(state_a[name], state_b[name]) for name in state_a)
+    assert metadata_a.pop("inputs_sha256") != metadata_b.pop("inputs_sha256")
+    assert metadata_a == metadata_b
     assert curve_a == curve_b
     assert [r["epoch"] for r in curve_a] == [1, 2]
     assert sum(r["selected"] for r in curve_a) == 1

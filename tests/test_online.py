@@ -3,6 +3,7 @@ row mid-stream gets ingest's error and the stream goes on, ONNX parity, the CLI'
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -16,12 +17,13 @@ from online_run import pipeline_checkout
 import kinodyn
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.ingest import Trial, read_trial
-from kinodyn.errors import ConfigError, RawDataError
+from kinodyn.errors import ArtifactError, ConfigError, RawDataError
 from kinodyn.explain.gradcam import grad_cam
 from kinodyn.learn.experiment import side_inputs, side_labels
 from kinodyn.online.cli import main as predict_main
 from kinodyn.online.export import export_onnx, onnx_logits, onnx_session
 from kinodyn.online.predictor import Predictor
+from kinodyn.online.run import load_trained, run_files
 from kinodyn.pipeline.artifacts import read_npz
 
 MODELS = {"c1": "eventnet_c", "clstm": "eventnet_clstm"}
@@ -137,6 +139,18 @@ def test_a_run_of_another_dataset_is_refused_with_how_to_switch(checkout: Path) 
     with pytest.raises(ConfigError, match=r"outputs are of dataset 'cutting', not 'pushing'; "
                        r"run `kinodyn config dataset=pushing && dvc repro train`"):
         Predictor.from_run("pushing", "p", 0, checkout)
+
+
+def test_another_runs_model_file_is_refused_by_predict_and_export(checkout: Path) -> None:
+    """The ConvLSTM's file copied over c1-s0: neither the run nor the architecture is c1-s0's (both predict and the ONNX export load through load_trained)."""
+    files = run_files(checkout, "cutting", "c1", 0)
+    copied = checkout / "models" / "copied" / "c1-s0.safetensors"
+    copied.parent.mkdir(exist_ok=True)
+    shutil.copy(checkout / "models" / "clstm-s0.safetensors", copied)
+    with pytest.raises(ArtifactError, match=r"c1-s0.safetensors: not the model of run c1-s0: "
+                       r"it is run clstm-s0's model, not c1-s0's; architecture eventnet_clstm, "
+                       r"the params say eventnet_c; run `dvc repro train`$"):
+        load_trained(dataclasses.replace(files, checkpoint=copied))
 
 
 @pytest.mark.parametrize("model", list(MODELS))

@@ -23,6 +23,13 @@ from kinodyn.explain.gradcam import (
 )
 from kinodyn.learn.checkpoints import load_checkpoint
 from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
+from kinodyn.learn.identity import (
+    ModelIdentity,
+    check_identity,
+    identity_of,
+    inputs_sha256,
+    read_identity,
+)
 from kinodyn.learn.models import model_input_kind
 from kinodyn.learn.training import seeded_model
 from kinodyn.names.methods import CAM_METHODS, METHODS
@@ -30,28 +37,45 @@ from kinodyn.pipeline.artifacts import read_npz, write_npz
 
 logger = logging.getLogger(__name__)
 
-def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any]]:
+def load_model(checkpoint: Path, expected: ModelIdentity | None = None,
+               ) -> tuple[torch.nn.Module, dict[str, Any]]:
     """The trained model of a checkpoint (eval mode) and its metadata.
 
-    A checkpoint that is not one (:func:`~kinodyn.learn.checkpoints.load_checkpoint`), lacks
-    the model's metadata or holds other tensors than its architecture's is an
-    :class:`ArtifactError` naming the file.
+    Refused, with an :class:`ArtifactError` line naming the file: a file that is not a
+    checkpoint (:func:`~kinodyn.learn.checkpoints.load_checkpoint`), one whose metadata is not
+    a train stage's (:func:`~kinodyn.learn.identity.read_identity`: missing or mistyped
+    entries, an unknown architecture), one that is not the run ``expected``
+    (:func:`~kinodyn.learn.identity.check_identity`), a weight that is not finite, and tensors
+    that are not its architecture's.
     """
     state_dict, metadata = load_checkpoint(checkpoint)
-    missing = [k for k in ("architecture", "n_features", "block_size") if k not in metadata]
-    if missing:
-        raise ArtifactError(f"{checkpoint}: checkpoint metadata has no {', '.join(missing)} "
-                            "(not written by the train stage)")
-    model = seeded_model(str(metadata["architecture"]), int(metadata["n_features"]),
-                         int(metadata["block_size"]))
+    found = read_identity(checkpoint, metadata)
+    if expected is not None:
+        check_identity(checkpoint, found, expected)
+    for name, tensor in state_dict.items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            count = int((~torch.isfinite(tensor)).sum())
+            raise ArtifactError(f"{checkpoint}: tensor {name} holds {count} non-finite "
+                                f"value{'s' if count > 1 else ''} (NaN or inf); the file is "
+                                "damaged: run `dvc repro train`")
+    model = seeded_model(found.architecture, len(found.features), found.block_size)
     try:
         model.load_state_dict(state_dict)
     except RuntimeError as error:
         reason = " ".join(str(error).split())
-        raise ArtifactError(f"{checkpoint}: the tensors do not fit a {metadata['architecture']} "
+        raise ArtifactError(f"{checkpoint}: the tensors do not fit a {found.architecture} "
                             f"model ({reason})") from None
     model.eval()
     return model, metadata
+
+
+def expected_identity(spec: RunSpec, block_size: int, images_dir: Path | None = None,
+                      labels: pd.DataFrame | None = None) -> ModelIdentity:
+    """The identity run ``spec`` must have: trained on ``images_dir``/<split>.npz and
+    ``labels`` where both are given (otherwise its training inputs are not checked)."""
+    inputs = (None if images_dir is None or labels is None
+              else inputs_sha256(images_dir / f"{spec.split}.npz", labels))
+    return identity_of(spec, block_size, inputs)
 
 
 def cam_map(model: torch.nn.Module, x: torch.Tensor, method: str, sequence: bool,
@@ -107,8 +131,9 @@ def explain_run(
     if not methods or len(set(methods)) != len(methods):
         raise ConfigError(f"gradcam.methods must list distinct methods, got {list(methods)}")
     torch.set_num_threads(1)
-    model, _ = load_model(checkpoint)
     encoded = read_npz(images_dir / f"{spec.split}.npz")
+    block_size = int(encoded["train_images"].shape[3])
+    model, _ = load_model(checkpoint, expected_identity(spec, block_size, images_dir, labels))
     sequence = model_input_kind(spec.architecture) == "sequence"
     arrays: dict[str, np.ndarray] = {}
     for side in ("train", "test"):

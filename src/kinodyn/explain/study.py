@@ -30,7 +30,7 @@ from kinodyn.explain.attributions import (
 )
 from kinodyn.explain.deletion import deletion_test
 from kinodyn.explain.gradcam import grad_cam
-from kinodyn.explain.maps import display_maps, load_model
+from kinodyn.explain.maps import display_maps, expected_identity, load_model
 from kinodyn.explain.rows import compare_methods, top_feature_shares
 from kinodyn.explain.sanity import (
     cascading_randomisation,
@@ -90,7 +90,8 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
     explained samples are at most ``settings.max_samples`` test samples (seeded choice).
     """
     torch.set_num_threads(1)
-    model, _ = load_model(checkpoint)
+    model, _ = load_model(checkpoint, expected_identity(
+        spec, int(encoded["test_images"].shape[3])))
     test = side_inputs(encoded["test_images"], side_labels(labels, spec.split, "test"),
                        spec.architecture)
     train = side_inputs(encoded["train_images"], side_labels(labels, spec.split, "train"),

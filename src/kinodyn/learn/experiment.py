@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
 import logging
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +23,7 @@ import torch
 
 from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.ensemble import Member, train_ensemble
+from kinodyn.learn.identity import identity_of, inputs_sha256
 from kinodyn.learn.models import model_input_kind
 from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import (
@@ -82,6 +82,8 @@ class RunSpec:
     selection: str
     validation_fraction: float
     precision: str = "float32"
+    #: the image rows it is trained on, in order (``dataset.features``' names)
+    features: tuple[str, ...] = ()
 
     @property
     def run(self) -> Run:
@@ -108,7 +110,8 @@ def run_specs(params: Params) -> list[RunSpec]:
         RunSpec(model=key, seed=seed, architecture=config.architecture, split=config.split,
                 learning_rate=config.learning_rate, epochs=config.epochs,
                 batch_size=train.batch_size, selection=train.selection,
-                validation_fraction=train.validation_fraction, precision=config.precision)
+                validation_fraction=train.validation_fraction, precision=config.precision,
+                features=params.dataset.layout.names)
         for key, config in models.items() for seed in train.seeds
     ]
 
@@ -171,6 +174,7 @@ class PreparedRun:
     block_size: int
     model: torch.nn.Module
     config: TrainConfig
+    inputs_sha256: str  # of its split's images and the labels (kinodyn.learn.identity)
 
 
 def prepare_run(spec: RunSpec, images_dir: Path, labels: pd.DataFrame) -> PreparedRun:
@@ -191,7 +195,7 @@ def prepare_run(spec: RunSpec, images_dir: Path, labels: pd.DataFrame) -> Prepar
                          batch_size=spec.batch_size, seed=spec.init_seed,
                          selection=loop_selection(spec.selection), precision=spec.precision)
     return PreparedRun(spec, fit, validation, validation_trials, n_features, block_size, model,
-                       config)
+                       config, inputs_sha256(images_dir / f"{spec.split}.npz", labels))
 
 
 def protocol_sides(spec: RunSpec, encoded: Mapping[str, np.ndarray], labels: pd.DataFrame,
@@ -229,7 +233,7 @@ def refit_inputs(run: PreparedRun, epochs: int) -> PreparedRun:
     model = seeded_model(spec.architecture, run.n_features, run.block_size, seed=spec.init_seed)
     config = dataclasses.replace(run.config, epochs=epochs, selection="last")
     return PreparedRun(spec, every, run.validation, run.validation_trials, run.n_features,
-                       run.block_size, model, config)
+                       run.block_size, model, config, run.inputs_sha256)
 
 
 def train_prepared(runs: list[PreparedRun], *, refit: bool) -> list[TrainResult]:
@@ -279,16 +283,22 @@ def train_refit(runs: list[PreparedRun], first: list[TrainResult]
 def finish_run(run: PreparedRun, result: TrainResult, checkpoint: Path) -> list[dict[str, Any]]:
     """Write a run's checkpoint and return its curve.
 
-    The checkpoint's metadata holds the spec, the selected epoch, the validation trials and the
-    sample counts. The curve has one record per epoch (losses, validation F1, ``selected``).
+    The checkpoint's metadata holds what the run was trained for
+    (:class:`~kinodyn.learn.identity.ModelIdentity`: run, seed, architecture, features, block
+    size, spec, the digests of its params and training inputs), the selected epoch, the
+    validation trials and the sample counts. The curve has one record per epoch (losses,
+    validation F1, ``selected``).
     """
     spec = run.spec
+    identity = identity_of(spec, run.block_size, run.inputs_sha256)
+    if len(spec.features) != run.n_features:
+        raise ValueError(f"{spec.run_id}: {run.n_features} image rows, but the spec names "
+                         f"{len(spec.features)} features ({', '.join(spec.features)})")
     save_checkpoint(checkpoint, result.state_dict, {
-        "run": spec.run_id, "architecture": spec.architecture, "n_features": run.n_features,
-        "block_size": run.block_size, "selected_epoch": result.selected_epoch,
+        **identity.metadata(), "n_features": run.n_features,
+        "selected_epoch": result.selected_epoch,
         "n_fit": len(run.fit.y), "n_validation": len(run.validation.y),
-        "validation_trials": ",".join(run.validation_trials),
-        "spec": json.dumps(asdict(spec), sort_keys=True)})
+        "validation_trials": ",".join(run.validation_trials)})
     logger.info("%s: kept epoch %d of %d", spec.run_id, result.selected_epoch, spec.epochs)
     return [{**{k: v for k, v in record.items() if k != "seconds"},
              "selected": int(record["epoch"] == result.selected_epoch)}

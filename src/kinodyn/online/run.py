@@ -7,7 +7,6 @@ dataset, model key and seed (``cutting``, ``c1``, ``0`` -> ``models/c1-s0.safete
 
 from __future__ import annotations
 
-import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,9 +18,11 @@ import yaml
 from kinodyn.data.encoding import ColorTable, color_table
 from kinodyn.data.scaling import MinMaxScaler, scalers_from_json
 from kinodyn.errors import ArtifactError, ConfigError
-from kinodyn.explain.maps import load_model
-from kinodyn.learn.experiment import Run
-from kinodyn.pipeline.artifacts import read_json
+from kinodyn.explain.maps import expected_identity, load_model
+from kinodyn.learn.checkpoints import load_checkpoint
+from kinodyn.learn.experiment import Run, run_specs
+from kinodyn.learn.identity import read_identity
+from kinodyn.pipeline.artifacts import read_json, read_parquet
 from kinodyn.pipeline.params import Params, load_params, read_params
 
 logger = logging.getLogger(__name__)
@@ -29,11 +30,17 @@ logger = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class RunFiles:
-    """Where a trained run's three inputs lie."""
+    """Where a trained run's inputs lie: checkpoint, fitted scalers and params; ``run`` names
+    the run the checkpoint must be (None: the run its metadata names, which must be one of the
+    params' runs); ``images`` and ``labels``, where given and present, are the encode and label
+    stages' outputs the checkpoint must have been trained on."""
 
     checkpoint: Path
     scalers: Path
     params: Path
+    run: str | None = None
+    images: Path | None = None
+    labels: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -77,39 +84,47 @@ def run_files(root: Path, dataset: str, model: str, seed: int) -> RunFiles:
     stages = pipeline["stages"]
     scalers = _substitute(str(stages["scale"]["outs"][0]), variables)
     models = _substitute(str(stages["train"]["outs"][0]), variables)
+    images, labels = (_substitute(str(stages[name]["outs"][0]), variables)
+                      for name in ("encode", "label"))
     params = root / "params.yaml"
     found = load_params(params, validate=False)["dataset"]["name"]
     if found != dataset:
         raise ConfigError(f"{params}: the pipeline's outputs are of dataset {found!r}, not "
                           f"{dataset!r}; run `kinodyn config dataset={dataset} && "
                           f"dvc repro train` first, or pass the files' paths")
-    return RunFiles(Run(model, seed).checkpoint(root / models), root / scalers, params)
+    run = Run(model, seed)
+    return RunFiles(run.checkpoint(root / models), root / scalers, params, run=run.name,
+                    images=root / images, labels=root / labels)
 
 
 def load_trained(files: RunFiles) -> TrainedRun:
-    """Load and cross-check a run: the checkpoint's features and block size must be the
-    params', and the scaler's features the layout's (an :class:`ArtifactError` otherwise)."""
+    """Load and cross-check a run: the checkpoint must be the params' run ``files.run`` (or the
+    params' run its metadata names) with the params' architecture, features, block size and
+    training settings, trained on ``files.images`` and ``files.labels`` where they are there
+    (:func:`~kinodyn.learn.identity.check_identity`); the scaler's features must be the
+    layout's. An :class:`ArtifactError` or :class:`ConfigError` line otherwise."""
     params = read_params(load_params(files.params, validate=False))
-    model, metadata = load_model(files.checkpoint)
-    spec = json.loads(str(metadata.get("spec", "{}")))
-    if "split" not in spec:
-        raise ArtifactError(f"{files.checkpoint}: checkpoint metadata has no run spec (split)")
-    layout, block_size = params.dataset.layout, params.encode.block_size
-    if (int(metadata["n_features"]), int(metadata["block_size"])) != (len(layout), block_size):
-        raise ArtifactError(
-            f"{files.checkpoint}: trained on {metadata['n_features']} features x "
-            f"{metadata['block_size']} columns, but {files.params} has {len(layout)} x "
-            f"{block_size}")
+    state_metadata = read_identity(files.checkpoint, load_checkpoint(files.checkpoint)[1])
+    specs = {spec.run_id: spec for spec in run_specs(params)}
+    name = files.run or state_metadata.run
+    if name not in specs:
+        raise ConfigError(f"{files.params}: no run {name} (its runs: {', '.join(specs)}); the "
+                          f"checkpoint {files.checkpoint} is of run {state_metadata.run}")
+    spec = specs[name]
+    labels = (read_parquet(files.labels) if files.images is not None and files.labels is not None
+              and (files.images / f"{spec.split}.npz").is_file() and files.labels.is_file()
+              else None)
+    model, metadata = load_model(files.checkpoint, expected_identity(
+        spec, params.encode.block_size, files.images if labels is not None else None, labels))
+    layout = params.dataset.layout
     fitted = read_json(files.scalers)
-    if spec["split"] not in fitted:
-        raise ArtifactError(f"{files.scalers}: no scaler of split {spec['split']!r}")
-    scaler, _ = scalers_from_json(fitted[spec["split"]])
+    if spec.split not in fitted:
+        raise ArtifactError(f"{files.scalers}: no scaler of split {spec.split!r}")
+    scaler, _ = scalers_from_json(fitted[spec.split])
     if scaler.features != layout.block_names:
         raise ArtifactError(f"{files.scalers}: scaler features {', '.join(scaler.features)} "
                             f"are not {files.params}'s {', '.join(layout.block_names)}")
-    logger.info("loaded run %s (%s, split %s)", metadata.get("run"), metadata["architecture"],
-                spec["split"])
-    return TrainedRun(model=model, architecture=str(metadata["architecture"]),
-                      split=str(spec["split"]), run=str(metadata.get("run", "")),
+    logger.info("loaded run %s (%s, split %s)", name, spec.architecture, spec.split)
+    return TrainedRun(model=model, architecture=spec.architecture, split=spec.split, run=name,
                       scaler=scaler, table=color_table(params.encode.colormap),
                       params=params, files=files)

@@ -22,7 +22,7 @@ import torch
 
 from kinodyn.config import compose_params
 from kinodyn.evaluation import f1_per_class, seed_summary
-from kinodyn.explain.maps import load_model
+from kinodyn.explain.maps import expected_identity, load_model
 from kinodyn.learn.experiment import (
     RunSpec,
     ensembles,
@@ -55,10 +55,11 @@ def prepare_data(params: Params, folder: Path) -> tuple[Path, Path]:
 def test_f1(spec: RunSpec, checkpoint: Path, images: Path, labels_path: Path) -> tuple[float,
                                                                                      float]:
     """Test F1 of class 0 and 1 of one trained run."""
-    model, _ = load_model(checkpoint)
     frames = read_npz(images / f"{spec.split}.npz", ("test_images",))["test_images"]
-    test = side_inputs(frames, side_labels(read_parquet(labels_path), spec.split, "test"),
-                       spec.architecture)
+    labels = read_parquet(labels_path)
+    model, _ = load_model(checkpoint, expected_identity(spec, int(frames.shape[3]), images,
+                                                        labels))
+    test = side_inputs(frames, side_labels(labels, spec.split, "test"), spec.architecture)
     predicted = predict_logits(model, torch.from_numpy(test.x)).argmax(1).numpy()
     return f1_per_class(test.y, predicted)
 
