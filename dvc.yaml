@@ -458,6 +458,7 @@ stages:
       - src/kinodyn/numerics/fingerprint.py
       - src/kinodyn/numerics/record.py
       - src/kinodyn/pipeline/stage.py
+      - src/kinodyn/pipeline/staging.py
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/aggregate.py
       - src/kinodyn/report/believe.py

@@ -9,6 +9,7 @@ from kinodyn.pipeline.artifacts import read_json, read_parquet, write_json
 from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
+from kinodyn.pipeline.staging import staged_folder
 from kinodyn.report.aggregate import write_report
 from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
 from kinodyn.report.contact import report_section
@@ -19,21 +20,26 @@ from kinodyn.report.timeline import timeline_section
 def main(params: Params, images: Path, explanations: Path, trust: Path, benchmark: Path,
          curves: Path, rows: Path, report: Path, metrics: Path, provenance: Path,
          contact: Path | None = None) -> None:
-    """Write the report folder, the metrics and the provenance (with the git revision);
+    """Write the report folder, the metrics and the provenance (with the git revision and the
+    SHA-256 of every file of the folder), as a whole or not at all (:func:`staged_folder`);
     ``contact`` is the simulate stage's frictionless replay (read for simulated data only;
     None: no contact section)."""
     raw = params.raw  # the provenance records the composition as such (its text, its digest)
     runs, visual, histories = load_inputs(params, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
-    timeline, lead_time = timeline_section(runs, params, read_parquet(rows), explanations,
-                                           report / "figures")
-    written = write_report(runs, params, visual, histories, report, trust=read_json(trust),
-                           provenance=stable_provenance(raw, lock, DEVICE, upstream),
-                           believe=believe_inputs(params, read_json(benchmark), explanations),
-                           timeline=timeline,
-                           sections=[] if contact is None else report_section(params, contact))
-    write_json(metrics, {**written, **lead_time})
-    write_json(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
+    with staged_folder(report, "aggregate") as staged:
+        timeline, lead_time = timeline_section(runs, params, read_parquet(rows), explanations,
+                                               staged.path / "figures")
+        written = write_report(runs, params, visual, histories, staged.path,
+                               trust=read_json(trust),
+                               provenance=stable_provenance(raw, lock, DEVICE, upstream),
+                               believe=believe_inputs(params, read_json(benchmark),
+                                                      explanations),
+                               timeline=timeline,
+                               sections=[] if contact is None else report_section(params,
+                                                                                  contact))
+        write_json(staged.inside(metrics), {**written, **lead_time})
+        staged.set_record(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 
 
 def believe_inputs(params: Params, benchmark: dict[str, Any],

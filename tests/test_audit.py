@@ -13,6 +13,7 @@ from conftest import PROJECT_ROOT, commit, git
 
 from kinodyn.config import write_params
 from kinodyn.pipeline.provenance import run_provenance
+from kinodyn.pipeline.staging import folder_sha256s
 from kinodyn.tools.audit import AuditError, audit, compare_folders, main
 
 OVERRIDES = ["dataset=smoke", "dataset.raw_dir=data/raw/mine",
@@ -44,8 +45,13 @@ def repo(tmp_path: Path) -> Path:
     params = yaml.safe_load((root / "params.yaml").read_text())
     record = run_provenance(params, root / "dvc.lock", "cpu", root, ["ingest"],
                             params_path=root / "params.yaml")
-    (root / "reports" / "mine").mkdir(parents=True)
-    (root / "reports" / "mine" / "provenance.json").write_text(json.dumps(record))
+    folder = root / "reports" / "mine"
+    (folder / "figures").mkdir(parents=True)
+    (folder / "report.md").write_text("| F1 |\n| 0.83 |\n")
+    (folder / "metrics.json").write_text('{"f1": 0.83}\n')
+    (folder / "figures" / "a.png").write_bytes(b"\x89PNG")
+    record["files"] = folder_sha256s(folder, "provenance.json")
+    (folder / "provenance.json").write_text(json.dumps(record))
     commit(root, "report")
     return root
 
@@ -61,9 +67,10 @@ def test_a_faithful_record_passes_and_says_what_it_checked(repo):
     revision = git(repo, "rev-parse", "HEAD~1")[:12]
     notes = audit(repo / "reports" / "mine")
     assert notes[0] == f"{repo / 'reports' / 'mine'}: made at {revision}"
-    assert notes[1].startswith(f"overrides [{' '.join(OVERRIDES)}] compose at {revision} to "
+    assert notes[1] == "3 files as the run wrote them"
+    assert notes[2].startswith(f"overrides [{' '.join(OVERRIDES)}] compose at {revision} to "
                                "the recorded params ")
-    assert notes[2:] == [f"1 code and config dependencies match {revision}",
+    assert notes[3:] == [f"1 code and config dependencies match {revision}",
                          "data/raw/mine: 2 files as the run read them",
                          "data/raw/mine.csv: 1 file as the run read it"]
 
@@ -72,7 +79,7 @@ def test_later_commits_of_conf_and_code_do_not_break_the_record(repo):
     (repo / "conf" / "encode" / "seismic.yaml").write_text("colormap: viridis\nblock_size: 10\n")
     (repo / "stages" / "ingest.py").write_text("print('changed')\n")
     commit(repo, "later work")
-    assert len(audit(repo / "reports" / "mine")) == 5
+    assert len(audit(repo / "reports" / "mine")) == 6
 
 
 @pytest.mark.parametrize(("change", "message"), [
@@ -94,6 +101,45 @@ def test_a_record_that_does_not_lead_back_is_refused(repo, change, message):
     assert "\n" not in str(caught.value)
 
 
+def test_every_file_of_the_folder_must_be_the_one_the_run_wrote(repo, caplog):
+    folder = repo / "reports" / "mine"
+    (folder / "metrics.json").write_text('{"f1": 0.84}\n')  # one digit of an F1
+    (folder / "report.md").write_text("| F1 |\n| 0.84 |\n")
+    (folder / "figures" / "a.png").unlink()
+    (folder / ".provenance.json.x1.tmp").write_text("{")  # a killed run's temporary file
+    with pytest.raises(AuditError) as caught:
+        audit(folder)
+    assert [line.split(": ", 1)[1].split(" (")[0] for line in caught.value.differences] == [
+        "not written by the run", "missing", "changed since the run wrote it",
+        "changed since the run wrote it"]
+    assert [line.split(": ", 1)[0] for line in caught.value.differences] == [
+        str(folder / name) for name in (".provenance.json.x1.tmp", "figures/a.png",
+                                        "metrics.json", "report.md")]
+    caplog.clear()
+    assert main([str(folder)]) == 1
+    errors = [r.getMessage() for r in caplog.records if r.levelname == "ERROR"]
+    assert len(errors) == 4 and all("\n" not in line for line in errors)
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    (b'{"git": "\xff"}', r"provenance.json: not UTF-8 \(byte 9\)$"),
+    (b"[1, 2]", r"provenance.json: the record is not a JSON object$"),
+])
+def test_a_record_that_is_not_a_json_object_is_one_line(repo, content, message):
+    (repo / "reports" / "mine" / "provenance.json").write_bytes(content)
+    with pytest.raises(AuditError, match=message):
+        audit(repo / "reports" / "mine")
+
+
+def test_each_entry_of_the_wrong_type_is_one_line(repo):
+    edit_record(repo, lambda r: r.update(inputs="ingest", params_sha256=12, files={"a": 1}))
+    with pytest.raises(AuditError) as caught:
+        audit(repo / "reports" / "mine")
+    assert [line.split("provenance.json: ")[1] for line in caught.value.differences] == [
+        "params_sha256 is not a SHA-256 in hex", "inputs is not {stage: {path: md5}}",
+        "files is not {file: sha256}"]
+
+
 def test_data_on_disk_must_be_what_the_run_read(repo, capsys):
     raw = repo / "data" / "raw" / "mine"
     (raw / "train" / "a.txt").write_text("1,2 \n")
@@ -110,7 +156,7 @@ def test_data_on_disk_must_be_what_the_run_read(repo, capsys):
         audit(repo / "reports" / "mine")
     assert main([str(repo / "reports" / "mine")]) == 1
     shutil.rmtree(raw)  # not on disk at all: said, not checked
-    assert audit(repo / "reports" / "mine")[3] == "data/raw/mine: not on disk, not checked"
+    assert audit(repo / "reports" / "mine")[4] == "data/raw/mine: not on disk, not checked"
     assert main([str(repo / "reports" / "mine")]) == 0
 
 

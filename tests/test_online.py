@@ -142,7 +142,8 @@ def test_a_run_of_another_dataset_is_refused_with_how_to_switch(checkout: Path) 
 
 
 def test_another_runs_model_file_is_refused_by_predict_and_export(checkout: Path) -> None:
-    """The ConvLSTM's file copied over c1-s0: neither the run nor the architecture is c1-s0's (both predict and the ONNX export load through load_trained)."""
+    """The ConvLSTM's file copied over c1-s0: neither the run nor the architecture is c1-s0's
+    (both predict and the ONNX export load through load_trained)."""
     files = run_files(checkout, "cutting", "c1", 0)
     copied = checkout / "models" / "copied" / "c1-s0.safetensors"
     copied.parent.mkdir(exist_ok=True)

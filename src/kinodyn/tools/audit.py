@@ -3,8 +3,10 @@
 ``kinodyn audit reports/<dataset> [--reproduce]`` reads the folder's
 ``provenance.json`` (written by the aggregate stage: the git revision, the Hydra overrides, the
 full composed params, the upstream stages' ``dvc.lock`` entries and the MD5 of every raw input
-file) and checks, in order:
+file, and the SHA-256 of every file of the folder) and checks, in order:
 
+0. the record has the shape the aggregate stage writes, and every file of the folder is the
+   one the run wrote (none changed, missing or added: a changed digit of an F1 fails here);
 1. the recorded params hash to the recorded ``params_sha256``;
 2. the revision is a commit of this repository;
 3. the recorded overrides, composed with ``conf/`` *as it was at that revision*, give the same
@@ -49,6 +51,7 @@ from kinodyn.config import compose_params
 from kinodyn.errors import KinodynError
 from kinodyn.numerics.record import ACROSS_NUMERICS, metrics_beyond, numerics_differences
 from kinodyn.pipeline.provenance import params_digest, tree_md5s
+from kinodyn.pipeline.staging import FILES_KEY, debris, folder_sha256s
 
 logger = logging.getLogger("kinodyn.audit")
 
@@ -56,7 +59,11 @@ PROVENANCE_FILE = "provenance.json"
 
 
 class AuditError(KinodynError):
-    """A report whose record does not lead back to its run (one line: what differs)."""
+    """A report whose record does not lead back to its run: one line per difference."""
+
+    def __init__(self, *differences: str) -> None:
+        self.differences = differences
+        super().__init__("\n".join(differences))
 
 
 @dataclass(frozen=True)
@@ -71,6 +78,7 @@ class RunRecord:
     params_sha256: str
     inputs: dict[str, dict[str, str]]
     raw_files: dict[str, dict[str, str]]
+    files: dict[str, str]
 
     @property
     def params(self) -> dict[str, Any]:
@@ -78,27 +86,80 @@ class RunRecord:
         return yaml.safe_load(self.params_yaml)
 
 
+def _is_table(value: object, depth: int) -> bool:
+    """Whether ``value`` is ``{str: str}`` (depth 1) or ``{str: {str: str}}`` (depth 2)."""
+    if not isinstance(value, dict) or not all(isinstance(key, str) for key in value):
+        return False
+    if depth == 1:
+        return all(isinstance(item, str) for item in value.values())
+    return all(_is_table(item, depth - 1) for item in value.values())
+
+
+#: The record's entries an audit reads, each with what it must be.
+_SHAPE: dict[str, tuple[str, Any]] = {
+    "git": ("an object with a revision", lambda v: isinstance(v, dict)
+            and isinstance(v.get("revision"), str) and v.get("dirty") in (True, False, None)),
+    "overrides": ("a list of strings or null", lambda v: v is None or (
+        isinstance(v, list) and all(isinstance(item, str) for item in v))),
+    "params_yaml": ("a string", lambda v: isinstance(v, str)),
+    "params_sha256": ("a SHA-256 in hex", lambda v: isinstance(v, str) and len(v) == 64
+                      and all(c in "0123456789abcdef" for c in v)),
+    "inputs": ("{stage: {path: md5}}", lambda v: _is_table(v, 2)),
+    "raw_files": ("{input: {file: md5}}", lambda v: _is_table(v, 2)),
+    FILES_KEY: ("{file: sha256}", lambda v: _is_table(v, 1)),
+}
+
+
 def read_record(folder: Path) -> RunRecord:
-    """Parse ``folder/provenance.json``; refuse a record that lacks what an audit needs."""
+    """Parse ``folder/provenance.json`` and check its shape; a record that is not UTF-8 JSON,
+    lacks an entry or holds one of the wrong type is refused, one line per entry."""
     path = folder / PROVENANCE_FILE
     if not path.is_file():
-        raise AuditError(f"{path}: no provenance record (the aggregate stage writes it)")
+        partial = [p.name for p in debris(folder)]
+        raise AuditError(f"{path}: no provenance record " + (
+            f"(an interrupted run left {', '.join(partial)}: run dvc repro)" if partial
+            else "(the aggregate stage writes it; a folder without one was not finished)"))
     try:
-        record = json.loads(path.read_text())
+        record = json.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as error:
+        raise AuditError(f"{path}: not UTF-8 (byte {error.start})") from None
     except json.JSONDecodeError as error:
         raise AuditError(f"{path}: not a JSON file ({error})") from None
-    missing = [key for key in ("git", "params_yaml", "params_sha256", "inputs", "raw_files")
-               if key not in record]
+    if not isinstance(record, dict):
+        raise AuditError(f"{path}: the record is not a JSON object")
+    missing = [key for key in _SHAPE if key not in record]
     if missing:
         raise AuditError(f"{path}: the record has no {', '.join(missing)} (made before reports "
-                         f"recorded their runs; rebuild it with dvc repro)")
-    revision = (record["git"] or {}).get("revision")
-    if not revision:
-        raise AuditError(f"{path}: no git revision recorded (the run was made outside git)")
-    return RunRecord(folder=folder, revision=revision, dirty=record["git"].get("dirty"),
-                     overrides=record.get("overrides"), params_yaml=record["params_yaml"],
-                     params_sha256=record["params_sha256"], inputs=record["inputs"],
-                     raw_files=record["raw_files"])
+                         f"recorded {'their files' if missing == [FILES_KEY] else 'their runs'}"
+                         f"; rebuild it with dvc repro)")
+    wrong = [f"{path}: {key} is not {what}" for key, (what, fits) in _SHAPE.items()
+             if not fits(record[key])]
+    if wrong:
+        raise AuditError(*wrong)
+    return RunRecord(folder=folder, revision=record["git"]["revision"],
+                     dirty=record["git"].get("dirty"), overrides=record["overrides"],
+                     params_yaml=record["params_yaml"], params_sha256=record["params_sha256"],
+                     inputs=record["inputs"], raw_files=record["raw_files"],
+                     files=record[FILES_KEY])
+
+
+def check_files(record: RunRecord) -> list[str]:
+    """Step 0: every file of the folder is the one the run wrote (its SHA-256), none missing,
+    none added; one line per difference."""
+    on_disk = folder_sha256s(record.folder, PROVENANCE_FILE)
+    differences = []
+    for name in sorted(set(record.files) | set(on_disk)):
+        shown = record.folder / name
+        if name not in on_disk:
+            differences.append(f"{shown}: missing (the run wrote it)")
+        elif name not in record.files:
+            differences.append(f"{shown}: not written by the run")
+        elif on_disk[name] != record.files[name]:
+            differences.append(f"{shown}: changed since the run wrote it (sha256 "
+                               f"{on_disk[name][:12]}…, the run wrote {record.files[name][:12]}…)")
+    if differences:
+        raise AuditError(*differences)
+    return [f"{len(on_disk)} files as the run wrote them"]
 
 
 def git(root: Path, *args: str, binary: bool = False) -> Any:
@@ -206,6 +267,7 @@ def audit(folder: Path) -> list[str]:
     root = repository_root(folder)
     notes = [f"{folder}: made at {record.revision[:12]}"
              + (" (with uncommitted changes)" if record.dirty else "")]
+    notes += check_files(record)
     notes += check_params(record, root)
     notes += check_code(record, root)
     notes += check_data(record, root)
@@ -328,6 +390,10 @@ def main(argv: list[str] | None = None) -> int:
             notes = audit(folder)
             if args.reproduce:
                 notes += reproduce(folder, run_cache=not args.no_run_cache, keep=args.keep)
+        except AuditError as error:
+            for difference in error.differences:
+                logger.error("%s: %s", folder, difference)
+            return 1
         except KinodynError as error:
             logger.error("%s: %s", folder, error)
             return 1
