@@ -32,6 +32,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
@@ -67,6 +68,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
@@ -109,6 +111,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
@@ -145,6 +148,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
@@ -183,6 +187,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/stage.py
@@ -229,6 +234,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
@@ -285,6 +291,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
@@ -337,6 +344,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/parallel.py
       - src/kinodyn/pipeline/progress.py
       - src/kinodyn/pipeline/params.py
@@ -399,6 +407,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/progress.py
@@ -451,6 +460,7 @@ stages:
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
       - src/kinodyn/errors.py
+      - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
       - src/kinodyn/pipeline/rules.py
       - src/kinodyn/pipeline/progress.py

@@ -26,7 +26,8 @@ def test_the_console_script_prints_the_help_and_refuses_an_unknown_subcommand():
     assert (helped.returncode, helped.stdout) == (0, usage())
     wrong = subprocess.run([KINODYN, "audits"], capture_output=True, text=True, cwd=PROJECT_ROOT)
     assert wrong.returncode == 2
-    assert wrong.stderr.startswith("kinodyn: unknown subcommand 'audits'\n")
+    assert wrong.stderr == ("kinodyn: unknown subcommand 'audits' (kinodyn --help lists them: "
+                            + ", ".join(sub.name for sub in SUBCOMMANDS) + ")\n")
 
 
 @pytest.mark.parametrize("sub", [s for s in SUBCOMMANDS if s.name != "sweep"],

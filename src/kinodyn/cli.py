@@ -10,9 +10,12 @@ subcommand computes as the stages do.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+from kinodyn.failures import DEBUG_FLAG, DEBUG_VARIABLE, run_reporting
 
 
 @dataclass(frozen=True)
@@ -59,23 +62,30 @@ def usage() -> str:
     lines = ["usage: kinodyn <subcommand> [ARGS ...]   (kinodyn <subcommand> --help for its "
              "arguments)", "", "subcommands:"]
     lines += [f"  {sub.name:<{width}}  {sub.summary}" for sub in SUBCOMMANDS]
-    lines += ["", "The pipeline itself: dvc repro (its stages: dvc.yaml)."]
+    lines += ["", "The pipeline itself: dvc repro (its stages: dvc.yaml).",
+              f"{DEBUG_FLAG} (or {DEBUG_VARIABLE}=1): an error's traceback, not one line."]
     return "\n".join(lines) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``kinodyn <subcommand> ARGS``; 0 on success, the subcommand's code otherwise, 2 for
-    an unknown subcommand."""
+    """Run ``kinodyn [--debug] <subcommand> ARGS``; 0 on success, the subcommand's code
+    otherwise, 2 for an unknown subcommand. Any error ends in one line and a non-zero code
+    (:func:`kinodyn.failures.run_reporting`); ``--debug`` (anywhere among the arguments) shows
+    its traceback instead, as ``KINODYN_DEBUG=1`` does, for the stages ``dvc`` runs too."""
     args = list(sys.argv[1:] if argv is None else argv)
+    if DEBUG_FLAG in args:
+        args = [arg for arg in args if arg != DEBUG_FLAG]
+        os.environ[DEBUG_VARIABLE] = "1"
     if not args or args[0] in ("-h", "--help"):
         sys.stdout.write(usage())
         return 0 if args else 2
     sub = BY_NAME.get(args[0])
     if sub is None:
-        sys.stderr.write(f"kinodyn: unknown subcommand {args[0]!r}\n\n{usage()}")
+        sys.stderr.write(f"kinodyn: unknown subcommand {args[0]!r} (kinodyn --help lists them: "
+                         f"{', '.join(BY_NAME)})\n")
         return 2
-    status = importlib.import_module(sub.module).main(args[1:])
-    return int(status or 0)
+    return run_reporting(lambda: importlib.import_module(sub.module).main(args[1:]),
+                         f"kinodyn {sub.name}")
 
 
 if __name__ == "__main__":

@@ -95,12 +95,11 @@ def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf"
 
 def main(argv: list[str] | None = None) -> int:
     """``kinodyn config [--reset] [OVERRIDE ...]``: exit 0 written, 2 refused."""
-    import argparse
-
+    from kinodyn.failures import ArgumentParser
     from kinodyn.pipeline.provenance import params_digest
     from kinodyn.pipeline.stage import setup_logging
 
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="kinodyn config",
         description="Compose conf/ with Hydra overrides, check it and write params.yaml. The "
                     "overrides are added to the ones params.yaml records (an override of the "

@@ -124,9 +124,9 @@ def fingerprint() -> dict[str, str]:
 def main(argv: list[str] | None = None) -> int:
     """``kinodyn fingerprint``: log the digests as ``../shared/numerics/fingerprint.py`` prints
     them (it takes no arguments)."""
-    import argparse
+    from kinodyn.failures import ArgumentParser
 
-    argparse.ArgumentParser(prog="kinodyn fingerprint", description=__doc__).parse_args(argv)
+    ArgumentParser(prog="kinodyn fingerprint", description=__doc__).parse_args(argv)
     import kinodyn.numerics as numerics
 
     logging.basicConfig(level=logging.INFO,

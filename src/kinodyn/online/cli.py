@@ -24,6 +24,7 @@ import torch
 
 from kinodyn.data.ingest import Trial
 from kinodyn.errors import ConfigError, KinodynError
+from kinodyn.failures import ArgumentParser
 from kinodyn.online.predictor import METHODS, Predictor
 from kinodyn.pipeline.artifacts import atomic_path, write_parquet
 from kinodyn.pipeline.stage import setup_logging
@@ -39,7 +40,7 @@ logger = logging.getLogger("kinodyn.predict")
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="kinodyn predict", description=__doc__,
+    parser = ArgumentParser(prog="kinodyn predict", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--dataset", help="the dataset of the pipeline's outputs (cutting)")
     parser.add_argument("--model", help="the model key (models.<key>: c1, clstm, p ...)")

@@ -7,12 +7,12 @@ Every stage module is ``main(params, **paths)`` (callable in-process, e.g. from 
 
 from __future__ import annotations
 
-import argparse
+import inspect
 import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from kinodyn.errors import KinodynError
+from kinodyn.failures import ArgumentParser, run_reporting
 from kinodyn.numerics import numerics_in_force, summary_line
 from kinodyn.pipeline.params import Params, load_params, read_params
 
@@ -30,7 +30,7 @@ def setup_logging() -> None:
 def stage_paths(description: str | None, names: Sequence[str],
                 argv: Sequence[str] | None = None) -> dict[str, Path]:
     """``--<name> PATH`` for each name (all required), parsed from ``argv`` (the command line)."""
-    parser = argparse.ArgumentParser(description=description)
+    parser = ArgumentParser(description=description)
     for name in names:
         parser.add_argument(f"--{name}", required=True, type=Path)
     return vars(parser.parse_args(argv))
@@ -38,15 +38,18 @@ def stage_paths(description: str | None, names: Sequence[str],
 
 def run_stage(main: Callable[..., None], *names: str, argv: Sequence[str] | None = None) -> None:
     """``main(params, **paths)`` with the paths ``--<name>`` of the command line and params.yaml
-    checked and read into :class:`~kinodyn.pipeline.params.Params`; a :class:`KinodynError`
-    becomes one error line and exit code 1."""
+    checked and read into :class:`~kinodyn.pipeline.params.Params`; any error becomes one line
+    ``stage <name>: error: ...`` and exit code 1 (:func:`kinodyn.failures.run_reporting`; the
+    traceback with ``KINODYN_DEBUG=1``)."""
     setup_logging()
     # what this process computes with, as the libraries report it (tests/test_numerics.py)
     logging.getLogger("kinodyn.numerics").info("%s", summary_line(numerics_in_force()))
-    try:
+
+    def run() -> None:
         paths = stage_paths(main.__doc__, names, argv)
         params: Params = read_params(load_params(validate=False))
         main(params, **paths)
-    except KinodynError as error:
-        logging.getLogger("kinodyn").error("%s", error)
-        raise SystemExit(1) from None
+
+    status = run_reporting(run, f"stage {Path(inspect.getfile(main)).stem}")
+    if status:
+        raise SystemExit(status)

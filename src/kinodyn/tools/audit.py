@@ -49,6 +49,7 @@ import yaml
 
 from kinodyn.config import compose_params
 from kinodyn.errors import KinodynError
+from kinodyn.failures import ArgumentParser
 from kinodyn.numerics.record import ACROSS_NUMERICS, metrics_beyond, numerics_differences
 from kinodyn.pipeline.provenance import params_digest, tree_md5s
 from kinodyn.pipeline.staging import FILES_KEY, debris, folder_sha256s
@@ -373,7 +374,7 @@ def _stage_outputs(record: RunRecord) -> list[set[str]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="kinodyn audit", description=__doc__,
+    parser = ArgumentParser(prog="kinodyn audit", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+", type=Path, metavar="REPORT_FOLDER",
                         help="e.g. reports/cutting")

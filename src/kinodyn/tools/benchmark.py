@@ -7,7 +7,6 @@ machine facts go to ``reports/benchmark.json``. Timings are wall-clock medians o
 
 from __future__ import annotations
 
-import argparse
 import logging
 import os
 import platform
@@ -31,6 +30,7 @@ from kinodyn.data.ingest import ingest
 from kinodyn.data.splits import encode_blocks, fit_split_scalers, label_blocks
 from kinodyn.explain.gradcam import grad_cam, grad_cam_and_hires_cam, grad_cam_sequence
 from kinodyn.explain.groundtruth_tasks import run_benchmark
+from kinodyn.failures import ArgumentParser
 from kinodyn.learn.models import EventNetCLSTM
 from kinodyn.learn.training import TrainConfig, seeded_model, train_classifier
 from kinodyn.pipeline.artifacts import read_json, write_json
@@ -309,7 +309,7 @@ def markdown(results: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="kinodyn benchmark", description=__doc__)
+    parser = ArgumentParser(prog="kinodyn benchmark", description=__doc__)
     parser.add_argument("--raw-dir", type=Path, default=Path("data/raw/cutting_datasets"))
     parser.add_argument("--device", default="auto", help="auto (CUDA if present), cpu or cuda")
     parser.add_argument("--repeats", type=int, default=3)

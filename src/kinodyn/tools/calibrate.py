@@ -8,12 +8,12 @@ and used by the pushing simulator; ``--trials`` also prints the per-trial fits.
 
 from __future__ import annotations
 
-import argparse
 import logging
 import sys
 from pathlib import Path
 
 from kinodyn.data.calibration import GAIN_TOLERANCE, MIN_R2, calibrate, real_trials
+from kinodyn.failures import ArgumentParser
 from kinodyn.pipeline.stage import setup_logging
 
 logger = logging.getLogger("kinodyn.calibrate")
@@ -38,7 +38,7 @@ def summary_lines(summary: dict[str, float]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="kinodyn calibrate",
+    parser = ArgumentParser(prog="kinodyn calibrate",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("raw_dir", nargs="?", type=Path, default=DEFAULT_RAW)
     parser.add_argument("descriptions", nargs="?", type=Path, default=DEFAULT_DESCRIPTIONS)

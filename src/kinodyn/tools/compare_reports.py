@@ -31,6 +31,7 @@ import re
 import subprocess
 from pathlib import Path
 
+from kinodyn.failures import ArgumentParser
 from kinodyn.numerics.record import (
     ACROSS_NUMERICS,
     metrics_beyond,
@@ -157,7 +158,7 @@ def compare_folder(folder: str, root: Path, tolerance: float) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="kinodyn compare-reports", description=__doc__,
+    parser = ArgumentParser(prog="kinodyn compare-reports", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+")
     parser.add_argument("--numerics-tolerance", type=float, default=None,

@@ -10,7 +10,6 @@ the report names them, and its other metrics are shown, not checked).
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import re
@@ -22,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from kinodyn.errors import ConfigError
+from kinodyn.failures import ArgumentParser
 from kinodyn.numerics.record import ACROSS_NUMERICS, numerics_differences, numerics_of_provenance
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.params import load_params
@@ -213,7 +213,7 @@ def diff_report(a_rev: str, b_rev: str | None, out: Path, tolerance: float,
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="kinodyn diff", description=__doc__)
+    parser = ArgumentParser(prog="kinodyn diff", description=__doc__)
     parser.add_argument("a_rev", nargs="?", default="HEAD")
     parser.add_argument("b_rev", nargs="?", default=None, help="default: the workspace")
     parser.add_argument("--out", type=Path, default=Path("reports/diff.md"))

@@ -10,7 +10,6 @@ does) and prints the seed-mean test F1 per class of each, with Table I beside it
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import logging
 import tempfile
@@ -23,6 +22,7 @@ import torch
 from kinodyn.config import compose_params
 from kinodyn.evaluation import f1_per_class, seed_summary
 from kinodyn.explain.maps import expected_identity, load_model
+from kinodyn.failures import ArgumentParser
 from kinodyn.learn.experiment import (
     RunSpec,
     ensembles,
@@ -98,7 +98,7 @@ def measure(params: Params, protocols: list[str], folder: Path) -> dict[str, Any
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="kinodyn protocols",
+    parser = ArgumentParser(prog="kinodyn protocols",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--protocols", nargs="+", default=list(PROTOCOLS), choices=PROTOCOLS)
     parser.add_argument("overrides", nargs="*", default=["+experiment=table1"],

@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import os
 import re
 import subprocess
 import sys
@@ -37,8 +38,11 @@ from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import HydraException
 from omegaconf import DictConfig
 
+from kinodyn.errors import ConfigError, KinodynError
+from kinodyn.failures import debugging
 from kinodyn.pipeline.provenance import raw_inputs
 
 logger = logging.getLogger("kinodyn.sweep")
@@ -127,8 +131,26 @@ def raw_data_paths(params: dict[str, Any], root: Path) -> list[str]:
     return [path for path in raw_inputs(params) if (root / path).exists()]
 
 
+#: The one-line errors of this process's failed jobs, in order (:func:`job`, :func:`main`).
+FAILED_JOBS: list[str] = []
+
+
 @hydra.main(config_path=str(PROJECT_ROOT / "conf"), config_name="config", version_base="1.3")
-def job(config: DictConfig) -> str:
+def job(config: DictConfig) -> str | None:
+    """One sweep job (:func:`run_job`). Its error is kept for :func:`main` to report in one
+    line after the sweep (Hydra would print it over several, with its own line before it);
+    with ``KINODYN_DEBUG=1`` it propagates with its traceback."""
+    try:
+        return run_job(config)
+    except KinodynError as error:
+        if debugging():
+            raise
+        overrides = [o for o in HydraConfig.get().overrides.task if not o.startswith("hydra")]
+        FAILED_JOBS.append(f"job [{' '.join(overrides)}]: {error}")
+        return None
+
+
+def run_job(config: DictConfig) -> str:
     """One sweep job: validate the composed config, then run it as a DVC experiment."""
     from omegaconf import OmegaConf
 
@@ -152,13 +174,15 @@ def job(config: DictConfig) -> str:
         logger.warning("%s: DVC lock busy, retrying (%d)", name, attempt + 1)
         time.sleep(LOCK_WAIT_S * (attempt + 1))
     # the whole output beside the job's log: the stages' own lines (epochs, times) included
-    (Path(HydraConfig.get().runtime.output_dir) / "dvc.log").write_text(
-        result.stdout + result.stderr, encoding="utf-8")
+    log = Path(HydraConfig.get().runtime.output_dir) / "dvc.log"
+    log.write_text(result.stdout + result.stderr, encoding="utf-8")
     for line in stage_lines(result.stdout + result.stderr):
         logger.info("%s", line)
     if result.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} failed:\n{result.stdout[-2000:]}"
-                           f"{result.stderr[-2000:]}")
+        last = ([line for line in (result.stdout + result.stderr).splitlines() if line.strip()]
+                or ["no output"])[-1]
+        raise KinodynError(f"dvc exp run of {name} failed ({last.strip()}); its whole output: "
+                           f"{log}")
     return experiment_name(overrides)
 
 
@@ -166,5 +190,16 @@ def job(config: DictConfig) -> str:
 def main(argv: list[str] | None = None) -> int:
     """``kinodyn sweep [HYDRA ARGUMENTS]``: Hydra reads its arguments from ``sys.argv``."""
     sys.argv = ["kinodyn sweep", *(sys.argv[1:] if argv is None else argv)]
-    job()
+    # Hydra then raises its own errors (a missing conf/) instead of printing them over several
+    # lines; the command line reports each in one (kinodyn.failures)
+    os.environ.setdefault("HYDRA_FULL_ERROR", "1")
+    FAILED_JOBS.clear()
+    try:
+        job()
+    except HydraException as error:
+        raise ConfigError(f"{error} (kinodyn sweep runs in the project folder, beside "
+                          f"conf/)") from error
+    if FAILED_JOBS:
+        more = f" ({len(FAILED_JOBS) - 1} more failed)" if len(FAILED_JOBS) > 1 else ""
+        raise KinodynError(FAILED_JOBS[0] + more)
     return 0

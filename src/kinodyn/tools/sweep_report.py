@@ -35,6 +35,7 @@ from typing import Any
 import yaml
 
 from kinodyn.errors import ConfigError, KinodynError
+from kinodyn.failures import ArgumentParser
 from kinodyn.learn.experiment import run_specs
 from kinodyn.pipeline.artifacts import read_npz, write_json, write_text
 from kinodyn.pipeline.params import Params, read_params
@@ -276,8 +277,8 @@ def run(args: argparse.Namespace, root: Path) -> list[Path]:
     return write_report(root, args.out, numbers, command, preferred)
 
 
-def parser() -> argparse.ArgumentParser:
-    parse = argparse.ArgumentParser(prog="kinodyn sweep-report", description=__doc__,
+def parser() -> ArgumentParser:
+    parse = ArgumentParser(prog="kinodyn sweep-report", description=__doc__,
                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parse.add_argument("name", help="the report's name: reports/sweeps/<name>.md")
     parse.add_argument("--param", required=True, help="the swept params key, e.g. label.horizon")

@@ -10,7 +10,6 @@ command's own status.
 
 from __future__ import annotations
 
-import argparse
 import logging
 import os
 import shlex
@@ -20,6 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from kinodyn.failures import ArgumentParser
 from kinodyn.pipeline.artifacts import read_json, write_json
 from kinodyn.tools.measure import info_row
 
@@ -44,7 +44,7 @@ def timed_row(name: str, command: list[str], seconds: float, load: float) -> dic
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="kinodyn timed", description=__doc__,
+    parser = ArgumentParser(prog="kinodyn timed", description=__doc__,
                                      usage="%(prog)s NAME [--out PATH] -- COMMAND ...")
     parser.add_argument("name", help="the measurement's name in benchmark.json")
     parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
