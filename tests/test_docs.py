@@ -4,6 +4,7 @@ every command the README tells a newcomer to run is run by something named here.
 from __future__ import annotations
 
 import re
+import subprocess
 from pathlib import Path
 
 from conftest import PROJECT_ROOT
@@ -138,3 +139,13 @@ def test_the_docs_write_commands_in_the_console_script_form():
         for sub in re.findall(r"(?:^|&&|;)\s*kinodyn ([a-z][a-z-]*)", "\n".join(
                 bash_lines(text)), flags=re.M):
             assert sub in BY_NAME, f"{path.name}: kinodyn {sub}"
+
+
+def test_the_folders_that_commands_write_by_default_are_ignored_at_the_root():
+    # `dvc plots show` writes dvc_plots/, the guides' predict and export lines predictions/
+    # and export/: none of them is source, and `git add .` must not take them
+    ignored = subprocess.run(
+        ["git", "check-ignore", "--no-index", "dvc_plots/index.html", "export/c1.onnx",
+         "predictions/06_05_01.csv", "src/export/x.py"],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, check=False).stdout.split()
+    assert ignored == ["dvc_plots/index.html", "export/c1.onnx", "predictions/06_05_01.csv"]
