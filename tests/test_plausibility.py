@@ -18,7 +18,7 @@ from rawfactory import (
 )
 
 from kinodyn.data.ingest import ingest
-from kinodyn.data.plausibility import seq_gaps
+from kinodyn.data.plausibility import Reference, plausible_limits, seq_gaps
 from kinodyn.errors import ConfigError, RawDataError
 from kinodyn.names.features import PAPER_FEATURES, layout_from_params
 
@@ -133,3 +133,47 @@ def test_a_seq_gap_is_a_warning_naming_trial_rows_and_lines(tmp_path: Path, capl
         "rows 19-20 (lines 21-22): 818 -> 820; the rows are kept as they are, so blocks span "
         "the gap"]
     assert result.trials["n_rows"].tolist() == [N_ROWS, N_ROWS - 1, N_ROWS]
+
+
+# F_x is 0.0 on every row: its spread is 0. Its group's (force) largest spread, F_y's 99.75,
+# stands in: a value more than 99 750 from the median 0 is implausible. One wild cell of 1200
+# leaves F_x's 99.9th percentile at 0.
+@pytest.mark.parametrize(("value", "accepted"), [("1e300", False), ("-99751", False),
+                                                 ("99700", True)])
+def test_a_glitch_in_a_feature_of_zero_spread_is_bounded_by_its_groups_spread(
+        tmp_path: Path, value: str, accepted: bool):
+    raw_dir = dataset(tmp_path)
+    for path in sorted(raw_dir.glob("*/12_05/01/forces.txt")):
+        set_cell(path, data_line(10), "field.wrench.force.x", value)
+    if accepted:
+        result = ingest(raw_dir, descriptions_path(tmp_path), **PAPER)
+        assert result.rows["F_x"].max() == 99700.0
+        return
+    with pytest.raises(RawDataError) as caught:
+        ingest(raw_dir, descriptions_path(tmp_path), **PAPER)
+    assert str(caught.value) == (
+        f"trial 12_05/01, forces.txt, line 12, column 'field.wrench.force.x': implausible F_x "
+        f"value {float(value)!r}: more than 1000 x the largest spread of its group 'force' "
+        "(99.75; its own is 0) from the median (0) of every trial; set "
+        "dataset.features[3].bounds if it is real")
+
+
+def test_a_constant_group_falls_back_to_the_centre_then_to_one_unit():
+    # p_x and F_x have zero spread: their groups' largest spreads (p_y's 0.01, F_y's 99.75)
+    # stand in; u_x and u_y too, by u_z's 0.5; with u_z constant as well, each input falls
+    # back to its centre's magnitude (u_y: 1.5, u_z: 20.95) or, at a centre of 0 (u_x), 1 unit
+    layout = layout_from_params(PAPER_FEATURES.to_params())
+    center = np.array([0.5, 0.1, 0.2, 0.0, 100.75, -51.875, 0.0, -1.5, 20.95])
+    spread = np.array([0.0, 0.01, 0.001, 0.0, 99.75, 49.875, 0.0, 0.0, 0.5])
+    reference = Reference(center, spread, "s ({spread})", "median", "of x")
+    assert plausible_limits(layout, reference).radius.tolist() == [
+        10.0, 10.0, 1.0, 99750.0, 99750.0, 49875.0, 500.0, 500.0, 500.0]
+    spread[8] = 0.0
+    limits = plausible_limits(layout, reference)
+    assert limits.radius[6:].tolist() == [1000.0, 1500.0, 20950.0]
+    assert limits.rules[6:] == tuple(
+        f"more than 1000 x {scale} from the median ({c}) of x; set dataset.features[{i}].bounds "
+        "if it is real" for i, c, scale in (
+            (6, 0, "1 unit (the feature and its group have no spread)"),
+            (7, -1.5, "the magnitude of the median (1.5; no spread)"),
+            (8, 20.95, "the magnitude of the median (20.95; no spread)")))
