@@ -8,6 +8,12 @@ the robot evaluates it. Batched convolutions round differently from single-block
 1e-7), so the batch path too evaluates one block at a time: streaming results then equal the
 batch results bit for bit. The main feature of a method is the row of its map's maximum
 (:func:`kinodyn.evaluation.main_feature`; ``NO_FEATURE`` = -1 where no cell is above 0).
+
+Both paths check the values as ingest does, by its one rule
+(:func:`kinodyn.data.plausibility.plausible_limits`) against the run's training rows
+(:func:`~kinodyn.data.plausibility.scaler_limits`): an implausible value of a trial folder or
+a stream is refused in one line naming its line (and, in a stream, the message's seq and
+stamp), not drawn into an image.
 """
 
 from __future__ import annotations
@@ -27,7 +33,13 @@ from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.encoding import encode_images
 from kinodyn.data.ingest import Trial, read_trial
 from kinodyn.data.labels import binary_labels, inhibited_blocks
-from kinodyn.errors import ConfigError
+from kinodyn.data.plausibility import (
+    first_implausible,
+    implausible_reason,
+    network_values,
+    scaler_limits,
+)
+from kinodyn.errors import ConfigError, RawDataError
 from kinodyn.evaluation import NO_FEATURE, main_feature
 from kinodyn.explain.attributions import (
     gradcam_maps,
@@ -83,7 +95,9 @@ class Predictor:
         self.methods = tuple(methods)
         self.layout = trained.params.dataset.layout
         self.sequence = model_input_kind(trained.architecture) == "sequence"
-        self.stream = RowStream(self.layout, trained.block_size, trial)
+        self.limits = scaler_limits(trained.scaler.data_min, trained.scaler.data_max,
+                                    self.layout, trained.run)
+        self.stream = RowStream(self.layout, trained.block_size, trial, self.limits)
         self._frames: deque[np.ndarray] = deque(maxlen=SEQUENCE_LENGTH)
 
     @classmethod
@@ -139,11 +153,41 @@ class Predictor:
                                        probability, predicted, mains))
         return results
 
+    @property
+    def rows_needed(self) -> int:
+        """Rows before the first result: raw block 0 (it only anchors the positions) and one
+        block, or the ConvLSTM's :data:`SEQUENCE_LENGTH` blocks."""
+        return (1 + (SEQUENCE_LENGTH if self.sequence else 1)) * self.trained.block_size
+
+    def check_trial(self, trial: Trial) -> None:
+        """The error of a trial too short for one result, or of its first implausible value
+        (:func:`~kinodyn.data.plausibility.network_values` against :attr:`limits`)."""
+        reference = self.layout.sources[0][0]
+        if len(trial.seq) < self.rows_needed:
+            raise RawDataError(trial.trial_id, reference, self._too_short(len(trial.seq)))
+        values = network_values(trial.features, self.layout)
+        found = first_implausible(values, self.limits)
+        if found is not None:
+            row, index = found
+            feature = self.layout.features[index]
+            raise RawDataError(trial.trial_id, feature.file,
+                               implausible_reason(self.layout, self.limits, index,
+                                                  values[row, index]),
+                               line=int(trial.line_numbers[feature.file][row]),
+                               column=feature.column)
+
+    def _too_short(self, rows: int) -> str:
+        return (f"{rows} rows, fewer than the {self.rows_needed} of a first prediction "
+                f"(block size {self.trained.block_size}: raw block 0 only anchors the "
+                f"positions{', and the ConvLSTM needs 3 blocks' if self.sequence else ''})")
+
     def predict_trial(self, folder: Path, trial_id: str | None = None) -> tuple[Trial,
                                                                                 pd.DataFrame]:
-        """Read a raw trial folder (ingest's checks) and predict every block: the trial and
-        :meth:`table` of the results, with each block's true label where the trial shows it."""
+        """Read a raw trial folder (ingest's checks, :meth:`check_trial`) and predict every
+        block: the trial and :meth:`table` of the results, with each block's true label where
+        the trial shows it."""
         trial = read_trial(folder, trial_id or folder.name, self.layout)
+        self.check_trial(trial)
         results = self.predict_features(trial.features, trial.stamp_ns)
         return trial, self.table(results, trial)
 
@@ -184,7 +228,13 @@ class Predictor:
     def table(self, results: Sequence[BlockResult], trial: Trial | None = None) -> pd.DataFrame:
         """One row per block: block, first_row, stamp_ns, time_s (from the first result),
         p_inhibited, predicted, ``<method>_row`` and ``<method>`` (the row's name, or
-        ``none``), and ``label`` when ``trial`` is given."""
+        ``none``), and ``label`` when ``trial`` is given. No result at all is an error: the
+        trial or stream was shorter than :attr:`rows_needed`."""
+        if not results:
+            name, rows = ((trial.trial_id, len(trial.seq)) if trial is not None
+                          else (self.stream.trial, self.stream.accepted))
+            raise RawDataError(name, self.layout.sources[0][0],
+                               f"no block completed: {self._too_short(rows)}")
         names = self.layout.block_names
         frame = pd.DataFrame({
             "block": [r.block for r in results], "first_row": [r.first_row for r in results],
