@@ -371,6 +371,37 @@ def test_descriptions_malformed_number(tmp_path: Path, column: str, index: int, 
     assert caught.value.reason == f"malformed number {text!r} (expected {expected})"
 
 
+def test_descriptions_column_given_twice_is_refused(tmp_path: Path) -> None:
+    # a second Object column used to win silently: 06_05/01 would be tested as a potato
+    dataset(tmp_path)
+    path = descriptions_path(tmp_path)
+    lines = read_lines(path)
+    replace_line(path, 1, lines[0] + ";Object")
+    for line, obj in ((2, "potato"), (3, "potato"), (4, "carrot")):
+        replace_line(path, line, f"{lines[line - 1]};{obj}")
+    with pytest.raises(RawDataError) as caught:
+        read_descriptions(path, OBJECTS)
+    assert_located(caught.value, None, "dataset_descriptions.csv", 1, "Object")
+    assert caught.value.reason == "column name appears more than once in the header"
+
+
+CELERI_NFC = "c\u00e9leri"  # é as one code point
+CELERI_NFD = "ce\u0301leri"  # e and a combining acute accent: looks the same
+
+
+@pytest.mark.parametrize(("listed", "described"), [(CELERI_NFC, CELERI_NFD),
+                                                   (CELERI_NFD, CELERI_NFC)])
+def test_object_names_are_compared_in_nfc_form(tmp_path: Path, listed: str,
+                                               described: str) -> None:
+    raw_dir = dataset(tmp_path, descriptions={
+        "06_05/01": "zucchini", "06_05/02": "potato", "12_05/01": described})
+    result = ingest(raw_dir, descriptions_path(tmp_path), objects=("zucchini", "potato", listed),
+                    unknown_object_fold="zucchini", layout=PAPER_FEATURES)
+    assert result.trials["object"].tolist() == ["zucchini", "potato", CELERI_NFC]
+    assert result.splits[f"loo_{CELERI_NFC}"] == {"train": ["06_05/01", "06_05/02"],
+                                                 "test": ["12_05/01"]}
+
+
 def test_descriptions_parse_decimal_commas(tmp_path: Path) -> None:
     dataset(tmp_path)
     frame = read_descriptions(descriptions_path(tmp_path), OBJECTS)

@@ -45,6 +45,9 @@ def test_committed_params_are_valid():
      "dataset.name must be a letter or digit followed by letters, digits, _ or - (it names "
      "reports/<name>/), got 'my data'"),
     ("dataset.features", [], "dataset.features lists no feature"),
+    # one name twice, composed and decomposed (é, e + U+0301): they look the same
+    ("dataset.objects", ["zucchini", "c\u00e9leri", "ce\u0301leri"], "dataset.objects must be a "
+     "list of distinct names ([] for a dataset without leave-one-object-out folds)"),
     ("dataset.features", [{"name": "p_x"}], "dataset.features[0]: missing keys ['file', "
      "'column', 'group', 'relative', 'symbol'], unknown keys []"),
     ("models.clstm.precision", "float16", "models.clstm.precision must be one of float32, "

@@ -1,8 +1,13 @@
-"""The descriptions file of a raw dataset: one ``;``-separated row of metadata per trial."""
+"""The descriptions file of a raw dataset: one ``;``-separated row of metadata per trial.
+
+Object names are compared in Unicode NFC form (:func:`object_name`): a name typed on one system
+decomposed (``é`` as ``e`` + U+0301) is the same name as its composed form, which looks alike.
+"""
 
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -20,12 +25,19 @@ _DECIMAL_COMMA_NUMBER = re.compile(r"[+-]?[0-9]+(?:[.,][0-9]+)?(?:[eE][+-]?[0-9]
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 
 
+def object_name(name: str) -> str:
+    """``name`` in Unicode NFC form, the form every object name is compared and kept in."""
+    return unicodedata.normalize("NFC", name)
+
+
 def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
     """Parse ``dataset_descriptions.csv`` (``;``-separated, decimal commas, CRLF).
 
     Returns one row per described trial with columns trial, Ka, duration_s, sawing_range_m,
     repetitions, z_step_m, object. ``Folder name`` (``<day>/<trial>``) and ``Object`` (one of
     ``objects``) are required; the other columns are optional (None where the file lacks them).
+    A column named twice in the header is refused (which one would count?); objects are
+    compared and returned in NFC form (:func:`object_name`).
     """
     name = path.name
     if not path.is_file():
@@ -41,6 +53,11 @@ def read_descriptions(path: Path, objects: Sequence[str]) -> pd.DataFrame:
         raise RawDataError(None, name, "file is empty")
     header_line, header = numbered[0]
     columns = [cell.strip() for cell in header.split(DESCRIPTION_SEPARATOR)]
+    duplicated = sorted({column for column in columns if columns.count(column) > 1})
+    if duplicated:  # the trial files' wording (kinodyn.data.ingest)
+        raise RawDataError(None, name, "column name appears more than once in the header",
+                           line=header_line, column=duplicated[0])
+    objects = [object_name(o) for o in objects]
     for column in REQUIRED_DESCRIPTION_COLUMNS:
         if column not in columns:
             raise RawDataError(None, name, "column is missing from the header",
@@ -74,6 +91,7 @@ def _description_record(row: dict[str, str], objects: Sequence[str], name: str,
         if key == "trial":
             record[key] = cell
         elif key == "object":
+            cell = object_name(cell)
             if cell not in objects:
                 raise RawDataError(row["Folder name"], name,
                                    f"unknown object {cell!r} (known: {', '.join(objects)})",

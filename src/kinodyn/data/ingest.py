@@ -10,11 +10,12 @@ where it applies, the column.
 
 Two checks look at the values themselves (:mod:`kinodyn.data.plausibility`). A cell far
 outside what the data of every trial spans (more than 1000 x the 99.9th percentile of the
-feature's absolute deviation from its median, or outside the feature's configured ``bounds``)
-stops ingest, as a force of 1e308 N would otherwise squash that feature's scale for every
-image. A gap in ``field.header.seq`` (dropped messages: the same rows missing from
-every file) is a warning naming the trial, the rows and the lines; the rows are kept as they
-are (blocks then span the gap), since splitting a trial would change every block after it.
+feature's absolute deviation from its median, its group's where its own is 0, or outside the
+feature's configured ``bounds``) stops ingest, as a force of 1e308 N would otherwise squash
+that feature's scale for every image. A gap in ``field.header.seq`` (dropped messages: the
+same rows missing from every file) is a warning naming the trial, the rows and the lines; the
+rows are kept as they are (blocks then span the gap), since splitting a trial would change
+every block after it.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from kinodyn.data.descriptions import read_descriptions
+from kinodyn.data.descriptions import object_name, read_descriptions
 from kinodyn.data.labels import check_trial_length
 from kinodyn.data.plausibility import check_plausible, warn_seq_gaps
 from kinodyn.data.rawformat import (
@@ -281,8 +282,12 @@ def ingest(
     unknown object; in the leave-one-object-out folds they sit on the training side of the
     ``unknown_object_fold`` fold and are left out of the others (as the authors' generalisation
     split had ``12_05/25``). With no ``objects`` (and a descriptions file of just its header)
-    the splits are the folder splits only.
+    the splits are the folder splits only. Object names are compared and kept in NFC form
+    (:func:`kinodyn.data.descriptions.object_name`).
     """
+    objects = [object_name(o) for o in objects]
+    unknown_object_fold = None if unknown_object_fold is None else object_name(
+        unknown_object_fold)
     membership = discover_trials(raw_dir)
     descriptions = read_descriptions(descriptions_path, objects).set_index("trial")
     row_frames: list[pd.DataFrame] = []

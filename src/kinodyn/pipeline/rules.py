@@ -9,6 +9,7 @@ applies the same rules to the arguments of a direct call (:func:`colormap`,
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections.abc import Callable
 from numbers import Integral
 from typing import Any
@@ -118,11 +119,14 @@ def dataset_name(key: str, value: Any) -> str:
 
 
 def objects(key: str, value: Any) -> tuple[str, ...]:
-    if not isinstance(value, list) or len(set(value)) != len(value) or not all(
-            isinstance(o, str) and o for o in value):
+    """The object names in Unicode NFC form, as the descriptions' are compared
+    (:func:`kinodyn.data.descriptions.object_name`): two spellings of one name are not
+    distinct."""
+    if not isinstance(value, list) or not all(isinstance(o, str) and o for o in value) or len(
+            {unicodedata.normalize("NFC", o) for o in value}) != len(value):
         raise ConfigError(f"{key} must be a list of distinct names ([] for a dataset without "
                           f"leave-one-object-out folds), got {value!r}")
-    return tuple(value)
+    return tuple(unicodedata.normalize("NFC", o) for o in value)
 
 
 def optional(rule: Rule) -> Rule:
