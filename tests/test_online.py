@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -34,13 +36,52 @@ def checkout(tmp_path_factory: pytest.TempPathFactory, real_data: Path) -> Path:
     return pipeline_checkout(tmp_path_factory.mktemp("pipeline"), real_data, MODELS)
 
 
+class Collected(logging.Handler):
+    """Every record it sees, as ``(logger, level, message)``."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.DEBUG)
+        self.seen: list[tuple[str, str, str]] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.seen.append((record.name, record.levelname, record.getMessage()))
+
+
+#: what the exports of :func:`exported` logged at INFO and above (as ``kinodyn predict`` logs),
+#: and the Python warnings they raised
+EXPORT_OUTPUT: dict[str, list] = {"records": [], "warnings": []}
+
+
 @pytest.fixture(scope="module")
 def exported(checkout: Path, tmp_path_factory: pytest.TempPathFactory
              ) -> dict[str, tuple[Path, Path]]:
     """Each run's ONNX graph and JSON sidecar (the export takes seconds: once per module)."""
     folder = tmp_path_factory.mktemp("onnx")
-    return {model: export_onnx(Predictor.from_run("cutting", model, 0, checkout).trained,
-                               folder / f"{model}.onnx") for model in MODELS}
+    trained = {model: Predictor.from_run("cutting", model, 0, checkout).trained
+               for model in MODELS}
+    root, handler = logging.getLogger(), Collected()
+    level = root.level
+    root.setLevel(logging.INFO)
+    root.addHandler(handler)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            files = {model: export_onnx(trained[model], folder / f"{model}.onnx")
+                     for model in MODELS}
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(level)
+    EXPORT_OUTPUT.update(records=handler.seen, warnings=[str(w.message) for w in caught])
+    return files
+
+
+def test_an_export_logs_one_line_and_no_warning(exported: dict[str, tuple[Path, Path]]
+                                                ) -> None:
+    # torch.onnx, onnxscript and onnx_ir used to add about 17 lines to each success
+    assert EXPORT_OUTPUT["records"] == [
+        ("kinodyn.online.export", "INFO", f"wrote {onnx} and {meta}")
+        for onnx, meta in exported.values()]
+    assert EXPORT_OUTPUT["warnings"] == []
 
 
 @pytest.fixture(scope="module")

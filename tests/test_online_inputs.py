@@ -5,6 +5,7 @@ a message delivered twice, a row that is not a mapping, a trial or stream too sh
 from __future__ import annotations
 
 import logging
+import warnings
 from pathlib import Path
 
 import pytest
@@ -29,6 +30,7 @@ from kinodyn.data.ingest import Trial, ingest, read_trial
 from kinodyn.data.scaling import fit_minmax
 from kinodyn.errors import RawDataError
 from kinodyn.learn.training import seeded_model
+from kinodyn.online.export import quiet_exporter
 from kinodyn.online.predictor import BlockResult, Predictor
 from kinodyn.online.run import TrainedRun
 from kinodyn.pipeline.params import read_params
@@ -183,3 +185,25 @@ def test_a_trial_or_stream_shorter_than_a_first_prediction_is_one_line(
         "first prediction (block size 10: raw block 0 only anchors the positions)")
     assert predictor.table(pushed(predictor, clean_rows(predictor, tmp_path)))[
         "block"].tolist() == [0, 1, 2]
+
+
+def test_the_exporters_chatter_is_quiet_and_its_errors_are_not(
+        caplog: pytest.LogCaptureFixture, recwarn: pytest.WarningsRecorder) -> None:
+    # what one real export printed (about 17 lines; tests/test_online.py checks a real export)
+    with caplog.at_level(logging.DEBUG), quiet_exporter():
+        logging.getLogger("torch.onnx._internal.exporter._registration").warning(
+            "torchvision is not installed. Skipping torchvision::nms")
+        logging.getLogger("onnxscript.optimizer._constant_folding").info("Skipping constant")
+        logging.getLogger("onnx_ir.passes.common.unused_removal").info("Removed 11 nodes")
+        warnings.warn("`isinstance(treespec, LeafSpec)` is deprecated", FutureWarning,
+                      stacklevel=1)
+        logging.getLogger("onnxscript.rewriter").error("a rewrite failed")
+    assert [(r.name, r.levelname, r.getMessage()) for r in caplog.records] == [
+        ("onnxscript.rewriter", "ERROR", "a rewrite failed"),
+        ("kinodyn.online.export", "DEBUG", "during the export: FutureWarning: "
+         "`isinstance(treespec, LeafSpec)` is deprecated")]
+    assert [str(w.message) for w in recwarn] == []
+    assert logging.getLogger("onnxscript").level == logging.NOTSET  # restored
+    with pytest.raises(RuntimeError, match="export failed"), quiet_exporter():
+        raise RuntimeError("export failed")
+

@@ -19,6 +19,9 @@ ConvLSTM's Grad-CAM runs through time and is not exported.
 from __future__ import annotations
 
 import logging
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +38,30 @@ logger = logging.getLogger(__name__)
 
 #: The ONNX operator set the export targets.
 OPSET = 18
+#: The loggers of the exporter's libraries: torch.onnx warns that torchvision's operators are
+#: skipped, onnxscript and onnx_ir log each optimisation pass at INFO (about 15 lines of one
+#: success). During the export only their errors show.
+EXPORTER_LOGGERS = ("torch.onnx", "onnxscript", "onnx_ir")
+
+
+@contextmanager
+def quiet_exporter() -> Iterator[None]:
+    """Only errors of :data:`EXPORTER_LOGGERS` during the block; the Python warnings it raises
+    (the exporter's FutureWarnings on torch's own internals) are logged at DEBUG instead of
+    printed. An exception still propagates: a failed export is never quiet."""
+    loggers = [logging.getLogger(name) for name in EXPORTER_LOGGERS]
+    levels = [each.level for each in loggers]
+    for each in loggers:
+        each.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            yield
+    finally:
+        for each, level in zip(loggers, levels, strict=True):
+            each.setLevel(level)
+    for warning in caught:
+        logger.debug("during the export: %s: %s", warning.category.__name__, warning.message)
 
 
 class GradCamHead(nn.Module):
@@ -90,7 +117,7 @@ def export_onnx(trained: TrainedRun, out: Path) -> tuple[Path, Path]:
     """Write ``out`` (``.onnx``) and its ``.json`` sidecar; returns both paths."""
     module, outputs = export_graph(trained)
     example = torch.zeros(input_shape(trained), dtype=torch.float32)
-    with atomic_path(out) as tmp, torch.no_grad():
+    with atomic_path(out) as tmp, torch.no_grad(), quiet_exporter():
         program = torch.onnx.export(  # torch.export-based (the legacy exporter is deprecated)
             module, (example,), input_names=["images"], output_names=outputs,
             dynamic_shapes=({0: torch.export.Dim("batch")},), opset_version=OPSET,
