@@ -5,10 +5,12 @@ a message delivered twice, a row that is not a mapping, a trial or stream too sh
 from __future__ import annotations
 
 import logging
+import shutil
 import warnings
 from pathlib import Path
 
 import pytest
+import yaml
 from conftest import PROJECT_ROOT
 from rawfactory import (
     DT_NS,
@@ -30,6 +32,7 @@ from kinodyn.data.ingest import Trial, ingest, read_trial
 from kinodyn.data.scaling import fit_minmax
 from kinodyn.errors import RawDataError
 from kinodyn.learn.training import seeded_model
+from kinodyn.online.cli import main as predict_main
 from kinodyn.online.export import quiet_exporter
 from kinodyn.online.predictor import BlockResult, Predictor
 from kinodyn.online.run import TrainedRun
@@ -207,3 +210,92 @@ def test_the_exporters_chatter_is_quiet_and_its_errors_are_not(
     with pytest.raises(RuntimeError, match="export failed"), quiet_exporter():
         raise RuntimeError("export failed")
 
+
+# --- kinodyn predict's errors: what exists and what to run -----------------------------------
+
+
+@pytest.fixture(scope="module")
+def cutting_params() -> str:
+    """params.yaml of dataset cutting (models c1, c2, clstm, gen_zucchini, gen_potato,
+    gen_carrot)."""
+    return yaml.safe_dump(compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"]),
+                          allow_unicode=True, sort_keys=False)
+
+
+def checkout_of(tmp_path: Path, params: str, trained: tuple[str, ...] = ("c1-s0",),
+                scalers: bool = True) -> Path:
+    """A pipeline checkout of dataset cutting with ``trained`` runs (empty files): only what
+    predict looks at before loading a run."""
+    root = tmp_path / "checkout"
+    (root / "conf" / "dataset").mkdir(parents=True)
+    for name in ("cutting", "pushing"):
+        (root / "conf" / "dataset" / f"{name}.yaml").write_text("# @package _global_\n")
+    shutil.copy(PROJECT_ROOT / "dvc.yaml", root / "dvc.yaml")
+    (root / "params.yaml").write_text(params)
+    for run in trained:
+        (root / "models").mkdir(exist_ok=True)
+        (root / "models" / f"{run}.safetensors").write_bytes(b"")
+    if scalers:
+        (root / "data" / "processed").mkdir(parents=True)
+        (root / "data" / "processed" / "scalers.json").write_text("{}")
+    return root
+
+
+def predict_error(argv: list[str], caplog: pytest.LogCaptureFixture) -> str:
+    """The one line ``kinodyn predict`` logs for ``argv`` (it returns 1)."""
+    with caplog.at_level(logging.ERROR, logger="kinodyn.predict"):
+        assert predict_main(argv) == 1
+    lines = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
+    assert len(lines) == 1 and "\n" not in lines[0]
+    return lines[0]
+
+
+REPRO = "run `dvc repro train` (or `dvc repro`) first"
+MODELS = "c1, c2, clstm, gen_zucchini, gen_potato, gen_carrot"
+
+
+@pytest.mark.parametrize(("argv", "trained", "scalers", "expected"), [
+    (["--dataset", "cuting", "--model", "c1"], ("c1-s0",), True,
+     "unknown dataset 'cuting' (did you mean 'cutting'?): the datasets of {root}/conf/dataset "
+     "are cutting, pushing"),
+    (["--dataset", "cutting", "--model", "pp"], ("c1-s0",), True,
+     "unknown model 'pp': the models of {root}/params.yaml (dataset cutting) are " + MODELS
+     + "; the runs trained under {root}/models are c1-s0"),
+    (["--dataset", "cutting", "--model", "c1x"], (), True,
+     "unknown model 'c1x' (did you mean 'c1'?): the models of {root}/params.yaml (dataset "
+     "cutting) are " + MODELS + "; no run is trained yet (no {root}/models/*.safetensors): "
+     + REPRO),
+    (["--dataset", "cutting", "--model", "c2"], ("c1-s0", "c1-s1"), True,
+     "{root}/models/c2-s0.safetensors: run c2-s0 is not trained; the runs trained under "
+     "{root}/models are c1-s0, c1-s1"),
+    (["--dataset", "cutting", "--model", "c1"], (), False,
+     "{root}/models/c1-s0.safetensors: run c1-s0 is not trained; " + REPRO),
+    (["--dataset", "cutting", "--model", "c1"], ("c1-s0",), False,
+     "{root}/data/processed/scalers.json: the fitted scalers are missing; " + REPRO),
+])
+def test_predict_names_the_datasets_models_and_runs_that_exist(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture, one_torch_thread: None,
+        cutting_params: str, argv: list[str], trained: tuple[str, ...], scalers: bool,
+        expected: str) -> None:
+    root = checkout_of(tmp_path, cutting_params, trained, scalers)
+    assert predict_error([*argv, "--root", str(root), "--onnx", str(tmp_path / "m.onnx")],
+                         caplog) == expected.format(root=root)
+
+
+def test_predict_names_the_folders_beside_a_missing_trial(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture, one_torch_thread: None,
+        cutting_params: str) -> None:
+    for trial in ("01", "02"):
+        (tmp_path / "raw" / "test" / "06_05" / trial).mkdir(parents=True)
+    root = checkout_of(tmp_path, cutting_params)
+    argv = ["--dataset", "cutting", "--model", "c1", "--root", str(root),
+            "--out", str(tmp_path / "out"), "--trial"]
+    missing = tmp_path / "raw" / "test" / "06_05" / "09"
+    assert predict_error([*argv, str(missing)], caplog) == (
+        f"trial 06_05/09, {missing}: trial folder does not exist; the folders under "
+        f"{missing.parent} are 01, 02 (a trial is <raw_dir>/<split folder>/<day>/<trial>)")
+    caplog.clear()
+    deeper = tmp_path / "raw" / "tset" / "06_05" / "01"  # the nearest folder that exists
+    assert predict_error([*argv, str(deeper)], caplog) == (
+        f"trial 06_05/01, {deeper}: trial folder does not exist; the folders under "
+        f"{tmp_path / 'raw'} are test (a trial is <raw_dir>/<split folder>/<day>/<trial>)")

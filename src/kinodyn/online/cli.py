@@ -9,11 +9,16 @@
 For each ``--trial`` folder (the authors' raw format) it writes ``<out>/<day>_<trial>.parquet``
 and ``.csv`` (one row per block: :meth:`kinodyn.online.predictor.Predictor.table`) and
 ``<out>/<day>_<trial>.png`` (its timeline, :func:`kinodyn.report.timeline.plot_timeline`).
+
+An error names what exists and what to run: the known datasets (``conf/dataset/``), the
+model keys of ``params.yaml`` and the runs trained under ``models/`` (or ``dvc repro`` where
+nothing is yet), the trials beside a trial folder that does not exist.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import logging
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,9 +28,11 @@ import pandas as pd
 import torch
 
 from kinodyn.data.ingest import Trial
-from kinodyn.errors import ConfigError, KinodynError
+from kinodyn.errors import ArtifactError, ConfigError, KinodynError, RawDataError
 from kinodyn.online.predictor import METHODS, Predictor
+from kinodyn.online.run import run_files
 from kinodyn.pipeline.artifacts import atomic_path, write_parquet
+from kinodyn.pipeline.params import load_params
 from kinodyn.pipeline.stage import setup_logging
 from kinodyn.report.timeline import (
     block_ends,
@@ -36,6 +43,10 @@ from kinodyn.report.timeline import (
 )
 
 logger = logging.getLogger("kinodyn.predict")
+#: how many names an error lists before "..."
+SHOWN = 12
+#: what makes the pipeline's outputs (``dvc.yaml``'s train stage and everything before it)
+REPRO_HINT = "run `dvc repro train` (or `dvc repro`) first"
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -68,7 +79,64 @@ def load_predictor(args: argparse.Namespace) -> Predictor:
     if args.dataset is None or args.model is None:
         raise ConfigError("name the run (--dataset, --model, --seed) or give --checkpoint, "
                           "--scalers and --params")
+    check_run(args.root, args.dataset, args.model, args.seed)
     return Predictor.from_run(args.dataset, args.model, args.seed, args.root, args.methods)
+
+
+def listed(names: Sequence[str]) -> str:
+    """``a, b, c`` (at most :data:`SHOWN`, then how many more)."""
+    more = f" and {len(names) - SHOWN} more" if len(names) > SHOWN else ""
+    return ", ".join(names[:SHOWN]) + more
+
+
+def close_to(name: str, names: Sequence[str]) -> str:
+    """`` (did you mean 'x'?)`` for the nearest of ``names``, or nothing."""
+    near = difflib.get_close_matches(name, names, n=1)
+    return f" (did you mean {near[0]!r}?)" if near else ""
+
+
+def check_run(root: Path, dataset: str, model: str, seed: int) -> None:
+    """Before loading run ``<model>-s<seed>``: the error that names what exists instead.
+
+    An unknown dataset lists ``conf/dataset/``'s; an unknown model key lists the params'
+    and the runs trained; a run not trained, or no ``models/`` or scalers yet, says to run
+    the pipeline. The run's own files are then checked by its loader."""
+    conf = root / "conf" / "dataset"
+    known = sorted(path.stem for path in conf.glob("*.yaml"))
+    if known and dataset not in known:
+        raise ConfigError(f"unknown dataset {dataset!r}{close_to(dataset, known)}: the "
+                          f"datasets of {conf} are {listed(known)}")
+    files = run_files(root, dataset, model, seed)  # the pipeline's outputs are this dataset's
+    models_dir = files.checkpoint.parent
+    trained = sorted(path.stem for path in models_dir.glob("*.safetensors"))
+    runs = (f"the runs trained under {models_dir} are {listed(trained)}" if trained else
+            f"no run is trained yet (no {models_dir}/*.safetensors): {REPRO_HINT}")
+    keys = list(load_params(files.params, validate=False).get("models") or {})
+    if model not in keys:
+        raise ConfigError(f"unknown model {model!r}{close_to(model, keys)}: the models of "
+                          f"{files.params} (dataset {dataset}) are {listed(keys) or 'none'}; "
+                          f"{runs}")
+    if not files.checkpoint.is_file():
+        raise ArtifactError(f"{files.checkpoint}: run {files.checkpoint.stem} is not trained; "
+                            f"{runs if trained else REPRO_HINT}")
+    if not files.scalers.is_file():
+        raise ArtifactError(f"{files.scalers}: the fitted scalers are missing; {REPRO_HINT}")
+
+
+def check_trial_folder(folder: Path) -> None:
+    """A ``--trial`` folder that is not one: the error lists the folders beside it (or under
+    its nearest existing parent), where the trials are."""
+    if folder.is_dir():
+        return
+    parent = folder.parent
+    while not parent.is_dir() and parent != parent.parent:
+        parent = parent.parent
+    beside = sorted(path.name for path in parent.iterdir() if path.is_dir()) if \
+        parent.is_dir() else []
+    where = (f"the folders under {parent} are {listed(beside)}" if beside else
+             f"{parent} holds no folder")
+    raise RawDataError(trial_name(folder), str(folder), f"trial folder does not exist; {where} "
+                       "(a trial is <raw_dir>/<split folder>/<day>/<trial>)")
 
 
 def trial_name(folder: Path) -> str:
@@ -106,6 +174,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     torch.set_num_threads(1)
     try:
         args = parse_args(argv)
+        for folder in args.trial:  # before loading: the cheap mistake first
+            check_trial_folder(folder)
         predictor = load_predictor(args)
         if args.onnx is not None:
             from kinodyn.online.export import export_onnx
