@@ -13,7 +13,7 @@ from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
 from kinodyn.errors import ConfigError
-from kinodyn.pipeline.params import load_params, validate_params
+from kinodyn.pipeline.params import load_params, read_params, validate_params
 
 PARAMS = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
 
@@ -112,3 +112,15 @@ def test_load_params_validates(tmp_path):
     with pytest.raises(ConfigError, match="label.horizon"):
         load_params(path)
     assert load_params(path, validate=False)["label"]["horizon"] == -2
+
+
+def test_object_names_are_read_in_nfc_form():
+    # "céleri" typed decomposed (e + U+0301) in both places: one name, kept composed, so the
+    # fold's name, its split loo_céleri and the descriptions' objects agree
+    decomposed, composed = "ce\u0301leri", "c\u00e9leri"
+    params = with_value("dataset.objects", ["zucchini", "potato", "carrot", decomposed])
+    params["dataset"]["unknown_object_fold"] = decomposed
+    dataset = read_params(params).dataset
+    assert (dataset.objects, dataset.unknown_object_fold) == (
+        ("zucchini", "potato", "carrot", composed), composed)
+    assert f"loo_{composed}" in dataset.splits

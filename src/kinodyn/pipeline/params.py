@@ -37,6 +37,7 @@ from kinodyn.pipeline.rules import (
     integer,
     names_from,
     number,
+    object_fold,
     objects,
     one_of,
     optional,
@@ -70,7 +71,7 @@ class DatasetParams:
     raw_dir: str = setting(text)
     descriptions: str = setting(text)
     objects: tuple[str, ...] = setting(objects)  # () for no leave-one-object-out folds
-    unknown_object_fold: str | None = setting(as_is)
+    unknown_object_fold: str | None = setting(object_fold)
     generalization_split: str | None = setting(as_is)  # None: no generalization folders
     layout: FeatureLayout = setting(lambda key, value: layout_from_params(value), "features")
 

@@ -129,6 +129,12 @@ def objects(key: str, value: Any) -> tuple[str, ...]:
     return tuple(unicodedata.normalize("NFC", o) for o in value)
 
 
+def object_fold(key: str, value: Any) -> Any:
+    """``dataset.unknown_object_fold``: an object name in NFC form, as :func:`objects` keeps
+    them (its membership is checked with the dataset); anything else as it is."""
+    return unicodedata.normalize("NFC", value) if isinstance(value, str) else value
+
+
 def optional(rule: Rule) -> Rule:
     """``rule``, or None where the value is null."""
     return lambda key, value: None if value is None else rule(key, value)
