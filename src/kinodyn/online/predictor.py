@@ -194,8 +194,10 @@ class Predictor:
     def push(self, row: Row) -> BlockResult | None:
         """Take one synchronous row; the result of the block it completes, if any.
 
-        A malformed or out-of-order row raises ingest's :class:`RawDataError` for it and is
-        dropped; the stream goes on with the next row."""
+        A malformed, out-of-order or implausible row, or one that is not a mapping, raises
+        ingest's :class:`RawDataError` for it and is dropped; the stream goes on with the next
+        row. A row repeating the last accepted one's seq and stamp (a message delivered twice)
+        is dropped with a warning (:class:`~kinodyn.online.stream.RowStream`)."""
         completed = self.stream.push(row)
         return None if completed is None else self._stream_result(completed)
 
