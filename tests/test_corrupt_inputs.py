@@ -17,10 +17,11 @@ from rawfactory import minimal_trials, write_dataset
 
 from kinodyn.config import compose_params
 from kinodyn.errors import KinodynError
-from kinodyn.learn.checkpoints import save_checkpoint
-from kinodyn.learn.experiment import run_specs
+from kinodyn.explain.maps import expected_identity
+from kinodyn.learn.checkpoints import load_checkpoint, save_checkpoint
+from kinodyn.learn.experiment import RunSpec, run_specs
 from kinodyn.learn.training import seeded_model
-from kinodyn.pipeline.artifacts import read_npz, write_json, write_npz, write_tsv
+from kinodyn.pipeline.artifacts import read_npz, read_parquet, write_json, write_npz, write_tsv
 from kinodyn.pipeline.params import Params, read_params
 from stages import aggregate, encode, gradcam, label, scale, train, trust
 
@@ -49,8 +50,7 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Params, Path]:
     (spec,) = run_specs(params)
     model = seeded_model(spec.architecture, 9, 10, seed=0)
     save_checkpoint(spec.run.checkpoint(out / "models"), model.state_dict(),
-                    {"run": spec.run_id, "architecture": spec.architecture, "n_features": 9,
-                     "block_size": 10})
+                    identity(spec, out))
     write_tsv(spec.run.curve(out / "curves"),
               [{"epoch": 1, "train_loss": 0.5, "val_loss": 0.5, "val_macro_f1": 0.5,
                 "selected": 1}])
@@ -92,16 +92,23 @@ def foreign_table(path: Path) -> str:
     return "not a training curve (no column train_loss, val_macro_f1, selected)"
 
 
+def identity(spec: RunSpec, out: Path) -> dict[str, str | int]:
+    """The metadata the train stage writes for ``spec`` trained on ``out``'s images and labels
+    (kinodyn.learn.identity)."""
+    return expected_identity(spec, 10, out / "images",
+                             read_parquet(out / "labels.parquet")).metadata()
+
+
 def misfit_checkpoint(path: Path) -> str:
-    # a well-formed safetensors file, but of a model with 11 feature rows, not 9
-    save_checkpoint(path, seeded_model("eventnet_c", 11, 10, seed=0).state_dict(),
-                    {"architecture": "eventnet_c", "n_features": 9, "block_size": 10})
+    # a well-formed safetensors file of run c1-s0, but of a model with 11 feature rows, not 9
+    metadata = load_checkpoint(path)[1]
+    save_checkpoint(path, seeded_model("eventnet_c", 11, 10, seed=0).state_dict(), metadata)
     return "the tensors do not fit a eventnet_c model"
 
 
 def no_metadata_checkpoint(path: Path) -> str:
     save_checkpoint(path, seeded_model("eventnet_c", 9, 10, seed=0).state_dict(), {})
-    return "checkpoint metadata has no architecture, n_features, block_size"
+    return "not a model file of this pipeline's train stage (its metadata has no run, seed,"
 
 
 CHECKPOINT = "models/c1-s0.safetensors"
@@ -138,8 +145,8 @@ def call(stage: str, params: Params, d: Path) -> None:
                                             d / "trust.json", d / "explain_benchmark.json",
                                             d / "curves", d / "rows.parquet",
                                             d / "out" / "report",
-                                            d / "out" / "metrics.json",
-                                            d / "out" / "provenance.json"),
+                                            d / "out" / "report" / "metrics.json",
+                                            d / "out" / "report" / "provenance.json"),
     }
     runs[stage]()
 
@@ -180,6 +187,9 @@ def test_the_good_inputs_pass_every_stage(built: tuple[Params, Path], tmp_path: 
     for stage in ("scale", "encode", "label", "gradcam", "aggregate"):
         call(stage, params, inputs)
     assert (inputs / "out" / "report" / "report.md").is_file()
+    # nothing but the report folder: no staging folder, no temporary file beside it
+    assert sorted(p.name for p in (inputs / "out").iterdir()) == [
+        "explanations", "images", "labels.parquet", "report", "scalers.json"]
     # gradcam.methods [paper, hirescam]: raw_map is the paper's, raw_map_hirescam beside it
     arrays = read_npz(inputs / "out" / "explanations" / "c1-s0.npz")
     assert {"test_raw_map", "test_raw_map_hirescam", "train_raw_map_hirescam"} <= set(arrays)
