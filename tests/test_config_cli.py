@@ -61,7 +61,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # the earlier choice is kept: still the smoke data, now drawn with viridis
     assert written["overrides"] == ["dataset=smoke", "encode.colormap=viridis"]
     assert (written["dataset"]["name"], written["encode"]["colormap"]) == ("smoke", "viridis")
-    assert main(["--params", str(params), "--conf", str(workspace / "conf"),
+    assert main(["--params", str(params), "--conf", str(workspace / "conf"), "--without-data",
                  "dataset=cutting"]) == 0
     assert yaml.safe_load(params.read_text())["overrides"] == ["dataset=cutting",
                                                                 "encode.colormap=viridis"]
@@ -80,3 +80,46 @@ def test_override_keys_and_merging():
     assert merge_overrides(["dataset=cutting", "label.horizon=4"],
                            ["dataset=smoke", "+experiment=table1"]) == [
         "dataset=smoke", "label.horizon=4", "+experiment=table1"]
+
+
+def test_a_real_dataset_without_its_data_is_refused_with_where_to_get_it(workspace):
+    """dvc repro would end in DVC's bare `[Errno 2] No such file or directory`: config says
+    it first, in the project's words."""
+    before = (workspace / "params.yaml").read_bytes()
+    result = config(workspace, "dataset=cutting")
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1
+    assert result.stderr.rstrip().endswith(
+        "dataset cutting: data/raw/cutting_datasets, data/raw/dataset_descriptions.csv not "
+        "there: get the authors' data with `dvc get https://github.com/imitsioni/"
+        "interpretable_manipulation data/cutting_datasets -o data/raw/cutting_datasets` (and "
+        "data/dataset_descriptions.csv beside it), or point dataset.raw_dir at a copy (or pass "
+        "--without-data) (params.yaml left as it was)")
+    assert (workspace / "params.yaml").read_bytes() == before
+    assert config(workspace, "--without-data", "dataset=cutting").returncode == 0
+    assert yaml.safe_load((workspace / "params.yaml").read_text())["dataset"]["name"] == (
+        "cutting")
+
+
+@pytest.mark.slow
+def test_restore_puts_the_workspace_back_after_a_failed_experiment(smoke_copy: Path) -> None:
+    """`dvc exp run -S encode.colormap=virdis` fails in the encode stage after DVC wrote the
+    override into params.yaml, so the next plain `dvc repro` fails too; `kinodyn config --restore`
+    (docs/experiments.md) is the one command back."""
+    from pipeline_copy import dvc_executable
+
+    committed = (smoke_copy / "params.yaml").read_bytes()
+    failed = subprocess.run([dvc_executable(), "exp", "run", "-S", "encode.colormap=virdis"],
+                            cwd=smoke_copy, capture_output=True, text=True)
+    assert failed.returncode != 0
+    assert "unknown colormap 'virdis'" in failed.stdout + failed.stderr
+    assert "virdis" in (smoke_copy / "params.yaml").read_text()
+    changed = subprocess.run([dvc_executable(), "status"], cwd=smoke_copy, capture_output=True,
+                             text=True)
+    assert "encode.colormap" in changed.stdout
+    restored = config(smoke_copy, "--restore")
+    assert restored.returncode == 0, restored.stderr
+    assert (smoke_copy / "params.yaml").read_bytes() == committed
+    status = subprocess.run([dvc_executable(), "status"], cwd=smoke_copy, capture_output=True,
+                            text=True)
+    assert status.stdout.strip() == "Data and pipelines are up to date."

@@ -1,6 +1,7 @@
 """Composing the pipeline's parameters: conf/ (Hydra) -> params.yaml, checked before writing.
 
-``kinodyn config [--reset] [OVERRIDE ...]`` is the command line. Reading and checking
+``kinodyn config [--reset] [OVERRIDE ...]`` is the command line; ``kinodyn config --restore``
+puts the workspace back after a failed ``dvc exp run``. Reading and checking
 params.yaml in a stage is :mod:`kinodyn.pipeline.params`.
 """
 
@@ -93,8 +94,49 @@ def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf"
     return params
 
 
+def missing_raw_inputs(params: dict[str, Any], root: Path) -> list[str]:
+    """The raw inputs of a dataset that is not simulated which are not under ``root``: its
+    trial folder and descriptions file (a simulated dataset's are made by the simulate stage).
+    """
+    from kinodyn.pipeline.provenance import raw_inputs
+
+    if params["dataset"].get("simulated"):
+        return []
+    return [name for name in raw_inputs(params) if not (root / name).exists()]
+
+
+def restore(params_path: Path) -> None:
+    """Put ``params_path`` and ``dvc.lock`` beside it back as the last commit has them, then the
+    pipeline's outputs as that ``dvc.lock`` records them (``dvc checkout --force``, from the DVC
+    cache): the workspace as it was before a failed ``dvc exp run`` changed its params and
+    removed the outputs of the stage that failed."""
+    import shutil
+    import subprocess
+    import sys
+
+    root = params_path.parent
+    tracked = [name for name in (params_path.name, "dvc.lock") if subprocess.run(
+        ["git", "ls-files", "--error-unmatch", name], cwd=root, capture_output=True
+    ).returncode == 0]
+    if not tracked:
+        raise ConfigError(f"{params_path}: not tracked by git, nothing to restore it from")
+    done = subprocess.run(["git", "checkout", "HEAD", "--", *tracked], cwd=root,
+                          capture_output=True, text=True)
+    if done.returncode:
+        raise ConfigError(f"git checkout HEAD -- {' '.join(tracked)}: {done.stderr.strip()}")
+    beside = Path(sys.executable).with_name("dvc")
+    dvc = str(beside) if beside.is_file() else (shutil.which("dvc") or "dvc")
+    done = subprocess.run([dvc, "checkout", "--force"], cwd=root, capture_output=True,
+                          text=True)
+    if done.returncode:
+        last = (done.stdout + done.stderr).strip().splitlines()[-1:] or [""]
+        raise ConfigError(f"dvc checkout: {last[0]}")
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``kinodyn config [--reset] [OVERRIDE ...]``: exit 0 written, 2 refused."""
+    """``kinodyn config [--reset] [OVERRIDE ...]`` or ``kinodyn config --restore``: exit 0
+    written, 2 refused (params.yaml left as it was)."""
+    from kinodyn.data.rawformat import GET_DATA_HINT
     from kinodyn.failures import ArgumentParser
     from kinodyn.pipeline.provenance import params_digest
     from kinodyn.pipeline.stage import setup_logging
@@ -103,13 +145,19 @@ def main(argv: list[str] | None = None) -> int:
         prog="kinodyn config",
         description="Compose conf/ with Hydra overrides, check it and write params.yaml. The "
                     "overrides are added to the ones params.yaml records (an override of the "
-                    "same key replaces the earlier one); --reset starts from the defaults.",
+                    "same key replaces the earlier one); --reset starts from the defaults. A "
+                    "dataset of real recordings is selected only when its raw data is there.",
         epilog="examples: dataset=cutting | encode.colormap=viridis label.horizon=4 | "
-               "+experiment=table1 | --reset")
+               "+experiment=table1 | --reset | --restore")
     parser.add_argument("overrides", nargs="*", metavar="OVERRIDE",
                         help="a Hydra override, e.g. dataset=cutting or train.seeds=[0]")
     parser.add_argument("--reset", action="store_true",
                         help="forget the overrides params.yaml records")
+    parser.add_argument("--restore", action="store_true",
+                        help="after a failed dvc exp run: params.yaml and dvc.lock as the last "
+                             "commit has them, and the outputs as dvc.lock records them")
+    parser.add_argument("--without-data", action="store_true",
+                        help="write params.yaml even if the dataset's raw data is not there")
     parser.add_argument("--params", type=Path, default=Path("params.yaml"),
                         help="the file to write (default params.yaml)")
     parser.add_argument("--conf", type=Path, default=Path("conf"),
@@ -117,9 +165,21 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     setup_logging()
     log = logging.getLogger("kinodyn.config")
+    if args.restore:
+        if args.overrides or args.reset:
+            parser.error("--restore takes no overrides and no --reset")
+        restore(args.params)
+        log.info("%s and dvc.lock restored from the last commit, the outputs from the DVC "
+                 "cache", args.params)
+        return 0
     earlier = [] if args.reset else recorded_overrides(args.params)
     overrides = merge_overrides(earlier, args.overrides)
     try:
+        params = composed_params(args.conf, overrides)
+        missing = [] if args.without_data else missing_raw_inputs(params, args.params.parent)
+        if missing:
+            raise ConfigError(f"dataset {params['dataset']['name']}: {', '.join(missing)} not "
+                              f"there: {GET_DATA_HINT} (or pass --without-data)")
         params = write_params(args.params, args.conf, overrides)
     except KinodynError as error:
         log.error("%s (%s left as it was)", error, args.params)
@@ -127,4 +187,3 @@ def main(argv: list[str] | None = None) -> int:
     log.info("%s: overrides [%s], params SHA-256 %s", args.params, " ".join(overrides),
              params_digest(params))
     return 0
-
