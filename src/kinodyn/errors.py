@@ -44,3 +44,31 @@ class ConfigError(KinodynError, ValueError):
 
 class ArtifactError(KinodynError, ValueError):
     """A pipeline artifact that is not what it claims to be (and is therefore not read)."""
+
+
+class BagDataError(RawDataError):
+    """A ROS bag that cannot be used, located by trial, bag, topic, field and header stamp
+    (the bag counterpart of a file's line and column; ``stamp_ns`` in nanoseconds)."""
+
+    def __init__(
+        self,
+        trial: str | None,
+        bag: str,
+        reason: str,
+        topic: str | None = None,
+        field: str | None = None,
+        stamp_ns: int | None = None,
+    ) -> None:
+        super().__init__(trial, bag, reason, column=field)
+        self.topic = topic
+        self.field = field
+        self.stamp_ns = stamp_ns
+        where = [f"trial {trial}"] if trial is not None else []
+        where.append(f"bag {bag}")
+        if topic is not None:
+            where.append(f"topic {topic}")
+        if field is not None:
+            where.append(f"field '{field}'")
+        if stamp_ns is not None:
+            where.append(f"stamp {stamp_ns}")
+        self.args = (f"{', '.join(where)}: {reason}",)

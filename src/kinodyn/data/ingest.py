@@ -26,6 +26,7 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import pandas as pd
@@ -224,6 +225,21 @@ def trial_digest(folder: Path, layout: FeatureLayout) -> str:
     return digest.hexdigest()
 
 
+class TrialSource(Protocol):
+    """Trials read from something other than CSV trial folders (``dataset.source``; the bags
+    of :class:`kinodyn.data.bags.BagSource`): the same :class:`Trial` rows, found, read,
+    hashed and value-checked by the source, which names its own places in errors."""
+
+    def discover(self, raw_dir: Path) -> dict[str, list[str]]: ...
+
+    def read(self, folder: str, trial_id: str) -> Trial: ...
+
+    def digest(self, folder: str, trial_id: str) -> str: ...
+
+    def check_plausible(self, rows: pd.DataFrame,
+                        line_numbers: dict[str, dict[str, np.ndarray]]) -> None: ...
+
+
 @dataclass(frozen=True)
 class IngestResult:
     """The raw data as tables.
@@ -269,10 +285,12 @@ def ingest(
     generalization_split: str | None = "zucchini_out",
     *,
     layout: FeatureLayout,
+    source: TrialSource | None = None,
 ) -> IngestResult:
     """Read every trial once, check it, and build the rows, trials and splits tables.
 
-    ``layout`` says which files and columns hold the features (``dataset.features``).
+    ``layout`` says which files and columns hold the features (``dataset.features``);
+    ``source``, where given, finds and reads the trials instead (``dataset.source: bag``).
 
     A trial found in several split folders must have byte-identical files there. With
     ``block_size`` and ``max_horizon`` given, each trial needs at least ``max_horizon + 2``
@@ -283,16 +301,17 @@ def ingest(
     split had ``12_05/25``). With no ``objects`` (and a descriptions file of just its header)
     the splits are the folder splits only.
     """
-    membership = discover_trials(raw_dir)
+    membership = discover_trials(raw_dir) if source is None else source.discover(raw_dir)
     descriptions = read_descriptions(descriptions_path, objects).set_index("trial")
     row_frames: list[pd.DataFrame] = []
     trial_records: list[dict[str, object]] = []
     line_numbers: dict[str, dict[str, np.ndarray]] = {}
     for trial_id, folders in membership.items():
-        first = raw_dir / folders[0] / trial_id
-        trial = read_trial(first, trial_id, layout)
+        trial = (read_trial(raw_dir / folders[0] / trial_id, trial_id, layout)
+                 if source is None else source.read(folders[0], trial_id))
         for other in folders[1:]:
-            if trial_digest(raw_dir / other / trial_id, layout) != trial.digest:
+            if (trial_digest(raw_dir / other / trial_id, layout) if source is None
+                    else source.digest(other, trial_id)) != trial.digest:
                 raise RawDataError(
                     trial_id, f"{other}/{trial_id}",
                     f"duplicate trial id with different content from {folders[0]}/{trial_id}")
@@ -322,7 +341,10 @@ def ingest(
         trials[column] = trials[column].astype("Float64")
     trials["object"] = trials["object"].astype("string")
     rows = pd.concat(row_frames, ignore_index=True)
-    check_plausible(rows, layout, line_numbers)
+    if source is None:
+        check_plausible(rows, layout, line_numbers)
+    else:
+        source.check_plausible(rows, line_numbers)
     splits = build_splits(trials, objects, unknown_object_fold, generalization_split)
     logger.info("ingested %d trials, %d rows, %d splits", len(trials), len(rows), len(splits))
     return IngestResult(rows=rows, trials=trials, splits=splits)
