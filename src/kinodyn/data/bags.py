@@ -24,8 +24,9 @@ log line says how many). For topics already row-aligned, as the authors' exports
 message per topic per cycle, stamped in the cycle's order a few hundred microseconds apart,
 while cycles are 1 to 24 ms apart), row ``i`` gets each topic's ``i``-th message: exactly what
 the CSV path reads. The rule was checked on every row of the 88 real trials (487,892 row
-pairs); "last sample at or before ``t_i``" would lag the row by one on almost every row, and
-"nearest sample" misses two.
+pairs: none differs); "last sample at or before ``t_i``" would take the previous cycle's
+message on every row (the other topics are stamped after the reference), "nearest sample"
+misses 2 rows, and this rule on receive stamps 70.
 
 ROS 1 headers carry ``seq``, which becomes the rows' ``seq`` (a gap is warned of as on the CSV
 path); ROS 2 headers have none, and the rows' ``seq`` is the reference message's number in
