@@ -55,6 +55,7 @@ stages:
       - src/kinodyn/names/__init__.py
       - src/kinodyn/names/colormaps.py
       - src/kinodyn/names/features.py
+      - src/kinodyn/data/bags.py
       - src/kinodyn/data/descriptions.py
       - src/kinodyn/data/ingest.py
       - src/kinodyn/data/plausibility.py
@@ -72,13 +73,10 @@ stages:
       - src/kinodyn/pipeline/stage.py
       - ${dataset.raw_dir}
       - ${dataset.descriptions}
+    # the whole dataset section: a bag dataset's optional source and bag keys (absent from the
+    # CSV datasets' params, where DVC would refuse a key it cannot find) are read too
     params:
-      - dataset.features
-      - dataset.raw_dir
-      - dataset.descriptions
-      - dataset.objects
-      - dataset.unknown_object_fold
-      - dataset.generalization_split
+      - dataset
     outs:
       - ${interim}/rows.parquet
       - ${interim}/trials.parquet

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import copy
-from dataclasses import fields
+from dataclasses import MISSING, fields
 
 import pytest
 from conftest import PROJECT_ROOT
@@ -121,28 +121,39 @@ def test_sections_a_stage_does_not_read_may_be_absent() -> None:
 
 
 def _leaf_keys(node: dict, prefix: str = "") -> set[str]:
-    """Dotted keys of a composed section's leaves (the paper's F1 table is one leaf)."""
+    """Dotted keys of a composed section's leaves (the paper's F1 table and a bag dataset's
+    topic mapping are one leaf each)."""
     keys: set[str] = set()
     for key, value in node.items():
-        if isinstance(value, dict) and key != "paper_f1":
+        if isinstance(value, dict) and key not in ("paper_f1", "topics"):
             keys |= _leaf_keys(value, f"{prefix}{key}.")
         else:
             keys.add(f"{prefix}{key}")
     return keys
 
 
-def _field_keys(cls: type, section: str) -> set[str]:
-    """Dotted keys (inside ``section``) that the fields of ``cls`` read."""
+def _field_keys(cls: type, section: str, composed: dict | None = None) -> set[str]:
+    """Dotted keys (inside ``section``) that the fields of ``cls`` read; with ``composed``
+    (the section's mapping), less the :data:`OPTIONAL_KEYS` that it leaves out."""
     keys: set[str] = set()
     for spec in fields(cls):
         at = spec.metadata["at"] or spec.name
-        nested = spec.metadata["section"]  # aggregate.transition and .bootstrap
+        if composed is not None and at not in composed and f"{section}.{at}" in OPTIONAL_KEYS:
+            assert spec.metadata["default"] is not MISSING, at
+            continue
+        nested = spec.metadata["section"]  # aggregate.transition and .bootstrap, dataset.bag
         keys |= ({f"{at}.{k}" for k in _field_keys(nested, f"{section}.{at}")} if nested
                  else {at})
     return keys
 
 
-@pytest.mark.parametrize("dataset", ["cutting", "pushing", "pushing_joints", "smoke"])
+#: The keys a composition may leave out (their fields' defaults apply): a bag dataset's, which
+#: the CSV datasets have not (so that their params, and every stage's, stay as they were).
+OPTIONAL_KEYS = frozenset({"dataset.source", "dataset.bag"})
+
+
+@pytest.mark.parametrize("dataset", ["cutting", "pushing", "pushing_joints", "smoke",
+                                     "smoke_bags"])
 def test_every_composed_key_is_one_field_and_every_field_a_composed_key(dataset) -> None:
     """The vocabulary and the composition name the same parameters: no key that no field reads
     (a typo in conf/, or a parameter read behind the vocabulary's back) and no field that
@@ -154,6 +165,6 @@ def test_every_composed_key_is_one_field_and_every_field_a_composed_key(dataset)
                 "explain_benchmark": ExplainBenchmarkParams}
     assert set(raw) == {*sections, "models", "overrides"}
     for name, cls in sections.items():
-        assert _leaf_keys(raw[name]) == _field_keys(cls, name), name
+        assert _leaf_keys(raw[name]) == _field_keys(cls, name, raw[name]), name
     for key, model in raw["models"].items():
         assert set(model) == _field_keys(ModelParams, f"models.{key}"), key

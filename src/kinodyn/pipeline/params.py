@@ -56,12 +56,48 @@ def setting(rule: Rule, at: str | None = None, default: Any = MISSING) -> Any:
     return field(metadata={"rule": rule, "at": at, "default": default, "section": None})
 
 
-def subsection(cls: type) -> Any:
-    """A field that is a section of its own, read as ``cls`` from the key of the field's name."""
-    return field(metadata={"rule": None, "at": None, "default": MISSING, "section": cls})
+def subsection(cls: type, default: Any = MISSING) -> Any:
+    """A field that is a section of its own, read as ``cls`` from the key of the field's name;
+    where the key may be absent, ``default`` is the field's value."""
+    return field(metadata={"rule": None, "at": None, "default": default, "section": cls})
+
+
+#: The ``rosbags.typesys.Stores`` a bag without its own message definitions is read with.
+TYPESTORES: tuple[str, ...] = ("ros1_noetic", "ros2_foxy", "ros2_galactic", "ros2_humble",
+                               "ros2_iron", "ros2_jazzy", "ros2_kilted")
+#: Where a dataset's trials come from: CSV trial folders, or bags (``dataset.bag``).
+SOURCES: tuple[str, ...] = ("csv", "bag")
+
+
+def topic_fields(key: str, value: Any) -> dict[str, tuple[str, str]]:
+    """``{feature name: {topic: /a/topic, field: a.field.path}}`` as ``{name: (topic,
+    field)}``."""
+    if not isinstance(value, Mapping) or not value:
+        raise ConfigError(f"{key} must map each feature's name to {{topic: /a/topic, field: "
+                          f"a.field.path}}, got {value!r}")
+    read = {}
+    for name, entry in value.items():
+        if (not isinstance(entry, Mapping) or set(entry) != {"topic", "field"}
+                or not all(isinstance(entry[k], str) and entry[k] for k in entry)
+                or not entry["topic"].startswith("/")):
+            raise ConfigError(f"{key}.{name} must be {{topic: /a/topic, field: a.field.path}} "
+                              f"(a topic name starting with /), got {entry!r}")
+        read[str(name)] = (entry["topic"], entry["field"])
+    return read
 
 
 # -- the sections ---------------------------------------------------------------------------
+
+@dataclass(frozen=True, kw_only=True)
+class BagParams:
+    """``dataset.bag`` (``dataset.source: bag``; :mod:`kinodyn.data.bags`): each feature's topic
+    and field path, the oldest a topic's sample may be at a row's stamp (seconds), and the
+    message types a bag without its own definitions is read with."""
+
+    topics: dict[str, tuple[str, str]] = setting(topic_fields)
+    max_age_s: float = setting(number(lambda v: v > 0, "a number > 0 (seconds)"))
+    typestore: str = setting(one_of(TYPESTORES))
+
 
 @dataclass(frozen=True, kw_only=True)
 class DatasetParams:
@@ -73,6 +109,9 @@ class DatasetParams:
     unknown_object_fold: str | None = setting(as_is)
     generalization_split: str | None = setting(as_is)  # None: no generalization folders
     layout: FeatureLayout = setting(lambda key, value: layout_from_params(value), "features")
+    # absent for CSV trial folders (the authors' format); bag: ROS bags, read as ``bag`` says
+    source: str = setting(one_of(SOURCES), default="csv")
+    bag: BagParams | None = subsection(BagParams, default=None)
 
     @property
     def splits(self) -> tuple[str, ...]:
@@ -267,7 +306,9 @@ def read_section(cls: type[T], node: Any, prefix: str) -> T:
         at = spec.metadata["at"] or spec.name
         key = f"{prefix}.{at}"
         if spec.metadata["section"] is not None:
-            values[spec.name] = read_section(spec.metadata["section"], _at(node, at, key), key)
+            found = _at(node, at, key, spec.metadata["default"])
+            values[spec.name] = (found if found is spec.metadata["default"] else
+                                 read_section(spec.metadata["section"], found, key))
         else:
             values[spec.name] = spec.metadata["rule"](key, _at(node, at, key,
                                                                spec.metadata["default"]))
@@ -286,6 +327,15 @@ def _models(raw: dict[str, Any], dataset: DatasetParams) -> dict[str, ModelParam
 
 
 def _check_dataset(dataset: DatasetParams) -> None:
+    if (dataset.source == "bag") != (dataset.bag is not None):
+        raise ConfigError("dataset.bag is where a bag dataset's features are (dataset.source: "
+                          f"bag) and only there; dataset.source is {dataset.source!r} and "
+                          f"dataset.bag {'absent' if dataset.bag is None else 'set'}")
+    if dataset.bag is not None and set(dataset.bag.topics) != set(dataset.layout.names):
+        missing = sorted(set(dataset.layout.names) - set(dataset.bag.topics))
+        unknown = sorted(set(dataset.bag.topics) - set(dataset.layout.names))
+        raise ConfigError(f"dataset.bag.topics must name each of dataset.features' names once: "
+                          f"missing {missing}, unknown {unknown}")
     if dataset.objects and dataset.unknown_object_fold not in dataset.objects:
         raise ConfigError(f"dataset.unknown_object_fold must be one of dataset.objects "
                           f"({', '.join(dataset.objects)}), got {dataset.unknown_object_fold!r}")
