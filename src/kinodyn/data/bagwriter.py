@@ -77,7 +77,8 @@ def _stamp(typestore: Any, stamp_ns: int) -> Any:
 
 def write_bag(path: Path, tables: Sequence[TopicTable], fmt: str) -> Path:
     """Write ``tables`` as one bag: ``path`` is the ``.bag`` file (ros1) or the bag folder
-    (sqlite3, mcap; it must not exist). Messages go in receive-time order."""
+    (sqlite3, mcap); neither may exist, the folders above are made. Messages go in
+    receive-time order."""
     from rosbags.rosbag1 import Writer as Writer1
     from rosbags.rosbag2 import StoragePlugin
     from rosbags.rosbag2 import Writer as Writer2
@@ -86,6 +87,7 @@ def write_bag(path: Path, tables: Sequence[TopicTable], fmt: str) -> Path:
     if fmt not in FORMATS:
         raise ValueError(f"unknown bag format {fmt!r} (one of {', '.join(FORMATS)})")
     ros1 = fmt == "ros1"
+    path.parent.mkdir(parents=True, exist_ok=True)
     typestore = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     writer = Writer1(path) if ros1 else Writer2(
         path, version=9, storage_plugin=StoragePlugin.SQLITE3 if fmt == "sqlite3"
