@@ -7,6 +7,7 @@ Every bag is written here with rosbags' writers (kinodyn.data.bagwriter): no ROS
 
 from __future__ import annotations
 
+import copy
 import re
 import shutil
 import sqlite3
@@ -19,12 +20,13 @@ import pytest
 import yaml
 from conftest import PROJECT_ROOT
 
+from kinodyn.config import compose_params
 from kinodyn.data.bags import BagSource, read_bag_trial, topic_layout
 from kinodyn.data.bagwriter import TopicTable, csv_trial_tables, write_bag
 from kinodyn.data.ingest import ingest
-from kinodyn.errors import BagDataError
+from kinodyn.errors import BagDataError, ConfigError
 from kinodyn.names.features import PAPER_FEATURES, layout_from_params
-from kinodyn.pipeline.params import BagParams, read_section
+from kinodyn.pipeline.params import BagParams, read_params, read_section
 
 #: Two real trials, one per side of the random split (901 and 860 rows).
 REAL_TRIALS = {"train": "06_05/02", "test": "06_05/01"}
@@ -287,3 +289,36 @@ def test_an_implausible_value_names_bag_topic_field_stamp(real_raw: dict[str, Pa
         f"trial 06_05/02, bag 02.bag, topic /franka_state_controller/F_ext, field "
         f"'wrench.force.y', stamp {tables[1].stamp_ns[100]}: implausible F_y value 1000000000000.0")
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+# -- the config -----------------------------------------------------------------------------
+
+SMOKE_BAGS = compose_params(PROJECT_ROOT / "conf", ["dataset=smoke_bags"])
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (lambda d: d.pop("bag"), "dataset.bag is where a bag dataset's features are (dataset.source: "
+     "bag) and only there; dataset.source is 'bag' and dataset.bag absent"),
+    (lambda d: d.pop("source"), "dataset.bag is where a bag dataset's features are (dataset."
+     "source: bag) and only there; dataset.source is 'csv' and dataset.bag set"),
+    (lambda d: d["bag"]["topics"].pop("u_z"), "dataset.bag.topics must name each of dataset."
+     "features' names once: missing ['u_z'], unknown []"),
+    (lambda d: d["bag"]["topics"].update(u_z={"topic": "f_ref", "field": "vector.z"}),
+     "dataset.bag.topics.u_z must be {topic: /a/topic, field: a.field.path} (a topic name "
+     "starting with /), got {'topic': 'f_ref', 'field': 'vector.z'}"),
+    (lambda d: d["bag"].update(typestore="ros3"), "dataset.bag.typestore must be one of "),
+    (lambda d: d["bag"].update(max_age_s=0), "dataset.bag.max_age_s must be a number > 0"),
+])
+def test_a_wrong_bag_config_is_one_line(change, message: str) -> None:
+    raw = copy.deepcopy(SMOKE_BAGS)
+    change(raw["dataset"])
+    with pytest.raises(ConfigError) as error:
+        read_params(raw)
+    assert str(error.value).startswith(message)
+
+
+def test_two_features_reading_one_field_are_refused() -> None:
+    topics = dict(FRANKA.topics, p_y=FRANKA.topics["p_x"])
+    with pytest.raises(ConfigError, match=r"dataset.features: 'p_y' reads pose.position.x of "
+                       r"/cartesian_pose, as 'p_x' does"):
+        topic_layout(PAPER_FEATURES, topics)
