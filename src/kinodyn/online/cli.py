@@ -5,8 +5,11 @@
     kinodyn predict --dataset cutting --model c1 --seed 0 \\
         --trial data/raw/cutting_datasets/test/06_05/01 --out predictions
     kinodyn predict --dataset cutting --model c1 --seed 0 --onnx export/c1.onnx
+    kinodyn predict --dataset mine --model mine_c --seed 0 --bag new.bag --out predictions
 
-For each ``--trial`` folder (the authors' raw format) it writes ``<out>/<day>_<trial>.parquet``
+For each ``--trial`` folder (the authors' raw format), and each ``--bag`` (a ROS 1 or ROS 2
+bag, replayed row by row through the streaming predictor; topics and fields from the run's
+``dataset.bag`` or a ``--topics`` file of the same keys), it writes ``<out>/<day>_<trial>.parquet``
 and ``.csv`` (one row per block: :meth:`kinodyn.online.predictor.Predictor.table`) and
 ``<out>/<day>_<trial>.png`` (its timeline, :func:`kinodyn.report.timeline.plot_timeline`).
 """
@@ -21,11 +24,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import torch
+import yaml
 
+from kinodyn.data.bags import BAG_SUFFIXES
 from kinodyn.data.ingest import Trial
 from kinodyn.errors import ConfigError, KinodynError
 from kinodyn.online.predictor import METHODS, Predictor
 from kinodyn.pipeline.artifacts import atomic_path, write_parquet
+from kinodyn.pipeline.params import BagParams, read_section
 from kinodyn.pipeline.stage import setup_logging
 from kinodyn.report.timeline import (
     block_ends,
@@ -50,14 +56,18 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--params", type=Path)
     parser.add_argument("--trial", type=Path, action="append", default=[],
                         help="a trial folder <day>/<trial> of raw files (repeatable)")
+    parser.add_argument("--bag", type=Path, action="append", default=[],
+                        help="a ROS 1 or ROS 2 bag of one trial (repeatable; docs/own-data.md)")
+    parser.add_argument("--topics", type=Path, help="a YAML file of dataset.bag's keys "
+                        "(topics, max_age_s, typestore) for --bag; default: the run's")
     parser.add_argument("--methods", nargs="+", default=["paper"], choices=list(METHODS))
     parser.add_argument("--out", type=Path, help="folder of the tables and figures")
     parser.add_argument("--onnx", type=Path, help="also export the model as ONNX here")
     args = parser.parse_args(argv)
-    if args.trial and args.out is None:
-        parser.error("--trial needs --out")
-    if not args.trial and args.onnx is None:
-        parser.error("nothing to do: give --trial (and --out) or --onnx")
+    if (args.trial or args.bag) and args.out is None:
+        parser.error("--trial and --bag need --out")
+    if not args.trial and not args.bag and args.onnx is None:
+        parser.error("nothing to do: give --trial or --bag (and --out) or --onnx")
     return args
 
 
@@ -69,6 +79,25 @@ def load_predictor(args: argparse.Namespace) -> Predictor:
         raise ConfigError("name the run (--dataset, --model, --seed) or give --checkpoint, "
                           "--scalers and --params")
     return Predictor.from_run(args.dataset, args.model, args.seed, args.root, args.methods)
+
+
+def bag_settings(predictor: Predictor, topics: Path | None) -> BagParams:
+    """``dataset.bag`` of the run's params, or of the ``--topics`` YAML file; checked as the
+    params are (each of the run's features mapped once)."""
+    if topics is not None:
+        settings = read_section(BagParams, yaml.safe_load(topics.read_text(encoding="utf-8")),
+                                str(topics))
+    elif predictor.trained.params.dataset.bag is not None:
+        settings = predictor.trained.params.dataset.bag
+    else:
+        raise ConfigError("--bag: the run's dataset reads CSV trial folders (no dataset.bag); "
+                          "give --topics FILE, a YAML file of dataset.bag's keys (topics, "
+                          "max_age_s, typestore; docs/own-data.md)")
+    if set(settings.topics) != set(predictor.layout.names):
+        raise ConfigError(f"--bag: the topics must map each of the run's features "
+                          f"({', '.join(predictor.layout.names)}) once, got "
+                          f"{', '.join(settings.topics)}")
+    return settings
 
 
 def trial_name(folder: Path) -> str:
@@ -113,6 +142,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             export_onnx(predictor.trained, args.onnx)
         for folder in args.trial:
             trial, table = predictor.predict_trial(folder, trial_name(folder))
+            write_trial(predictor, trial, table, args.out)
+        if args.bag:
+            settings = bag_settings(predictor, args.topics)
+        for bag in args.bag:
+            name = trial_name(bag.with_suffix("") if bag.suffix in BAG_SUFFIXES else bag)
+            trial, table = predictor.predict_bag(bag, name, settings.topics, settings.max_age_s,
+                                                 settings.typestore)
             write_trial(predictor, trial, table, args.out)
     except KinodynError as error:
         logger.error("%s", error)

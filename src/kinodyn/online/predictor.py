@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import logging
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +23,7 @@ import pandas as pd
 import torch
 from torch import nn
 
+from kinodyn.data.bags import read_bag_trial, topic_layout
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.encoding import encode_images
 from kinodyn.data.ingest import Trial, read_trial
@@ -145,6 +146,26 @@ class Predictor:
         :meth:`table` of the results, with each block's true label where the trial shows it."""
         trial = read_trial(folder, trial_id or folder.name, self.layout)
         results = self.predict_features(trial.features, trial.stamp_ns)
+        return trial, self.table(results, trial)
+
+    def predict_bag(self, path: Path, trial_id: str, topics: Mapping[str, tuple[str, str]],
+                    max_age_s: float, typestore: str) -> tuple[Trial, pd.DataFrame]:
+        """Replay a bag offline: its rows, aligned as ingest aligns them
+        (:func:`kinodyn.data.bags.read_bag_trial`; ``topics``: feature -> ``(topic, field)``),
+        pushed one at a time through the stream (:meth:`push`), as a robot would push them
+        live; the trial and :meth:`table` of the results, with the labels it shows."""
+        trial, _ = read_bag_trial(path, trial_id, topic_layout(self.layout, topics), max_age_s,
+                                  typestore)
+        self.reset(trial_id)
+        names = self.layout.names
+        results = []
+        for seq, stamp, values in zip(trial.seq.tolist(), trial.stamp_ns.tolist(),
+                                      trial.features.tolist(), strict=True):
+            result = self.push({"seq": seq, "stamp_ns": stamp, **dict(zip(names, values,
+                                                                         strict=True))})
+            if result is not None:
+                results.append(result)
+        self.reset()
         return trial, self.table(results, trial)
 
     def push(self, row: Row) -> BlockResult | None:
