@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -160,7 +159,7 @@ def _typestore(name: str) -> Any:
 
 def read_topics(path: Path, trial_id: str, layout: FeatureLayout,
                 typestore: str) -> dict[str, BagTopic]:
-    """Every topic of ``layout`` (a :func:`topic_layout`) read from one bag.
+    """Every topic of ``layout`` (a :func:`topic_layout`) read from one bag, in one pass.
 
     ``typestore`` (a ``rosbags.typesys.Stores`` value) gives the message types a bag without
     definitions (older ROS 2 bags) is read with; ROS 1 and newer ROS 2 bags carry their own.
@@ -170,8 +169,14 @@ def read_topics(path: Path, trial_id: str, layout: FeatureLayout,
     name = path.name
     try:
         with AnyReader([path], default_typestore=_typestore(typestore)) as reader:
-            return {topic: _read_topic(reader, name, trial_id, topic, fields)
-                    for topic, fields in layout.sources}
+            collectors = [_Collector(reader, name, trial_id, topic, fields)
+                          for topic, fields in layout.sources]
+            by_connection = {c.id: collector for collector in collectors
+                             for c in collector.connections}
+            connections = [c for collector in collectors for c in collector.connections]
+            for connection, _, data in reader.messages(connections=connections):
+                by_connection[connection.id].add(reader.deserialize(data, connection.msgtype))
+            return {collector.topic: collector.result() for collector in collectors}
     except KinodynError:
         raise
     except Exception as error:  # rosbags, sqlite3, mcap and struct each raise their own
@@ -180,57 +185,81 @@ def read_topics(path: Path, trial_id: str, layout: FeatureLayout,
                            f"corrupt?): {type(error).__name__}: {reason[:200]}") from None
 
 
-def _read_topic(reader: Any, bag: str, trial: str, topic: str,
-                fields: tuple[str, ...]) -> BagTopic:
-    connections = [c for c in reader.connections if c.topic == topic]
-    if not connections:
-        raise BagDataError(trial, bag, f"topic is missing (the bag has "
-                           f"{', '.join(sorted(reader.topics)) or 'no topics'})", topic=topic)
-    msgtype = connections[0].msgtype
-    fielddefs = reader.typestore.fielddefs
-    if msgtype not in fielddefs:
-        raise BagDataError(trial, bag, f"unknown message type {msgtype} (the bag has no "
-                           "definition of it and dataset.bag.typestore none)", topic=topic)
-    header = dict(fielddefs[msgtype][1]).get("header")
-    if header is None or header[1] != HEADER_TYPE:
-        raise BagDataError(trial, bag, f"message type {msgtype} has no std_msgs/Header: rows "
-                           "are aligned on header stamps, so map a stamped type", topic=topic)
-    getters = []
-    for path in fields:
-        try:
-            getters.append(field_getter(fielddefs, msgtype, path))
-        except ValueError as error:
-            raise BagDataError(trial, bag, str(error), topic=topic, field=path) from None
-    stamps: list[int] = []
-    seqs: list[int] = []
-    rows: list[list[float]] = []
-    ros1 = "seq" in dict(fielddefs[HEADER_TYPE][1])
-    for connection, _, data in reader.messages(connections=connections):
-        message = reader.deserialize(data, connection.msgtype)
-        stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
-        if stamps and stamp < stamps[-1]:
-            raise BagDataError(trial, bag, f"header {backwards_reason(stamp, stamps[-1])}",
-                               topic=topic, stamp_ns=stamp)
-        row = []
-        for path, get in zip(fields, getters, strict=True):
+class _Collector:
+    """One topic's messages as they come: its type and field paths checked first, then each
+    message's header stamp, ``seq`` (ROS 1) and field values gathered, and checked at the end
+    (stamps that go backwards, values that are not finite: the first of each)."""
+
+    def __init__(self, reader: Any, bag: str, trial: str, topic: str,
+                 fields: tuple[str, ...]) -> None:
+        self.bag, self.trial, self.topic, self.fields = bag, trial, topic, fields
+        self.connections = [c for c in reader.connections if c.topic == topic]
+        if not self.connections:
+            raise BagDataError(trial, bag, f"topic is missing (the bag has "
+                               f"{', '.join(sorted(reader.topics)) or 'no topics'})",
+                               topic=topic)
+        msgtype = self.connections[0].msgtype
+        fielddefs = reader.typestore.fielddefs
+        if msgtype not in fielddefs:
+            raise BagDataError(trial, bag, f"unknown message type {msgtype} (the bag has no "
+                               "definition of it and dataset.bag.typestore none)", topic=topic)
+        header = dict(fielddefs[msgtype][1]).get("header")
+        if header is None or header[1] != HEADER_TYPE:
+            raise BagDataError(trial, bag, f"message type {msgtype} has no std_msgs/Header: "
+                               "rows are aligned on header stamps, so map a stamped type",
+                               topic=topic)
+        self.getters = []
+        for path in fields:
             try:
-                value = float(get(message))
-            except IndexError:
-                raise BagDataError(trial, bag, "array element is missing from this message",
-                                   topic=topic, field=path, stamp_ns=stamp) from None
-            if not math.isfinite(value):
-                raise BagDataError(trial, bag, cell_reason(str(value), False), topic=topic,
-                                   field=path, stamp_ns=stamp)
-            row.append(value)
-        stamps.append(stamp)
-        rows.append(row)
-        if ros1:
-            seqs.append(message.header.seq)
-    if not stamps:
-        raise BagDataError(trial, bag, "topic has no messages", topic=topic)
-    return BagTopic(np.array(stamps, dtype=np.int64),
-                    np.array(rows, dtype=np.float64).reshape(len(rows), len(fields)),
-                    np.array(seqs, dtype=np.int64) if ros1 else None)
+                self.getters.append(field_getter(fielddefs, msgtype, path))
+            except ValueError as error:
+                raise BagDataError(trial, bag, str(error), topic=topic, field=path) from None
+        self.ros1 = "seq" in dict(fielddefs[HEADER_TYPE][1])
+        self.stamps: list[int] = []
+        self.seqs: list[int] = []
+        self.rows: list[list[float]] = []
+
+    def add(self, message: Any) -> None:
+        stamp = message.header.stamp
+        self.stamps.append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+        if self.ros1:
+            self.seqs.append(message.header.seq)
+        try:
+            self.rows.append([float(get(message)) for get in self.getters])
+        except IndexError:
+            path = next(p for p, get in zip(self.fields, self.getters, strict=True)
+                        if not _has(get, message))
+            raise BagDataError(self.trial, self.bag, "array element is missing from this "
+                               "message", topic=self.topic, field=path,
+                               stamp_ns=self.stamps[-1]) from None
+
+    def result(self) -> BagTopic:
+        if not self.stamps:
+            raise BagDataError(self.trial, self.bag, "topic has no messages", topic=self.topic)
+        stamps = np.array(self.stamps, dtype=np.int64)
+        values = np.array(self.rows, dtype=np.float64).reshape(len(self.rows), len(self.fields))
+        backwards = np.flatnonzero(np.diff(stamps) < 0)
+        if backwards.size:
+            row = int(backwards[0]) + 1
+            raise BagDataError(self.trial, self.bag, f"header "
+                               f"{backwards_reason(stamps[row], stamps[row - 1])}",
+                               topic=self.topic, stamp_ns=int(stamps[row]))
+        bad = np.argwhere(~np.isfinite(values))
+        if bad.size:
+            row, column = (int(i) for i in bad[0])
+            raise BagDataError(self.trial, self.bag, cell_reason(str(values[row, column]), False),
+                               topic=self.topic, field=self.fields[column],
+                               stamp_ns=int(stamps[row]))
+        return BagTopic(stamps, values, np.array(self.seqs, dtype=np.int64) if self.ros1
+                        else None)
+
+
+def _has(get: Getter, message: Any) -> bool:
+    try:
+        get(message)
+    except IndexError:
+        return False
+    return True
 
 
 # -- alignment ------------------------------------------------------------------------------

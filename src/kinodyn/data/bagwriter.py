@@ -97,8 +97,9 @@ def write_bag(path: Path, tables: Sequence[TopicTable], fmt: str) -> Path:
         messages = []
         for order, table in enumerate(tables):
             connection = writer.add_connection(table.topic, table.msgtype, typestore=typestore)
+            # one message, changed and serialised row by row (serialising copies it)
+            message = _default(typestore, table.msgtype)
             for row in range(len(table.stamp_ns)):
-                message = _default(typestore, table.msgtype)
                 header = {"stamp": _stamp(typestore, int(table.stamp_ns[row])), "frame_id": ""}
                 if ros1:
                     header["seq"] = int(table.seq[row])
