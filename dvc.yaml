@@ -56,6 +56,7 @@ stages:
       - src/kinodyn/names/colormaps.py
       - src/kinodyn/names/features.py
       - src/kinodyn/data/bags.py
+      - src/kinodyn/data/bagsource.py
       - src/kinodyn/data/descriptions.py
       - src/kinodyn/data/ingest.py
       - src/kinodyn/data/plausibility.py

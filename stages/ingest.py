@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from kinodyn.data.bags import BagSource
+from kinodyn.data.bagsource import BagSource
 from kinodyn.data.ingest import ingest
 from kinodyn.pipeline.artifacts import write_json, write_parquet
 from kinodyn.pipeline.params import Params
@@ -23,8 +23,9 @@ def main(params: Params, rows: Path, trials: Path, splits: Path) -> None:
         unknown_object_fold=dataset.unknown_object_fold,
         generalization_split=dataset.generalization_split,
         layout=dataset.layout,
-        source=None if bag is None else BagSource(dataset.layout, bag.topics, bag.max_age_s,
-                                                  bag.typestore),
+        source=None if bag is None else BagSource(
+            dataset.layout, bag.topics, bag.max_age_s, bag.typestore, bag.trials,
+            Path(dataset.descriptions)),
     )
     write_parquet(rows, result.rows)
     write_parquet(trials, result.trials)

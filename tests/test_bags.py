@@ -21,7 +21,8 @@ import yaml
 from conftest import PROJECT_ROOT
 
 from kinodyn.config import compose_params
-from kinodyn.data.bags import BagSource, read_bag_trial, topic_layout
+from kinodyn.data.bags import read_bag_trial, topic_layout
+from kinodyn.data.bagsource import BagSource
 from kinodyn.data.bagwriter import TopicTable, csv_trial_tables, write_bag
 from kinodyn.data.ingest import ingest
 from kinodyn.errors import BagDataError, ConfigError
@@ -322,3 +323,41 @@ def test_two_features_reading_one_field_are_refused() -> None:
     with pytest.raises(ConfigError, match=r"dataset.features: 'p_y' reads pose.position.x of "
                        r"/cartesian_pose, as 'p_x' does"):
         topic_layout(PAPER_FEATURES, topics)
+
+
+def test_trials_cut_from_one_bag_by_the_descriptions_windows(real_raw: dict[str, Path],
+                                                            tmp_path: Path) -> None:
+    """Both real trials recorded in one session bag, each cut by its window in seconds after
+    the bag's first reference stamp: the CSV rows again."""
+    parts = {trial: csv_trial_tables(real_raw["csv"] / side / trial, PAPER_FEATURES,
+                                     FRANKA.topics, FRANKA_TYPES)
+             for side, trial in REAL_TRIALS.items()}
+    order = sorted(parts, key=lambda t: parts[t][0].stamp_ns[0])
+    session = []
+    for topic in range(3):
+        tables = [parts[trial][topic] for trial in order]
+        session.append(replace(tables[0], **{key: np.concatenate([getattr(t, key) for t in tables])
+                                             for key in ("stamp_ns", "receive_ns", "seq")},
+                               values={k: np.concatenate([t.values[k] for t in tables])
+                                       for k in tables[0].values}))
+    raw = tmp_path / "raw"
+    write_bag(raw / "train" / "06_05" / "session.bag", session, "ros1")
+    shutil.copytree(raw / "train", raw / "test")
+    origin = int(session[0].stamp_ns[0])
+    lines = ["Folder name;Object;Bag;Start (s);End (s)"]
+    for trial, tables in parts.items():
+        start, end = ((int(s) - origin) / 1e9 for s in tables[0].stamp_ns[[0, -1]])
+        window = f"{max(start - 1e-3, 0):.6f};{end + 1e-3:.6f}".replace(".", ",")
+        lines.append(f"{trial};{'zucchini' if trial == '06_05/02' else 'potato'};"
+                     f"06_05/session.bag;{window}")
+    descriptions = tmp_path / "descriptions.csv"
+    descriptions.write_text("\r\n".join(lines) + "\r\n")
+    options = {"objects": ["zucchini", "potato"], "unknown_object_fold": "zucchini",
+               "generalization_split": None}
+    csv = ingest(real_raw["csv"], descriptions, layout=PAPER_FEATURES, **options)
+    source = BagSource(PAPER_FEATURES, FRANKA.topics, FRANKA.max_age_s, FRANKA.typestore,
+                       "windows", descriptions)
+    bags = ingest(raw, descriptions, layout=PAPER_FEATURES, source=source, **options)
+    pd.testing.assert_frame_equal(bags.rows, csv.rows, check_exact=True)
+    assert bags.trials["folders"].tolist() == ["train,test", "train,test"]
+    assert bags.trials["sha256"].nunique() == 2  # the bag's digest and each window

@@ -22,6 +22,8 @@ dataset:
       u_x: {topic: /pusher/f_ref, field: vector.x}
       u_y: {topic: /pusher/f_ref, field: vector.y}
       u_z: {topic: /pusher/f_ref, field: vector.z}
+    # one trial per bag (or windows: each trial's bag and time window in the descriptions)
+    trials: one_per_bag
     # the oldest a topic's latest sample may be at a row's stamp (the simulator: 5 ms rows)
     max_age_s: 0.05
     # message types for a bag without its own definitions (ROS 1 bags carry theirs)

@@ -47,9 +47,9 @@ from typing import Any
 import numpy as np
 
 from kinodyn.data.ingest import Trial
-from kinodyn.data.plausibility import check_plausible, warn_seq_gaps
-from kinodyn.data.rawformat import GET_DATA_HINT, SPLIT_FOLDERS, backwards_reason, cell_reason
-from kinodyn.errors import BagDataError, KinodynError, RawDataError
+from kinodyn.data.plausibility import warn_seq_gaps
+from kinodyn.data.rawformat import backwards_reason, cell_reason
+from kinodyn.errors import BagDataError, KinodynError
 from kinodyn.names.features import FeatureLayout
 
 logger = logging.getLogger("kinodyn.data.ingest")
@@ -275,29 +275,43 @@ def align(reference_ns: np.ndarray, other_ns: np.ndarray, max_age_ns: int) -> np
 
 
 def read_bag_trial(path: Path, trial_id: str, layout: FeatureLayout, max_age_s: float,
-                   typestore: str) -> tuple[Trial, dict[str, np.ndarray]]:
+                   typestore: str, window_ns: tuple[int, int] | None = None,
+                   topics: dict[str, BagTopic] | None = None,
+                   ) -> tuple[Trial, dict[str, np.ndarray]]:
     """One bag's aligned rows as ingest's :class:`~kinodyn.data.ingest.Trial` (``layout``: a
     :func:`topic_layout`; ``line_numbers``: per topic, the 1-based message number each row
-    takes), and per topic the header stamps ``(S,)`` of its messages."""
-    topics = read_topics(path, trial_id, layout, typestore)
+    takes), and per topic the header stamps ``(S,)`` of its messages.
+
+    ``window_ns``: only the reference rows stamped in ``[start, end)`` (a trial cut from a
+    longer bag; a row's interval still ends at the next reference message, in the window or
+    not). ``topics``: the bag's :func:`read_topics`, when read already."""
+    topics = topics if topics is not None else read_topics(path, trial_id, layout, typestore)
     names = [topic for topic, _ in layout.sources]
     reference = topics[names[0]]
     max_age_ns = round(max_age_s * 1e9)
-    chosen = {names[0]: np.arange(len(reference.stamp_ns), dtype=np.int64)}
+    rows = np.arange(len(reference.stamp_ns), dtype=np.int64)
+    if window_ns is not None:
+        rows = rows[(reference.stamp_ns >= window_ns[0]) & (reference.stamp_ns < window_ns[1])]
+        if not rows.size:
+            raise BagDataError(trial_id, path.name, f"no message of the reference topic in the "
+                               f"trial's window [{window_ns[0]}, {window_ns[1]}) ns",
+                               topic=names[0])
+    chosen = {names[0]: rows}
     for topic in names[1:]:
-        chosen[topic] = align(reference.stamp_ns, topics[topic].stamp_ns, max_age_ns)
+        chosen[topic] = align(reference.stamp_ns, topics[topic].stamp_ns, max_age_ns)[rows]
     first = max(int(np.argmax(index >= 0)) if index[-1] >= 0 else len(index)
                 for index in chosen.values())
-    if first == len(reference.stamp_ns):
+    if first == len(rows):
         late = next(t for t in names if chosen[t][-1] < 0)
         raise BagDataError(trial_id, path.name, f"no sample before the reference topic "
                            f"{names[0]}'s last row", topic=late)
     if first:
         logger.info("trial %s, %s: the first %d row(s) of %s are left out, before every topic "
                     "has published", trial_id, path.name, first, names[0])
-    stamps = reference.stamp_ns[first:]
+    chosen = {topic: index[first:] for topic, index in chosen.items()}
+    stamps = reference.stamp_ns[chosen[names[0]]]
     for topic in names[1:]:
-        index = chosen[topic][first:]
+        index = chosen[topic]
         age = stamps - topics[topic].stamp_ns[index]
         stale = np.flatnonzero(age > max_age_ns)
         if stale.size:
@@ -307,76 +321,14 @@ def read_bag_trial(path: Path, trial_id: str, layout: FeatureLayout, max_age_s: 
                 f"(stamped {topics[topic].stamp_ns[index[row]]}), more than dataset.bag."
                 f"max_age_s = {max_age_s:g}: a gap in the topic", topic=topic,
                 stamp_ns=int(stamps[row]))
-        chosen[topic] = index
-    chosen[names[0]] = chosen[names[0]][first:]
     features = np.concatenate([topics[t].values[chosen[t]] for t in names], axis=1)
     features = features[:, list(layout.source_rows)]
     lines = {topic: index + 1 for topic, index in chosen.items()}
     if reference.seq is not None:
-        seq = reference.seq[first:]
+        seq = reference.seq[chosen[names[0]]]
         warn_seq_gaps(trial_id, f"{path.name} {names[0]}", seq, lines[names[0]])
     else:
-        seq = np.arange(first, len(reference.stamp_ns), dtype=np.int64)
-    trial = Trial(trial_id, seq, stamps.copy(), np.ascontiguousarray(features),
-                  bag_digest(path), lines)
+        seq = chosen[names[0]].copy()
+    trial = Trial(trial_id, seq, stamps, np.ascontiguousarray(features), bag_digest(path),
+                  lines)
     return trial, {topic: topics[topic].stamp_ns for topic in names}
-
-
-class BagSource:
-    """Ingest's bag source (:func:`kinodyn.data.ingest.ingest`'s ``source``): finds the bags
-    of ``raw_dir``, reads each as a :class:`~kinodyn.data.ingest.Trial` and locates the
-    plausibility check's findings by bag, topic, field and stamp.
-
-    ``topics``: feature name -> ``(topic, field path)``; ``max_age_s`` and ``typestore``:
-    :func:`read_bag_trial`'s."""
-
-    def __init__(self, layout: FeatureLayout, topics: Mapping[str, tuple[str, str]],
-                 max_age_s: float, typestore: str) -> None:
-        self.layout = topic_layout(layout, topics)
-        self.max_age_s = max_age_s
-        self.typestore = typestore
-        self._paths: dict[tuple[str, str], Path] = {}
-        self._stamps: dict[str, dict[str, np.ndarray]] = {}
-        self._bags: dict[str, str] = {}
-
-    def discover(self, raw_dir: Path) -> dict[str, list[str]]:
-        """Each trial id ``<day>/<trial>`` -> the split folders holding its bag."""
-        if not raw_dir.is_dir():
-            raise RawDataError(None, str(raw_dir), "raw data directory (of bags) does not exist")
-        found: dict[str, list[str]] = {}
-        for folder in SPLIT_FOLDERS:
-            for day in sorted(p for p in (raw_dir / folder).glob("*") if p.is_dir()):
-                for bag in sorted(p for p in day.iterdir() if is_bag(p)):
-                    trial_id = f"{day.name}/{bag.stem if bag.is_file() else bag.name}"
-                    if (folder, trial_id) in self._paths:
-                        raise RawDataError(trial_id, f"{folder}/{trial_id}", "two bags of one "
-                                           f"trial: {self._paths[folder, trial_id].name} and "
-                                           f"{bag.name}")
-                    self._paths[folder, trial_id] = bag
-                    found.setdefault(trial_id, []).append(folder)
-        if not found:
-            raise RawDataError(None, str(raw_dir), f"no bags found (expected "
-                               f"{'/, '.join(SPLIT_FOLDERS)}/ holding <day>/<trial>.bag, .mcap, "
-                               f".db3 or a ROS 2 bag folder); {GET_DATA_HINT}")
-        return dict(sorted(found.items()))
-
-    def read(self, folder: str, trial_id: str) -> Trial:
-        path = self._paths[folder, trial_id]
-        trial, stamps = read_bag_trial(path, trial_id, self.layout, self.max_age_s,
-                                       self.typestore)
-        self._stamps[trial_id], self._bags[trial_id] = stamps, path.name
-        return trial
-
-    def digest(self, folder: str, trial_id: str) -> str:
-        return bag_digest(self._paths[folder, trial_id])
-
-    def check_plausible(self, rows: Any, line_numbers: dict[str, dict[str, np.ndarray]]) -> None:
-        """:func:`kinodyn.data.plausibility.check_plausible` on the topic layout, its
-        finding (topic, message number, field) told by bag, topic, field and stamp."""
-        try:
-            check_plausible(rows, self.layout, line_numbers)
-        except RawDataError as error:
-            trial, topic = str(error.trial), str(error.file)
-            stamp = int(self._stamps[trial][topic][int(error.line or 1) - 1])
-            raise BagDataError(trial, self._bags[trial], error.reason, topic=topic,
-                               field=error.column, stamp_ns=stamp) from None

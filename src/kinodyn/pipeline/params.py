@@ -65,6 +65,8 @@ def subsection(cls: type, default: Any = MISSING) -> Any:
 #: The ``rosbags.typesys.Stores`` a bag without its own message definitions is read with.
 TYPESTORES: tuple[str, ...] = ("ros1_noetic", "ros2_foxy", "ros2_galactic", "ros2_humble",
                                "ros2_iron", "ros2_jazzy", "ros2_kilted")
+#: How a bag dataset's trials are cut from its bags (kinodyn.data.bagsource).
+TRIAL_CUTS: tuple[str, ...] = ("one_per_bag", "windows")
 #: Where a dataset's trials come from: CSV trial folders, or bags (``dataset.bag``).
 SOURCES: tuple[str, ...] = ("csv", "bag")
 
@@ -91,10 +93,12 @@ def topic_fields(key: str, value: Any) -> dict[str, tuple[str, str]]:
 @dataclass(frozen=True, kw_only=True)
 class BagParams:
     """``dataset.bag`` (``dataset.source: bag``; :mod:`kinodyn.data.bags`): each feature's topic
-    and field path, the oldest a topic's sample may be at a row's stamp (seconds), and the
-    message types a bag without its own definitions is read with."""
+    and field path, the oldest a topic's sample may be at a row's stamp (seconds), the
+    message types a bag without its own definitions is read with, and how trials are cut from
+    the bags (one per bag, or the descriptions' time windows: kinodyn.data.bagsource)."""
 
     topics: dict[str, tuple[str, str]] = setting(topic_fields)
+    trials: str = setting(one_of(TRIAL_CUTS), default="one_per_bag")
     max_age_s: float = setting(number(lambda v: v > 0, "a number > 0 (seconds)"))
     typestore: str = setting(one_of(TYPESTORES))
 
