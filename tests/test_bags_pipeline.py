@@ -20,9 +20,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from conftest import KINODYN, PROJECT_ROOT
-from pipeline_copy import compose, dvc, ran_stages
+from pipeline_copy import dvc, ran_stages
 
-from kinodyn.config import compose_params
+from kinodyn.config import compose_params, write_params
 from kinodyn.data.bagwriter import csv_trial_tables, write_bag
 from kinodyn.data.rawformat import SPLIT_FOLDERS
 from kinodyn.pipeline.params import read_params
@@ -57,7 +57,7 @@ def test_a_folder_of_bags_through_dvc_repro_and_kinodyn_predict(smoke_copy: Path
     raw = project / "data" / "raw"
     trials = write_bags(raw / "pushing_datasets", project / PARAMS.dataset.raw_dir)
     assert len(trials) == 6
-    compose(project, "dataset=smoke_bags")
+    write_params(project / "params.yaml", project / "conf", ["dataset=smoke_bags"])
     log = dvc(project, "repro")
     # the rows are byte for byte the CSV ones: scale, encode, label, train ... are not rerun
     assert ran_stages(log) == {"ingest", "aggregate"}, log
@@ -65,22 +65,21 @@ def test_a_folder_of_bags_through_dvc_repro_and_kinodyn_predict(smoke_copy: Path
     metrics = json.loads((project / "reports" / "smoke" / "metrics.json").read_text())
     assert metrics["provenance"]["overrides"] == "dataset=smoke_bags"
 
-    # kinodyn predict on a bag of a test trial, as the guide shows it
+    # kinodyn predict on a bag of a test trial, as the guide shows it, and on its CSV folder
     env = {**os.environ, "PYTHONPATH": f"{project / 'src'}{os.pathsep}{project}",
            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    day, trial = next(p for p in sorted((raw / "pushing_datasets" / "test").glob("*/*"))).parts[-2:]
-    bag = Path(PARAMS.dataset.raw_dir) / "test" / day / f"{trial}.bag"
+    folder = next(p for p in sorted((raw / "pushing_datasets" / "test").glob("*/*")))
+    day, trial = folder.parts[-2:]
+    bag = project / "recording" / day / f"{trial}_bag.bag"  # its outputs: <day>_<trial>_bag.*
+    bag.parent.mkdir(parents=True)
+    shutil.copy(project / PARAMS.dataset.raw_dir / "test" / day / f"{trial}.bag", bag)
     result = subprocess.run([KINODYN, "predict", "--dataset", "smoke", "--model", "p", "--seed",
-                             "0", "--bag", str(bag), "--out", "predictions"], cwd=project,
-                            env=env, capture_output=True, text=True)
+                             "0", "--bag", str(bag), "--trial", str(folder), "--out",
+                             "predictions"], cwd=project, env=env, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
-    table = pd.read_parquet(project / "predictions" / f"{day}_{trial}.parquet")
-    assert (project / "predictions" / f"{day}_{trial}.png").is_file()
-
-    from kinodyn.online.predictor import Predictor
-
-    predictor = Predictor.from_run("smoke", "p", 0, project)
-    _, batch = predictor.predict_trial(raw / "pushing_datasets" / "test" / day / trial,
-                                       f"{day}/{trial}")
-    pd.testing.assert_frame_equal(table, batch, check_exact=True)
-    assert len(table) > 0
+    out = project / "predictions"
+    table = pd.read_parquet(out / f"{day}_{trial}_bag.parquet")
+    assert (out / f"{day}_{trial}_bag.png").is_file() and len(table) > 0
+    # the bag replayed through the stream: the CSV folder's batch prediction, block for block
+    pd.testing.assert_frame_equal(table, pd.read_parquet(out / f"{day}_{trial}.parquet"),
+                                  check_exact=True)
