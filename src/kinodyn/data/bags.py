@@ -1,11 +1,10 @@
-"""ROS 1 and ROS 2 bags (sqlite3 and MCAP) read as trials: the bag source of ingest.
+"""ROS 1 and ROS 2 bags (sqlite3 and MCAP) read as trials, through ``rosbags``' AnyReader.
 
-A bag dataset lays its bags out as the CSV dataset lays out its trial folders:
-``<raw_dir>/<split folder>/<day>/<trial><suffix>``, where the bag is a ROS 1 ``.bag`` file, a
-ROS 2 bag folder (``metadata.yaml`` beside its ``.db3`` or ``.mcap`` files) or a bare ROS 2
-``.mcap`` / ``.db3`` file; the trial id is ``<day>/<trial>``, so the descriptions CSV is the
-CSV dataset's. ``dataset.bag.topics`` says where each feature is: a topic and a field path in
-its message (``wrench.force.y``; an element of an array as ``position[0]``).
+A bag is a ROS 1 ``.bag`` file, a ROS 2 bag folder (``metadata.yaml`` beside its ``.db3`` or
+``.mcap`` files) or a bare ROS 2 ``.mcap`` / ``.db3`` file; which bags hold which trials (one
+per bag, or time windows) is :mod:`kinodyn.data.bagsource`'s. ``dataset.bag.topics`` says
+where each feature is: a topic and a field path in its message (``wrench.force.y``; an
+element of an array as ``position[0]``).
 
 **The clock: header stamps.** Every topic is read on its messages' ``header.stamp``, the time
 the publisher gave the measurement; the bag's receive (log) time adds the transport's and the
@@ -23,8 +22,8 @@ has a gap) stops ingest; the first rows, before every topic has published, are l
 log line says how many). For topics already row-aligned, as the authors' exports are (one
 message per topic per cycle, stamped in the cycle's order a few hundred microseconds apart,
 while cycles are 1 to 24 ms apart), row ``i`` gets each topic's ``i``-th message: exactly what
-the CSV path reads. The rule was checked on every row of the 88 real trials (487,892 row
-pairs: none differs); "last sample at or before ``t_i``" would take the previous cycle's
+the CSV path reads. The rule was checked on every row of the 44 real trials (their 88 folders,
+487,892 row pairs: none differs); "last sample at or before ``t_i``" would take the previous cycle's
 message on every row (the other topics are stamped after the reference), "nearest sample"
 misses 2 rows, and this rule on receive stamps 70.
 
