@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import operator
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -127,6 +128,9 @@ def field_getter(fielddefs: Mapping[str, Any], msgtype: str, path: str) -> Gette
             raise ValueError(f"field path {path!r} goes past the number {name}")
     if current is not None:
         raise ValueError(f"field path {path!r} ends on a {current} message, not a number")
+
+    if all(index is None for _, index in steps):  # C speed for the common case
+        return operator.attrgetter(".".join(name for name, _ in steps))
 
     def get(message: Any) -> Any:
         for name, index in steps:
