@@ -361,3 +361,14 @@ def test_trials_cut_from_one_bag_by_the_descriptions_windows(real_raw: dict[str,
     pd.testing.assert_frame_equal(bags.rows, csv.rows, check_exact=True)
     assert bags.trials["folders"].tolist() == ["train,test", "train,test"]
     assert bags.trials["sha256"].nunique() == 2  # the bag's digest and each window
+
+
+def test_the_read_speed_benchmark_runs_its_four_readers(real_data: Path) -> None:
+    """``kinodyn benchmark --bags`` on a short trial, once (docs/performance.md has its numbers
+    on the median trial)."""
+    from kinodyn.tools.bag_benchmark import bag_benchmark
+
+    trial = real_data / "cutting_datasets" / "test" / "06_05" / "01"
+    results = bag_benchmark(real_data / "cutting_datasets", 1, trial)
+    assert [r["reader"] for r in results] == ["csv", "ros1", "sqlite3", "mcap"]
+    assert all(r["rows"] == 860 and r["rows_per_s"] > 0 for r in results)

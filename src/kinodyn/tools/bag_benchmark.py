@@ -1,5 +1,5 @@
 """Read speed of the bag source against the CSV reader, side by side in one run:
-``python -m kinodyn.tools.bag_benchmark [--trial FOLDER] [--repeats N]``.
+``kinodyn benchmark --bags [--bag-trial FOLDER] [--repeats N]``.
 
 One real trial (by default the cutting trial of median length) is written as a ROS 1 bag, a
 ROS 2 sqlite3 bag and a ROS 2 MCAP bag (:mod:`kinodyn.data.bagwriter`, the guide's Franka
@@ -11,7 +11,6 @@ messages per second, per reader; each bag's rows are checked equal to the CSV on
 
 from __future__ import annotations
 
-import argparse
 import logging
 import platform
 import statistics
@@ -27,7 +26,6 @@ from kinodyn.data.bags import read_bag_trial, topic_layout
 from kinodyn.data.bagwriter import FORMATS, csv_trial_tables, write_bag
 from kinodyn.data.ingest import read_trial
 from kinodyn.names.features import PAPER_FEATURES
-from kinodyn.pipeline.stage import setup_logging
 
 logger = logging.getLogger("kinodyn.bag_benchmark")
 
@@ -90,29 +88,18 @@ def run(folder: Path, repeats: int, work: Path) -> list[dict[str, Any]]:
             for name, times in seconds.items()]
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m kinodyn.tools.bag_benchmark",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trial", type=Path, help="a CSV trial folder (default: the median "
-                        "train trial of --raw-dir)")
-    parser.add_argument("--raw-dir", type=Path, default=Path("data/raw/cutting_datasets"))
-    parser.add_argument("--repeats", type=int, default=7)
-    args = parser.parse_args(argv)
-    setup_logging()
-    folder = args.trial or median_trial(args.raw_dir)
+def bag_benchmark(raw_dir: Path, repeats: int, trial: Path | None = None) -> list[dict[str, Any]]:
+    """Run :func:`run` on ``trial`` (default: the median train trial of ``raw_dir``) and log
+    one line per reader; returns the rows."""
+    folder = trial or median_trial(raw_dir)
     with tempfile.TemporaryDirectory() as work:
-        results = run(folder, args.repeats, Path(work))
+        results = run(folder, repeats, Path(work))
     logger.info("trial %s: %d rows, 3 topics; %s, Python %s; median of %d", folder,
                 results[0]["rows"], platform.processor() or platform.machine(),
-                platform.python_version(), args.repeats)
+                platform.python_version(), repeats)
     csv_speed = results[0]["rows_per_s"]
     for result in results:
         logger.info("%-8s %8.1f ms  %10.0f rows/s  %10.0f messages/s  (%.2f x the CSV reader)",
                     result["reader"], result["seconds"] * 1e3, result["rows_per_s"],
                     result["messages_per_s"], result["rows_per_s"] / csv_speed)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    return results

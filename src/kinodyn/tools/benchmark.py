@@ -322,8 +322,18 @@ def main(argv: list[str] | None = None) -> int:
                         help="with --pipeline: also run every stage, trust included, one at a "
                         "time from an empty cache (its time and memory)")
     parser.add_argument("--out", type=Path, default=Path("reports/benchmark.json"))
+    parser.add_argument("--bags", action="store_true",
+                        help="only the read speed of ROS bags against the CSV reader, one real "
+                        "trial side by side (kinodyn.tools.bag_benchmark); nothing written")
+    parser.add_argument("--bag-trial", type=Path, help="with --bags: this CSV trial folder "
+                        "(default: the median train trial of --raw-dir)")
     args = parser.parse_args(argv)
     setup_logging()
+    if args.bags:
+        from kinodyn.tools.bag_benchmark import bag_benchmark
+
+        bag_benchmark(args.raw_dir, args.repeats, args.bag_trial)
+        return 0
     device = pick_device(args.device)
     raw_dir = args.raw_dir.resolve()
     results = run_benchmarks(raw_dir, raw_dir.parent / "dataset_descriptions.csv", device,
