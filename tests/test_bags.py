@@ -372,3 +372,27 @@ def test_the_read_speed_benchmark_runs_its_four_readers(real_data: Path) -> None
     results = bag_benchmark(real_data / "cutting_datasets", 1, trial)
     assert [r["reader"] for r in results] == ["csv", "ros1", "sqlite3", "mcap"]
     assert all(r["rows"] == 860 and r["rows_per_s"] > 0 for r in results)
+
+
+def test_predict_takes_the_runs_bag_settings_or_a_topics_file(tmp_path: Path) -> None:
+    """``kinodyn predict --bag``'s topics: the run's dataset.bag, else --topics FILE, else a
+    one-line refusal."""
+    from types import SimpleNamespace
+
+    from kinodyn.online.cli import bag_settings
+
+    def run(bag: BagParams | None) -> SimpleNamespace:
+        params = SimpleNamespace(dataset=SimpleNamespace(bag=bag))
+        return SimpleNamespace(trained=SimpleNamespace(params=params), layout=PAPER_FEATURES)
+
+    assert bag_settings(run(FRANKA), None) is FRANKA  # type: ignore[arg-type]
+    topics = tmp_path / "topics.yaml"
+    topics.write_text(yaml.safe_dump(guide_bag_section()["bag"]))
+    assert bag_settings(run(None), topics) == FRANKA  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"^--bag: the run's dataset reads CSV trial folders"):
+        bag_settings(run(None), None)  # type: ignore[arg-type]
+    partial = guide_bag_section()["bag"]
+    partial["topics"].pop("u_z")
+    topics.write_text(yaml.safe_dump(partial))
+    with pytest.raises(ConfigError, match=r"^--bag: the topics must map each of the run's"):
+        bag_settings(run(None), topics)  # type: ignore[arg-type]

@@ -227,7 +227,7 @@ def trial_digest(folder: Path, layout: FeatureLayout) -> str:
 
 class TrialSource(Protocol):
     """Trials read from something other than CSV trial folders (``dataset.source``; the bags
-    of :class:`kinodyn.data.bags.BagSource`): the same :class:`Trial` rows, found, read,
+    of :class:`kinodyn.data.bagsource.BagSource`): the same :class:`Trial` rows, found, read,
     hashed and value-checked by the source, which names its own places in errors."""
 
     def discover(self, raw_dir: Path) -> dict[str, list[str]]: ...
