@@ -396,3 +396,27 @@ def test_predict_takes_the_runs_bag_settings_or_a_topics_file(tmp_path: Path) ->
     topics.write_text(yaml.safe_dump(partial))
     with pytest.raises(ConfigError, match=r"^--bag: the topics must map each of the run's"):
         bag_settings(run(None), topics)  # type: ignore[arg-type]
+
+
+def test_the_ingest_stage_writes_nothing_from_a_bad_bag(real_raw: dict[str, Path],
+                                                        tmp_path: Path) -> None:
+    """stages.ingest on a bag dataset whose test bag is truncated: the one line, no output."""
+    from stages.ingest import main
+
+    raw = tmp_path / "raw"
+    shutil.copytree(real_raw["ros1"], raw)
+    bad = raw / "test" / "06_05" / "01.bag"
+    bad.write_bytes(bad.read_bytes()[:1000])
+    composed = {k: v for k, v in copy.deepcopy(SMOKE_BAGS).items()
+                if k not in ("models", "trust", "aggregate")}  # of splits this data has not
+    composed["dataset"].update(raw_dir=str(raw), objects=[], unknown_object_fold=None,
+                               generalization_split=None,
+                               descriptions=str(real_raw["csv"].parent / "descriptions.csv"))
+    composed["dataset"]["bag"].update(topics={n: {"topic": t, "field": f} for n, (t, f)
+                                              in FRANKA.topics.items()})
+    out = tmp_path / "interim"
+    with pytest.raises(BagDataError) as error:
+        main(read_params(composed), out / "rows.parquet", out / "trials.parquet",
+             out / "splits.json")
+    assert one_line(error).startswith("trial 06_05/01, bag 01.bag: cannot be read as a ROS bag")
+    assert not out.exists()
