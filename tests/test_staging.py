@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 from conftest import PROJECT_ROOT
 
+from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.staging import debris, file_sha256, staged_folder
 
 
@@ -97,3 +98,31 @@ def test_a_kill_leaves_the_previous_folder_and_the_next_run_removes_the_debris(
                   if r.levelname == "WARNING") == [".mine.aggregate-" + left[0].name.split(
                       "-")[1], ".provenance.json.abc.tmp"]
     assert (folder / "report.md").read_text() == "new\n"
+
+
+KILLED_WRITE = textwrap.dedent("""
+    import os, signal, sys
+    from kinodyn.pipeline.artifacts import atomic_path
+    with atomic_path(sys.argv[1]) as tmp:
+        tmp.write_text("half")
+        os.kill(os.getpid(), signal.SIGKILL)
+""")
+
+
+def test_a_killed_write_of_a_file_leaves_a_temporary_file_the_next_write_removes(
+        tmp_path: Path) -> None:
+    """data/interim/rows.parquet's folder is not a DVC output that DVC would clear: the next
+    write of the same file removes what the killed one left."""
+    target = tmp_path / "interim" / "rows.parquet"
+    target.parent.mkdir()
+    target.write_text("previous")
+    result = subprocess.run([sys.executable, "-c", KILLED_WRITE, str(target)],
+                            env={**os.environ, "PYTHONPATH": str(PROJECT_ROOT / "src")})
+    assert result.returncode == -signal.SIGKILL
+    (left,) = target.parent.glob(".rows.parquet.*.tmp")
+    assert target.read_text() == "previous"
+    (target.parent / ".other.json.x.tmp").write_text("")  # another file's: not this write's
+    write_text(target, "new")
+    assert sorted(p.name for p in target.parent.iterdir()) == [".other.json.x.tmp",
+                                                              "rows.parquet"]
+    assert target.read_text() == "new" and not left.exists()

@@ -7,6 +7,7 @@ so a killed stage leaves either nothing or the previous complete file.
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
 import tempfile
@@ -24,9 +25,17 @@ from kinodyn.errors import ArtifactError
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it onto ``path`` only on success."""
+    """Yield a temporary path beside ``path``; rename it onto ``path`` only on success.
+
+    The temporary files a killed earlier write of ``path`` left (``.<name>.*.tmp``) are
+    removed first, so that none outlives the next run of the stage that writes ``path`` (a
+    file output's folder, ``data/interim`` say, is not itself a DVC output that DVC would
+    clear). The pipeline never writes one path from two processes at once.
+    """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    for stale in target.parent.glob(f".{glob.escape(target.name)}.*.tmp"):
+        stale.unlink(missing_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(fd)
     tmp = Path(tmp_name)
