@@ -17,7 +17,6 @@ from pathlib import Path
 
 import pytest
 from conftest import PROJECT_ROOT
-from pipeline_copy import copy_project
 
 GUIDE = PROJECT_ROOT / "docs" / "experiments.md"
 SECTION = "## Experiments: change one thing, compare\n"
@@ -45,16 +44,27 @@ def test_the_section_quotes_output_for_each_experiment_command():
         ["dvc", "exp", "run"], ["dvc", "exp", "show"], ["kinodyn", "diff;", "head"]]
 
 
+#: The section's first block: what the session's smoke baseline (conftest.smoke_baseline) is
+#: made by, so the test starts from a copy of it instead of rebuilding it.
+BASELINE = ('kinodyn config dataset=smoke && dvc repro && git add -A && '
+            'git commit -qm "smoke baseline"')
+
+
 @pytest.mark.slow
-def test_readme_experiments_reproduce_on_a_fresh_clone(tmp_path):
-    project = copy_project(tmp_path / "repo", None)
+def test_readme_experiments_reproduce_on_a_fresh_clone(smoke_copy):
+    """The section's commands after its baseline, on a copy of the smoke baseline (a fresh
+    copy of the repository, `kinodyn config dataset=smoke`, `dvc repro`, committed)."""
+    project = smoke_copy
     env = {**os.environ, "PYTHONPATH": f"{project / 'src'}{os.pathsep}{project}",
            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
            "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
            "GIT_COMMITTER_EMAIL": "t@t"}
     blocks = section_blocks()
+    assert blocks[0] == ("bash", BASELINE + "\n")
     output = ""
     for index, (language, body) in enumerate(blocks):
+        if index == 0:
+            continue  # the baseline: smoke_copy is it
         if language == "bash":
             output = ""
             for command in body.strip().splitlines():

@@ -22,11 +22,10 @@ from kinodyn.explain.gradcam import (
     upsample_width,
 )
 from kinodyn.learn.checkpoints import load_checkpoint
-from kinodyn.learn.experiment import RunSpec, side_inputs, side_labels
+from kinodyn.learn.experiment import RunSpec, identity_of, side_inputs, side_labels
 from kinodyn.learn.identity import (
     ModelIdentity,
     check_identity,
-    identity_of,
     inputs_sha256,
     read_identity,
 )

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
 import logging
 import math
 from collections.abc import Mapping
@@ -23,7 +24,7 @@ import torch
 
 from kinodyn.learn.checkpoints import save_checkpoint
 from kinodyn.learn.ensemble import Member, train_ensemble
-from kinodyn.learn.identity import identity_of, inputs_sha256
+from kinodyn.learn.identity import ModelIdentity, inputs_sha256
 from kinodyn.learn.models import model_input_kind
 from kinodyn.learn.sequences import sequence_inputs
 from kinodyn.learn.training import (
@@ -100,6 +101,15 @@ class RunSpec:
         random initialisation even under the same seed, as in the paper."""
         digest = hashlib.sha256(f"{self.model}:{self.seed}".encode()).digest()
         return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
+
+
+def identity_of(spec: RunSpec, block_size: int, inputs: str | None) -> ModelIdentity:
+    """The identity of run ``spec`` trained on images of ``block_size`` columns and the
+    training inputs of digest ``inputs`` (:mod:`kinodyn.learn.identity`)."""
+    return ModelIdentity(run=spec.run_id, seed=spec.seed, architecture=spec.architecture,
+                         features=tuple(spec.features), block_size=block_size,
+                         spec=json.loads(json.dumps(dataclasses.asdict(spec))),
+                         inputs_sha256=inputs)
 
 
 def run_specs(params: Params) -> list[RunSpec]:

@@ -14,17 +14,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import pandas as pd
 
 from kinodyn.errors import ArtifactError
 from kinodyn.names.architectures import ARCHITECTURES
-
-if TYPE_CHECKING:
-    from kinodyn.learn.experiment import RunSpec
 
 #: The metadata keys every checkpoint of the train stage carries (besides the training facts:
 #: selected epoch, sample counts, validation trials).
@@ -72,13 +69,6 @@ class ModelIdentity:
                 "features": ",".join(self.features), "n_features": len(self.features),
                 "block_size": self.block_size, "spec": json.dumps(self.spec, sort_keys=True),
                 "params_sha256": self.params_sha256, "inputs_sha256": self.inputs_sha256 or ""}
-
-
-def identity_of(spec: RunSpec, block_size: int, inputs: str | None) -> ModelIdentity:
-    """The identity of run ``spec`` trained on images of ``block_size`` columns."""
-    return ModelIdentity(run=spec.run_id, seed=spec.seed, architecture=spec.architecture,
-                         features=tuple(spec.features), block_size=block_size,
-                         spec=json.loads(json.dumps(asdict(spec))), inputs_sha256=inputs)
 
 
 def read_identity(path: Path, metadata: dict[str, Any]) -> ModelIdentity:
