@@ -332,6 +332,7 @@ def reproduce(folder: Path, run_cache: bool = True, keep: Path | None = None) ->
     relative = folder.resolve().relative_to(root)
     scratch = Path(keep) if keep else Path(tempfile.mkdtemp(prefix="kinodyn-reproduce-"))
     worktree = scratch / "worktree"
+    git(root, "worktree", "prune")  # what a killed earlier rebuild left registered
     git(root, "worktree", "add", "--detach", str(worktree), record.revision)
     try:
         outputs = {path for entry in _stage_outputs(record) for path in entry}
