@@ -32,7 +32,8 @@ def config(workspace: Path, *args: str) -> subprocess.CompletedProcess[str]:
     ("label.horizon=0", "label.horizon must be an integer >= 1, got 0 (params.yaml left as it "
      "was)"),
     ("dataset=nonexistent", "dataset=nonexistent: unknown choice 'nonexistent' for dataset "
-     "(choose from cutting, pushing, pushing_joints, smoke) (params.yaml left as it was)"),
+     "(choose from cutting, pushing, pushing_joints, smoke, smoke_bags) (params.yaml left as "
+     "it was)"),
 ])
 def test_a_refused_override_is_one_line_exit_2_and_nothing_written(workspace, override, message):
     before = (workspace / "params.yaml").read_bytes()

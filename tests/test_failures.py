@@ -46,7 +46,7 @@ def error_lines(capsys: pytest.CaptureFixture[str], caplog: pytest.LogCaptureFix
 @pytest.mark.parametrize(("argv", "code", "expected"), [
     (["config", "--conf", CONF, "--params", "p.yaml", "dataset=nope"], 2,
      "dataset=nope: unknown choice 'nope' for dataset (choose from cutting, pushing, "
-     "pushing_joints, smoke) (p.yaml left as it was)"),
+     "pushing_joints, smoke, smoke_bags) (p.yaml left as it was)"),
     (["predict", "--dataset", "pushing", "--model", "p"], 2,
      "kinodyn predict: error: nothing to do"),
     (["audit", "nothing"], 1, "nothing/provenance.json: no provenance record"),
