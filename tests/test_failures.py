@@ -169,3 +169,16 @@ def test_a_stage_run_as_dvc_runs_it_says_its_error_in_one_line(tmp_path) -> None
               or ": error: " in line]
     assert len(errors) == 1, result.stderr
     assert "missing" in errors[0] and "Traceback" not in result.stderr
+
+
+def test_a_params_file_that_is_not_yaml_is_one_line_naming_where(tmp_path, monkeypatch,
+                                                                 capsys, caplog) -> None:
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv(DEBUG_VARIABLE, raising=False)
+    (tmp_path / "params.yaml").write_text("dataset:\n  name: [cutting\n")
+    with pytest.raises(SystemExit) as exited:
+        run_stage(failing_stage, "out", argv=["--out", "rows.parquet"])
+    assert exited.value.code == 1
+    assert error_lines(capsys, caplog) == [
+        "stage test_failures: error: params.yaml: not YAML (line 3, column 1): expected ',' or "
+        "']', but got '<stream end>'; `kinodyn config --reset` writes it anew"]

@@ -407,9 +407,19 @@ def validate_params(raw: dict[str, Any]) -> None:
 
 
 def load_params(path: str | Path = "params.yaml", validate: bool = True) -> dict[str, Any]:
-    """Parse params.yaml with the safe loader and, unless ``validate`` is False, check it."""
-    with open(path, encoding="utf-8") as handle:
-        params = yaml.safe_load(handle)
+    """Parse params.yaml with the safe loader and, unless ``validate`` is False, check it; a
+    file that is not UTF-8 YAML is one :class:`ConfigError` line with where it breaks."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            params = yaml.safe_load(handle)
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"{path}: not UTF-8 (byte {error.start})") from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(error, "problem", None) or "not YAML"
+        raise ConfigError(f"{path}: not YAML{where}: {problem}; `kinodyn config --reset` "
+                          "writes it anew") from None
     if not isinstance(params, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
     if validate:
