@@ -232,6 +232,7 @@ stages:
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/digests.py
       - src/kinodyn/errors.py
       - src/kinodyn/failures.py
       - src/kinodyn/pipeline/parallel.py
@@ -289,6 +290,7 @@ stages:
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/digests.py
       - src/kinodyn/errors.py
       - src/kinodyn/failures.py
       - src/kinodyn/pipeline/parallel.py
@@ -342,6 +344,7 @@ stages:
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/digests.py
       - src/kinodyn/errors.py
       - src/kinodyn/failures.py
       - src/kinodyn/pipeline/parallel.py
@@ -405,6 +408,7 @@ stages:
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/digests.py
       - src/kinodyn/errors.py
       - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py
@@ -458,6 +462,7 @@ stages:
       - src/kinodyn/learn/training.py
       - src/kinodyn/pipeline/__init__.py
       - src/kinodyn/pipeline/artifacts.py
+      - src/kinodyn/pipeline/digests.py
       - src/kinodyn/errors.py
       - src/kinodyn/failures.py
       - src/kinodyn/pipeline/params.py

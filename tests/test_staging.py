@@ -16,7 +16,8 @@ import pytest
 from conftest import PROJECT_ROOT
 
 from kinodyn.pipeline.artifacts import write_text
-from kinodyn.pipeline.staging import debris, file_sha256, staged_folder
+from kinodyn.pipeline.digests import file_sha256
+from kinodyn.pipeline.staging import debris, staged_folder
 
 
 def previous_run(folder: Path) -> None:

@@ -22,6 +22,7 @@ import pandas as pd
 
 from kinodyn.errors import ArtifactError
 from kinodyn.names.architectures import ARCHITECTURES
+from kinodyn.pipeline.digests import hash_file
 
 #: The metadata keys every checkpoint of the train stage carries (besides the training facts:
 #: selected epoch, sample counts, validation trials).
@@ -34,10 +35,7 @@ def inputs_sha256(images_file: Path, labels: pd.DataFrame) -> str:
     """SHA-256 of a run's training inputs: the bytes of its split's encoded images
     (``images/<split>.npz``) and the content of the labels table (every split's rows, hashed
     by pandas' stable row hash, so a table read from the same parquet gives the same digest)."""
-    digest = hashlib.sha256()
-    with open(images_file, "rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(chunk)
+    digest = hash_file(images_file, hashlib.sha256())
     digest.update(pd.util.hash_pandas_object(labels, index=False).to_numpy().tobytes())
     digest.update(",".join(map(str, labels.columns)).encode())
     return digest.hexdigest()

@@ -17,6 +17,7 @@ from typing import Any
 import yaml
 
 from kinodyn.numerics.record import installed_versions, numerics_record
+from kinodyn.pipeline.digests import file_md5, tree_digests
 
 PACKAGES: tuple[str, ...] = ("kinodyn", "torch", "numpy", "pandas", "pyarrow", "matplotlib",
                              "scikit-learn", "captum", "hydra-core", "omegaconf", "dvc")
@@ -86,24 +87,9 @@ def lock_entries(lock_path: Path, stages: list[str] | None = None) -> dict[str, 
     return {name: entry for name, entry in recorded.items() if stages is None or name in stages}
 
 
-def file_md5(path: Path) -> str:
-    """MD5 of a file's bytes (what DVC 3 records for a file)."""
-    digest = hashlib.md5()  # noqa: S324 - a content hash, as DVC's, not a security measure
-    with open(path, "rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
-
-
 def tree_md5s(path: Path) -> dict[str, str]:
-    """``{relative path: md5}`` of every file below ``path`` (links followed, sorted; a file:
-    ``{"": md5}``; ``{}`` when it does not exist)."""
-    if path.is_file():
-        return {"": file_md5(path)}
-    if not path.is_dir():
-        return {}
-    return {file.relative_to(path).as_posix(): file_md5(file)
-            for file in sorted(path.rglob("*")) if file.is_file()}
+    """:func:`tree_digests` by MD5, as DVC and the record's ``raw_files`` have them."""
+    return tree_digests(path, file_md5)
 
 
 def raw_inputs(params: dict[str, Any]) -> list[str]:

@@ -14,7 +14,6 @@ before it starts (and ``.gitignore`` keeps out of git meanwhile).
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import logging
 import os
 import shutil
@@ -25,6 +24,7 @@ from typing import Any
 
 from kinodyn.errors import ConfigError
 from kinodyn.pipeline.artifacts import write_json
+from kinodyn.pipeline.digests import file_sha256, tree_digests
 
 logger = logging.getLogger(__name__)
 
@@ -33,19 +33,10 @@ PARTIAL_SUFFIX = ".partial"
 FILES_KEY = "files"
 
 
-def file_sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
-
-
 def folder_sha256s(folder: Path, record: str) -> dict[str, str]:
     """``{relative path: SHA-256}`` of every file below ``folder`` but the record itself."""
-    return {path.relative_to(folder).as_posix(): file_sha256(path)
-            for path in sorted(folder.rglob("*"))
-            if path.is_file() and path.relative_to(folder).as_posix() != record}
+    return {name: digest for name, digest in tree_digests(folder, file_sha256).items()
+            if name != record}
 
 
 def debris(folder: Path) -> list[Path]:
