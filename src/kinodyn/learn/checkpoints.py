@@ -74,15 +74,9 @@ def _parse_header(path: Path) -> dict[str, object]:
     return header
 
 
-def load_checkpoint(
-    path: str | os.PathLike[str],
-) -> tuple[dict[str, torch.Tensor], dict[str, MetadataValue]]:
-    """``(state_dict, metadata)`` of a checkpoint written by :func:`save_checkpoint`.
-
-    Only safetensors is read; any other file (a pickle, a ``torch.save`` zip) is refused with an
-    :class:`ArtifactError` (a ValueError, one line naming the file) before a byte of it is
-    interpreted as anything but a header.
-    """
+def checkpoint_metadata(path: str | os.PathLike[str]) -> dict[str, MetadataValue]:
+    """The metadata of a checkpoint written by :func:`save_checkpoint`, from its header alone
+    (no tensor is read); a file that is not one is an :class:`ArtifactError` naming it."""
     path = Path(path)
     header = _read_safetensors_header(path)
     raw_metadata = header.get("__metadata__", {}) or {}
@@ -94,6 +88,19 @@ def load_checkpoint(
         raise ArtifactError(f"{path}: checkpoint metadata is not JSON-encoded") from None
     if not isinstance(metadata, dict):
         raise ArtifactError(f"{path}: checkpoint metadata is not a JSON object")
+    return metadata
+
+
+def load_checkpoint(
+    path: str | os.PathLike[str],
+) -> tuple[dict[str, torch.Tensor], dict[str, MetadataValue]]:
+    """``(state_dict, metadata)`` of a checkpoint written by :func:`save_checkpoint`.
+
+    Only safetensors is read; any other file (a pickle, a ``torch.save`` zip) is refused with an
+    :class:`ArtifactError` (a ValueError, one line naming the file) before a byte of it is
+    interpreted as anything but a header (:func:`checkpoint_metadata`).
+    """
+    metadata = checkpoint_metadata(path)
     try:
         state_dict = load_file(str(path))
     except (SafetensorError, OSError) as error:

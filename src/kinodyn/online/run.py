@@ -19,7 +19,7 @@ from kinodyn.data.encoding import ColorTable, color_table
 from kinodyn.data.scaling import MinMaxScaler, scalers_from_json
 from kinodyn.errors import ArtifactError, ConfigError
 from kinodyn.explain.maps import expected_identity, load_model
-from kinodyn.learn.checkpoints import load_checkpoint
+from kinodyn.learn.checkpoints import checkpoint_metadata
 from kinodyn.learn.experiment import Run, run_specs
 from kinodyn.learn.identity import read_identity
 from kinodyn.pipeline.artifacts import read_json, read_parquet
@@ -104,12 +104,13 @@ def load_trained(files: RunFiles) -> TrainedRun:
     (:func:`~kinodyn.learn.identity.check_identity`); the scaler's features must be the
     layout's. An :class:`ArtifactError` or :class:`ConfigError` line otherwise."""
     params = read_params(load_params(files.params, validate=False))
-    state_metadata = read_identity(files.checkpoint, load_checkpoint(files.checkpoint)[1])
+    # the run the file names, from its header (load_model reads the tensors once)
+    recorded = read_identity(files.checkpoint, checkpoint_metadata(files.checkpoint)).run
     specs = {spec.run_id: spec for spec in run_specs(params)}
-    name = files.run or state_metadata.run
+    name = files.run or recorded
     if name not in specs:
         raise ConfigError(f"{files.params}: no run {name} (its runs: {', '.join(specs)}); the "
-                          f"checkpoint {files.checkpoint} is of run {state_metadata.run}")
+                          f"checkpoint {files.checkpoint} is of run {recorded}")
     spec = specs[name]
     labels = (read_parquet(files.labels) if files.images is not None and files.labels is not None
               and (files.images / f"{spec.split}.npz").is_file() and files.labels.is_file()
