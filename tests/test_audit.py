@@ -92,6 +92,10 @@ def test_later_commits_of_conf_and_code_do_not_break_the_record(repo):
     (lambda r: r["inputs"]["ingest"].update({"deps:stages/ingest.py": "2" * 32}),
      f"stages/ingest.py (stage ingest): md5 {hashlib.md5(STAGE_CODE).hexdigest()} at "),
     (lambda r: r.pop("raw_files"), "the record has no raw_files (made before reports "),
+    (lambda r: r["git"].update(revision=None),
+     "git is not an object with a revision (a run made outside git has none)"),
+    (lambda r: r["git"].update(revision=""),
+     "git is not an object with a revision (a run made outside git has none)"),
 ])
 def test_a_record_that_does_not_lead_back_is_refused(repo, change, message):
     edit_record(repo, change)

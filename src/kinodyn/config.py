@@ -105,14 +105,20 @@ def missing_raw_inputs(params: dict[str, Any], root: Path) -> list[str]:
     return [name for name in raw_inputs(params) if not (root / name).exists()]
 
 
+def dvc_executable() -> str:
+    """The ``dvc`` of the running environment (beside ``sys.executable``), else PATH's."""
+    import sys
+
+    beside = Path(sys.executable).with_name("dvc")
+    return str(beside) if beside.is_file() else "dvc"
+
+
 def restore(params_path: Path) -> None:
     """Put ``params_path`` and ``dvc.lock`` beside it back as the last commit has them, then the
     pipeline's outputs as that ``dvc.lock`` records them (``dvc checkout --force``, from the DVC
     cache): the workspace as it was before a failed ``dvc exp run`` changed its params and
     removed the outputs of the stage that failed."""
-    import shutil
     import subprocess
-    import sys
 
     root = params_path.parent
     tracked = [name for name in (params_path.name, "dvc.lock") if subprocess.run(
@@ -124,10 +130,8 @@ def restore(params_path: Path) -> None:
                           capture_output=True, text=True)
     if done.returncode:
         raise ConfigError(f"git checkout HEAD -- {' '.join(tracked)}: {done.stderr.strip()}")
-    beside = Path(sys.executable).with_name("dvc")
-    dvc = str(beside) if beside.is_file() else (shutil.which("dvc") or "dvc")
-    done = subprocess.run([dvc, "checkout", "--force"], cwd=root, capture_output=True,
-                          text=True)
+    done = subprocess.run([dvc_executable(), "checkout", "--force"], cwd=root,
+                          capture_output=True, text=True)
     if done.returncode:
         last = (done.stdout + done.stderr).strip().splitlines()[-1:] or [""]
         raise ConfigError(f"dvc checkout: {last[0]}")

@@ -38,7 +38,6 @@ import logging
 import os
 import shutil
 import subprocess
-import sys
 import tarfile
 import tempfile
 from dataclasses import dataclass
@@ -47,7 +46,7 @@ from typing import Any
 
 import yaml
 
-from kinodyn.config import compose_params
+from kinodyn.config import compose_params, dvc_executable
 from kinodyn.errors import KinodynError
 from kinodyn.failures import ArgumentParser
 from kinodyn.numerics.record import ACROSS_NUMERICS, metrics_beyond, numerics_differences
@@ -98,8 +97,9 @@ def _is_table(value: object, depth: int) -> bool:
 
 #: The record's entries an audit reads, each with what it must be.
 _SHAPE: dict[str, tuple[str, Any]] = {
-    "git": ("an object with a revision", lambda v: isinstance(v, dict)
-            and isinstance(v.get("revision"), str) and v.get("dirty") in (True, False, None)),
+    "git": ("an object with a revision (a run made outside git has none)",
+            lambda v: isinstance(v, dict) and isinstance(v.get("revision"), str)
+            and bool(v["revision"]) and v.get("dirty") in (True, False, None)),
     "overrides": ("a list of strings or null", lambda v: v is None or (
         isinstance(v, list) and all(isinstance(item, str) for item in v))),
     "params_yaml": ("a string", lambda v: isinstance(v, str)),
@@ -318,11 +318,6 @@ def compare_folders(audited: Path, rebuilt: Path, tolerance: float) -> str:
         if comparable(audited / name) != comparable(rebuilt / name):
             raise AuditError(f"{audited / name}: the rebuilt file differs")
     return f"{len(ours)} files byte-identical"
-
-
-def dvc_executable() -> str:
-    beside = Path(sys.executable).with_name("dvc")
-    return str(beside) if beside.is_file() else "dvc"
 
 
 def reproduce(folder: Path, run_cache: bool = True, keep: Path | None = None) -> list[str]:

@@ -34,6 +34,7 @@ from typing import Any
 
 import yaml
 
+from kinodyn.config import dvc_executable
 from kinodyn.errors import ConfigError, KinodynError
 from kinodyn.failures import ArgumentParser
 from kinodyn.learn.experiment import run_specs
@@ -54,7 +55,6 @@ from kinodyn.report.sweeps import (
     sample_key,
     sweep_numbers,
 )
-from kinodyn.tools.audit import dvc_executable
 from kinodyn.tools.sweep import experiment_name, sweep_jobs
 
 logger = logging.getLogger("kinodyn.sweep_report")
