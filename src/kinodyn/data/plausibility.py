@@ -153,10 +153,15 @@ def first_implausible(values: np.ndarray, limits: Limits) -> tuple[int, int] | N
     return None
 
 
-def implausible_reason(layout: FeatureLayout, limits: Limits, index: int, value: float) -> str:
-    """The message of an implausible ``value`` of feature ``index``."""
-    name = layout.features[index].name
-    return f"implausible {name} value {float(value)!r}: {limits.rules[index]}"
+def implausible_error(trial: str, layout: FeatureLayout, limits: Limits, index: int,
+                      value: float, line: int, context: str = "") -> RawDataError:
+    """The one-line error of an implausible ``value`` of feature ``index`` at ``line`` of its
+    file in ``trial`` (ingest, a trial folder, a stream); ``context`` leads the reason (a
+    stream's message seq and stamp)."""
+    feature = layout.features[index]
+    return RawDataError(trial, feature.file, f"{context}implausible {feature.name} value "
+                        f"{float(value)!r}: {limits.rules[index]}", line=line,
+                        column=feature.column)
 
 
 def rows_reference(values: np.ndarray) -> Reference:
@@ -184,11 +189,9 @@ def check_plausible(rows: pd.DataFrame, layout: FeatureLayout,
     if found is None:
         return
     first, index = found
-    feature = layout.features[index]
     trial, row = str(rows["trial"].iat[first]), int(rows["row"].iat[first])
-    raise RawDataError(trial, feature.file,
-                       implausible_reason(layout, limits, index, values[first, index]),
-                       line=int(line_numbers[trial][feature.file][row]), column=feature.column)
+    line = int(line_numbers[trial][layout.features[index].file][row])
+    raise implausible_error(trial, layout, limits, index, values[first, index], line)
 
 
 def scaler_limits(data_min: np.ndarray, data_max: np.ndarray, layout: FeatureLayout, run: str,

@@ -36,7 +36,7 @@ from kinodyn.data.ingest import Trial, read_trial
 from kinodyn.data.labels import binary_labels, inhibited_blocks
 from kinodyn.data.plausibility import (
     first_implausible,
-    implausible_reason,
+    implausible_error,
     network_values,
     scaler_limits,
 )
@@ -170,12 +170,9 @@ class Predictor:
         found = first_implausible(values, self.limits)
         if found is not None:
             row, index = found
-            feature = self.layout.features[index]
-            raise RawDataError(trial.trial_id, feature.file,
-                               implausible_reason(self.layout, self.limits, index,
-                                                  values[row, index]),
-                               line=int(trial.line_numbers[feature.file][row]),
-                               column=feature.column)
+            line = int(trial.line_numbers[self.layout.features[index].file][row])
+            raise implausible_error(trial.trial_id, self.layout, self.limits, index,
+                                    values[row, index], line)
 
     def _too_short(self, rows: int) -> str:
         return (f"{rows} rows, fewer than the {self.rows_needed} of a first prediction "

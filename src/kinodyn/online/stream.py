@@ -26,7 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinodyn.data.blocks import relative_blocks
-from kinodyn.data.plausibility import Limits, first_implausible, implausible_reason
+from kinodyn.data.plausibility import (
+    Limits,
+    first_implausible,
+    implausible_error,
+    network_values,
+)
 from kinodyn.data.rawformat import SEQ_COLUMN, STAMP_COLUMN, backwards_reason, parse_cell
 from kinodyn.errors import RawDataError
 from kinodyn.names.features import FeatureLayout
@@ -106,17 +111,16 @@ class RowStream:
         return seq, stamp, values
 
     def _check_plausible(self, limits: Limits, seq: int, stamp: int, values: np.ndarray) -> None:
-        """The error of the row's first implausible value (the rule of ingest), if any."""
-        seen = values.copy()  # what the network sees: relative features as a step
-        relative = list(self.layout.relative_rows)
-        seen[relative] = (values[relative] - self._last_values[relative]
-                          if self._last_values is not None else np.nan)
+        """The error of the row's first implausible value (the rule of ingest), if any: of what
+        the network sees (:func:`~kinodyn.data.plausibility.network_values`, a relative
+        feature as its step from the last accepted row)."""
+        rows = values[None] if self._last_values is None else np.stack([self._last_values,
+                                                                         values])
+        seen = network_values(rows, self.layout)[-1]
         found = first_implausible(seen[None], limits)
         if found is not None:
-            feature = self.layout.features[found[1]]
-            reason = implausible_reason(self.layout, limits, found[1], seen[found[1]])
-            raise RawDataError(self.trial, feature.file, f"message seq {seq}, stamp {stamp}: "
-                               f"{reason}", line=self._line, column=feature.column)
+            raise implausible_error(self.trial, self.layout, limits, found[1], seen[found[1]],
+                                    self._line, f"message seq {seq}, stamp {stamp}: ")
 
     def push(self, row: Row) -> CompletedBlock | None:
         """Accept one row; the relative block it completes, if any (raw block 0 gives none)."""
