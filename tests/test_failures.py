@@ -102,7 +102,7 @@ def test_an_unexpected_error_is_one_line_and_debug_shows_its_traceback(
         tmp_path, monkeypatch, capsys, caplog) -> None:
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv(DEBUG_VARIABLE, raising=False)
-    monkeypatch.setattr(kinodyn.config, "write_params", boom)
+    monkeypatch.setattr(kinodyn.config, "save_params", boom)
     assert cli.main(["config", "--conf", CONF]) == 1
     assert error_lines(capsys, caplog) == [
         "kinodyn config: error: unexpected TypeError: boom (run with KINODYN_DEBUG=1 for the "
@@ -118,7 +118,7 @@ def test_a_full_disk_is_one_line_naming_the_file(tmp_path, monkeypatch, capsys, 
 
     def full(*args: object, **kwargs: object) -> None:
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), "params.yaml")
-    monkeypatch.setattr(kinodyn.config, "write_params", full)
+    monkeypatch.setattr(kinodyn.config, "save_params", full)
     assert cli.main(["config", "--conf", CONF]) == 1
     assert error_lines(capsys, caplog) == [
         "kinodyn config: error: params.yaml: No space left on device"]

@@ -87,11 +87,16 @@ def write_params(path: str | Path = "params.yaml", conf_dir: str | Path = "conf"
                  overrides: list[str] | None = None) -> dict[str, Any]:
     """Write the checked composition of ``conf_dir`` with ``overrides`` to ``path`` (atomically;
     nothing is written when it fails) and return it."""
+    params = composed_params(conf_dir, list(overrides or []))
+    save_params(path, params)
+    return params
+
+
+def save_params(path: str | Path, params: dict[str, Any]) -> None:
+    """Write composed ``params`` to ``path`` as params.yaml has them (atomically)."""
     from kinodyn.pipeline.artifacts import write_text
 
-    params = composed_params(conf_dir, list(overrides or []))
     write_text(path, yaml.safe_dump(params, sort_keys=False))
-    return params
 
 
 def missing_raw_inputs(params: dict[str, Any], root: Path) -> list[str]:
@@ -184,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         if missing:
             raise ConfigError(f"dataset {params['dataset']['name']}: {', '.join(missing)} not "
                               f"there: {GET_DATA_HINT} (or pass --without-data)")
-        params = write_params(args.params, args.conf, overrides)
+        save_params(args.params, params)
     except KinodynError as error:
         log.error("%s (%s left as it was)", error, args.params)
         return 2
