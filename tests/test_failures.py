@@ -101,7 +101,9 @@ def boom(*args: object, **kwargs: object) -> None:
 def test_an_unexpected_error_is_one_line_and_debug_shows_its_traceback(
         tmp_path, monkeypatch, capsys, caplog) -> None:
     monkeypatch.chdir(tmp_path)
-    monkeypatch.delenv(DEBUG_VARIABLE, raising=False)
+    # setenv, not delenv: --debug sets the variable in this process, and monkeypatch then
+    # puts it back as it was, so later tests' subprocesses do not inherit it
+    monkeypatch.setenv(DEBUG_VARIABLE, "0")
     monkeypatch.setattr(kinodyn.config, "save_params", boom)
     assert cli.main(["config", "--conf", CONF]) == 1
     assert error_lines(capsys, caplog) == [
