@@ -7,6 +7,7 @@ from pathlib import Path
 
 from kinodyn.explain.maps import explain_run
 from kinodyn.learn.experiment import RunSpec, longest_first, run_specs
+from kinodyn.learn.identity import check_models_folder
 from kinodyn.pipeline.artifacts import read_parquet
 from kinodyn.pipeline.parallel import parallel_map
 from kinodyn.pipeline.params import Params
@@ -23,9 +24,10 @@ def main(params: Params, images: Path, labels: Path, models: Path, out: Path) ->
     """Write ``out``/<run>.npz for every run."""
     settings, train = params.gradcam, params.train
     assert settings is not None and train is not None  # the stage's params (dvc.yaml)
+    specs = longest_first(run_specs(params))
+    check_models_folder(models, [spec.run.checkpoint(models) for spec in specs])
     parallel_map(explain_one, [(s, images, labels, models, out, settings.methods,
-                                settings.batch_size)
-                               for s in longest_first(run_specs(params))], train.workers)
+                                settings.batch_size) for s in specs], train.workers)
 
 
 if __name__ == "__main__":

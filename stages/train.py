@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from kinodyn.learn.experiment import ensembles, longest_first, run_specs
+from kinodyn.learn.identity import check_models_folder
 from kinodyn.learn.jobs import first_half, second_half
 from kinodyn.learn.live import write_live
 from kinodyn.learn.training import warn_if_precision_is_slow
@@ -33,6 +34,7 @@ def main(params: Params, images: Path, labels: Path, models: Path, curves: Path,
         for spec, curve in zip(group, curves_of_group, strict=True):
             write_tsv(spec.run.curve(curves), curve)
             logs[spec.run_id] = curve
+    check_models_folder(models, [spec.run.checkpoint(models) for spec in specs])
     write_live(live, {run: logs[run] for run in sorted(logs)})
 
 

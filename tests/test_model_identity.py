@@ -18,6 +18,7 @@ from kinodyn.errors import ArtifactError
 from kinodyn.explain.maps import expected_identity, explain_run, load_model
 from kinodyn.learn.checkpoints import load_checkpoint, save_checkpoint
 from kinodyn.learn.experiment import train_run
+from kinodyn.learn.identity import check_models_folder
 from kinodyn.pipeline.artifacts import write_npz
 
 M = 10  # the toy images' block size (test_experiment.toy_side)
@@ -128,3 +129,23 @@ def test_damaged_metadata_is_one_line(trained, tmp_path, change, message) -> Non
     path = rewritten(trained["eventnet_c"], tmp_path / "bad.safetensors", **change)
     with pytest.raises(ArtifactError, match=message):
         load_model(path)
+
+
+def test_a_models_folder_with_another_runs_file_is_refused(tmp_path) -> None:
+    for name in ("c1-s0.safetensors", "c1-s1.safetensors", "p-s0.safetensors",
+                 ".p-s1.safetensors.x1.tmp"):
+        (tmp_path / name).write_bytes(b"")
+    own = [tmp_path / "c1-s0.safetensors", tmp_path / "c1-s1.safetensors"]
+    check_models_folder(tmp_path, [*own, tmp_path / "p-s0.safetensors",
+                                   tmp_path / ".p-s1.safetensors.x1.tmp"])  # all its own
+    with pytest.raises(ArtifactError) as refused:
+        check_models_folder(tmp_path, own)
+    assert str(refused.value) == (
+        f"{tmp_path}: .p-s1.safetensors.x1.tmp, p-s0.safetensors not of a run of these params "
+        "(another run's train stage, perhaps one still running after its dvc repro was "
+        "killed, wrote there); run `dvc repro train`")
+    for index in range(3):
+        (tmp_path / f"q-s{index}.safetensors").write_bytes(b"")
+    with pytest.raises(ArtifactError, match=r": \.p-s1\.safetensors\.x1\.tmp, p-s0\.safetensors, "
+                       r"q-s0\.safetensors and 2 more not of a run"):
+        check_models_folder(tmp_path, own)

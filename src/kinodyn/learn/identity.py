@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -134,3 +135,18 @@ def check_identity(path: Path, found: ModelIdentity, expected: ModelIdentity) ->
     if differences:
         raise ArtifactError(f"{path}: not the model of run {expected.run}: "
                             f"{'; '.join(differences)}; {_RETRAIN}")
+
+
+def check_models_folder(folder: Path, checkpoints: Iterable[Path]) -> None:
+    """Refuse a models folder that holds anything besides ``checkpoints`` (the params' runs):
+    one :class:`ArtifactError` line naming the first strays. DVC hashes the whole folder, so
+    another run's file (left by a train stage that outlived its killed ``dvc repro``, or copied
+    in) would be recorded, and reported, as this run's."""
+    wanted = {Path(path).name for path in checkpoints}
+    strays = sorted(entry.name for entry in folder.iterdir() if entry.name not in wanted)
+    if strays:
+        shown = ", ".join(strays[:3]) + (f" and {len(strays) - 3} more" if len(strays) > 3
+                                         else "")
+        raise ArtifactError(f"{folder}: {shown} not of a run of these params (another run's "
+                            f"train stage, perhaps one still running after its dvc repro was "
+                            f"killed, wrote there); {_RETRAIN}")
