@@ -1,4 +1,5 @@
-"""A train stage killed with SIGKILL mid-epoch: the rerun gives what an uninterrupted run gives."""
+"""`dvc repro` killed with SIGKILL mid-epoch: its train stage ends with it (nothing of it
+writes on into the next run's folders), and the rerun gives what an uninterrupted run gives."""
 
 from __future__ import annotations
 
@@ -6,11 +7,22 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 import yaml
 from conftest import BuiltProject
 from pipeline_copy import copy_built, dvc, dvc_executable
+from test_parallel import alive
+
+
+def descendants(pid: int) -> list[int]:
+    """Every process below ``pid`` (its children, theirs, ...), from /proc."""
+    found = []
+    for children in Path(f"/proc/{pid}/task").glob("*/children"):
+        for child in map(int, children.read_text().split()):
+            found += [child, *descendants(child)]
+    return found
 
 
 def reduce_to_one_model(project) -> None:
@@ -30,9 +42,10 @@ def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(
     project = copy_built(cutting_data_stages.root, tmp_path / "repo")
     reduce_to_one_model(project)
     dvc(project, "repro", "label", "encode")
+    # SHELL=/bin/sh: DVC runs the stage as `/bin/sh -c cmd`, and dash stays between the two
     process = subprocess.Popen([dvc_executable(), "repro", "train"], cwd=project,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               start_new_session=True)
+                               start_new_session=True, env={**os.environ, "SHELL": "/bin/sh"})
     assert process.stdout is not None
     seen = []
     deadline = time.monotonic() + 120
@@ -40,11 +53,26 @@ def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(
         seen.append(line)
         if "epoch 1/3" in line or time.monotonic() > deadline:
             break
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
+    stage = descendants(process.pid)  # the shell and the train stage it runs
+    try:
+        assert stage and all(alive(pid) for pid in stage)
+        process.send_signal(signal.SIGKILL)  # dvc alone, not its process group
+        process.wait()
+        deadline = time.monotonic() + 20
+        while any(alive(pid) for pid in stage) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert [pid for pid in stage if alive(pid)] == []
+    finally:  # whatever happened, leave no process of this test behind
+        try:
+            os.killpg(process.pid, signal.SIGKILL)
+        except ProcessLookupError:  # the group is gone: every process of it has ended
+            pass
+        process.wait()
     assert any("epoch 1/3" in line for line in seen), "".join(seen)
     checkpoint = project / "models" / "c1-s0.safetensors"
-    assert not checkpoint.exists()  # killed before the end: nothing that looks complete
+    # killed before the end: nothing that looks complete (a stage left running after dvc was
+    # killed finishes its three epochs inside the 20 s above and writes it)
+    assert not checkpoint.exists()
     assert "train" in dvc(project, "status", "train")
 
     dvc(project, "repro", "train")

@@ -67,3 +67,37 @@ def test_workers_die_when_the_stage_process_is_killed(tmp_path: Path) -> None:
 
 def test_one_worker_runs_in_this_process() -> None:
     assert parallel_map(os.getpid, [(), ()], 1) == [os.getpid(), os.getpid()]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("wrapper", [[], ["/bin/sh", "-c"], ["bash", "-c"]],
+                         ids=["direct", "sh -c", "bash -c"])
+def test_the_dvc_process_is_the_parent_or_the_one_above_its_shell(wrapper) -> None:
+    # what DVC starts a stage with: `$SHELL -c cmd` (bash execs cmd, dash does not) or cmd
+    code = "from kinodyn.pipeline.stage import dvc_process; print(dvc_process())"
+    command = [sys.executable, "-c", code]
+    if wrapper:
+        command = [*wrapper, " ".join([sys.executable, "-c", f"'{code}'"])]
+    result = subprocess.run(command, capture_output=True, text=True, check=True)
+    assert int(result.stdout) == os.getpid()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_process_ends_once_the_one_it_watches_has_ended(tmp_path: Path) -> None:
+    watched = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    code = (f"import signal, time; from kinodyn.pipeline.stage import end_with; "
+            f"end_with({watched.pid}, signal.SIGTERM, every_s=0.1); print('watching', "
+            f"flush=True); time.sleep(120)")
+    watcher = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert watcher.stdout is not None and watcher.stdout.readline() == "watching\n"
+        time.sleep(0.5)
+        assert watcher.poll() is None  # it runs on while the watched process does
+        watched.kill()
+        watched.wait()
+        assert watcher.wait(timeout=20) == -signal.SIGTERM
+    finally:
+        for process in (watched, watcher):
+            if process.poll() is None:
+                process.kill()
+                process.wait()

@@ -7,8 +7,14 @@ Every stage module is ``main(params, **paths)`` (callable in-process, e.g. from 
 
 from __future__ import annotations
 
+import ctypes
 import inspect
 import logging
+import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -18,6 +24,12 @@ from kinodyn.pipeline.params import Params, load_params, read_params
 
 #: Where the stages run torch: its default device. The report and its provenance name it.
 DEVICE = "cpu"
+#: prctl(2)'s option: the signal this process gets when the thread that started it exits.
+PR_SET_PDEATHSIG = 1
+#: The variable DVC sets for every stage command it runs (``dvc.env.DVC_STAGE``).
+DVC_STAGE_VARIABLE = "DVC_STAGE"
+#: The shells DVC may run a stage's command with (``$SHELL -c cmd``, else ``/bin/sh -c cmd``).
+SHELLS = frozenset({"sh", "dash", "bash", "zsh", "fish", "ksh", "busybox"})
 #: The stages upstream of the report, whose dvc.lock entries the report's provenance records.
 REPORTED_STAGES: tuple[str, ...] = ("simulate", "ingest", "scale", "encode", "label", "train",
                                     "gradcam", "trust", "explain_benchmark")
@@ -25,6 +37,61 @@ REPORTED_STAGES: tuple[str, ...] = ("simulate", "ingest", "scale", "encode", "la
 
 def setup_logging() -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+
+
+def die_with_parent(signum: int) -> bool:
+    """Have Linux send ``signum`` to this process when its parent exits (``prctl``), so that a
+    killed parent leaves nothing of it writing on; False where that cannot be set (no glibc)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    parent = os.getppid()
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signum)
+    except OSError:
+        return False
+    if os.getppid() != parent:  # the parent exited before the request took effect
+        os.kill(os.getpid(), signum)
+    return True
+
+
+def _stat_fields(pid: int) -> list[str]:
+    """``/proc/<pid>/stat`` after the command name: state, parent, ..., start time (field 22)."""
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+
+
+def dvc_process(pid: int | None = None) -> int:
+    """The process that runs stage process ``pid`` (default: this one): its parent, or its
+    grandparent where the parent is the ``<shell> -c <cmd>`` DVC wraps a command in and the
+    shell did not exec it (dash does not; bash does)."""
+    parent = int(_stat_fields(pid)[1]) if pid else os.getppid()
+    argv = Path(f"/proc/{parent}/cmdline").read_bytes().split(b"\0")
+    if Path(argv[0].decode(errors="replace")).name in SHELLS and b"-c" in argv[1:]:
+        return int(_stat_fields(parent)[1])
+    return parent
+
+
+def end_with(pid: int, signum: int, every_s: float = 0.5) -> threading.Thread:
+    """Send ``signum`` to this process once process ``pid`` has ended: a daemon thread looks
+    every ``every_s`` seconds (``pid`` and its start time, so a reused number is not it)."""
+    try:
+        started = _stat_fields(pid)[19]
+    except OSError:  # it has ended already
+        started = ""
+
+    def watch() -> None:
+        while True:
+            try:
+                fields = _stat_fields(pid)
+                if fields[19] != started or fields[0] == "Z":
+                    break
+            except OSError:
+                break
+            time.sleep(every_s)
+        os.kill(os.getpid(), signum)
+
+    watcher = threading.Thread(target=watch, name=f"end-with-{pid}", daemon=True)
+    watcher.start()
+    return watcher
 
 
 def stage_paths(description: str | None, names: Sequence[str],
@@ -42,6 +109,10 @@ def run_stage(main: Callable[..., None], *names: str, argv: Sequence[str] | None
     ``stage <name>: error: ...`` and exit code 1 (:func:`kinodyn.failures.run_reporting`; the
     traceback with ``KINODYN_DEBUG=1``)."""
     setup_logging()
+    if os.environ.get(DVC_STAGE_VARIABLE) and sys.platform.startswith("linux"):
+        # a stage that outlived its killed `dvc repro` wrote its models into the next run's
+        # folder: under DVC a stage ends with the dvc process that runs it
+        end_with(dvc_process(), signal.SIGTERM)
     # what this process computes with, as the libraries report it (tests/test_numerics.py)
     logging.getLogger("kinodyn.numerics").info("%s", summary_line(numerics_in_force()))
 
