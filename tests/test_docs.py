@@ -35,7 +35,9 @@ README_COMMANDS: dict[str, tuple[str, str | None]] = {
     'ln -sfn "$shared_data/cutting_datasets" data/raw/cutting_datasets': (CI, None),
     'ln -sfn "$shared_data/dataset_descriptions.csv" data/raw/dataset_descriptions.csv': (
         CI, None),
-    "kinodyn config dataset=cutting": (CI, None),
+    # then its data stages through the real dvc (tests/test_pipeline_hashing.py); CI rebuilds
+    # the real data's stages and the authors' protocol on them, not the whole cutting report
+    "kinodyn config dataset=cutting": ("tests/conftest.py", "cutting_data_stages"),
 }
 
 
