@@ -20,7 +20,9 @@ import kinodyn
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.ingest import Trial, read_trial
 from kinodyn.errors import ArtifactError, ConfigError, RawDataError
-from kinodyn.explain.gradcam import grad_cam
+from kinodyn.evaluation import main_feature
+from kinodyn.explain.attributions import gradcam_maps
+from kinodyn.explain.gradcam import grad_cam, hires_cam
 from kinodyn.learn.experiment import side_inputs, side_labels
 from kinodyn.online.cli import main as predict_main
 from kinodyn.online.export import export_onnx, onnx_logits, onnx_session
@@ -212,11 +214,18 @@ def test_onnx_logits_equal_pytorchs_on_every_real_test_image(
     sidecar = json.loads(meta.read_text())
     assert sidecar["input"]["shape"] == ([1, 3, 9, 10] if model == "c1" else [1, 3, 3, 9, 10])
     assert len(sidecar["colormap"]["rgb"]) == 256 + 3 and sidecar["block_size"] == 10
-    if model == "c1":  # the closed-form Grad-CAM is the library's
+    if model == "c1":  # the closed-form Grad-CAM and HiResCAM are the library's
         model_ = predictor.trained.model
         signed = grad_cam(model_, torch.from_numpy(x), model_.target_layer).signed.numpy()
-        exported = session.run(["gradcam"], {"images": x})[0]
+        logits, exported, hires = session.run(["logits", "gradcam", "hirescam"], {"images": x})
         np.testing.assert_allclose(exported, signed, rtol=0, atol=1e-5)
+        library = hires_cam(model_, torch.from_numpy(x), model_.target_layer).signed.numpy()
+        np.testing.assert_allclose(hires, library, rtol=0, atol=1e-5)
+        # HiResCAM's cells add up to the predicted class's logit less its bias
+        predicted = logits.argmax(axis=1)
+        bias = model_.classifier.bias.detach().numpy()[predicted]
+        np.testing.assert_allclose(hires.sum(axis=(1, 2)),
+                                   logits[np.arange(len(x)), predicted] - bias, atol=1e-4)
 
 
 def test_sidecar_rebuilds_the_predictors_images_from_rows(
@@ -239,6 +248,22 @@ def test_sidecar_rebuilds_the_predictors_images_from_rows(
     image = np.asarray(spec["colormap"]["rgb"], dtype=np.float32)[index].transpose(2, 0, 1)
     expected = predictor.images(relative_blocks(rows, m, predictor.layout.relative_rows))[9]
     np.testing.assert_array_equal(image, expected)
+
+
+def test_predict_offers_hirescam_beside_the_papers_grad_cam(checkout: Path,
+                                                            real_data: Path) -> None:
+    predictor = Predictor.from_run("cutting", "c1", 0, checkout, ("paper", "hirescam"))
+    _, table = predictor.predict_trial(trial_folder(real_data, "06_05/01"), "06_05/01")
+    assert list(table.columns)[6:] == ["paper_row", "paper", "hirescam_row", "hirescam",
+                                       "label"]
+    names = predictor.layout.block_names
+    assert set(table["hirescam"]) <= {*names, "none"}
+    # each block's HiResCAM row is its own map's (the first block, by the library's function)
+    x = torch.from_numpy(predictor.images(relative_blocks(
+        read_trial(trial_folder(real_data, "06_05/01"), "06_05/01",
+                   predictor.layout).features, 10, predictor.layout.relative_rows)[:1]))
+    first = main_feature(gradcam_maps(predictor.trained.model, x, method="hirescam"))[0]
+    assert table["hirescam_row"].iloc[0] == first
 
 
 def test_cli_writes_the_table_and_the_timeline(checkout: Path, real_data: Path,

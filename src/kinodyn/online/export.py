@@ -2,18 +2,22 @@
 
 ``<out>.onnx`` takes one float32 input ``images``: ``(B, 3, L, M)`` for EventNetC, ``(B, 3, 3,
 L, M)`` for EventNetCLSTM (blocks k-2, k-1, k, oldest first) and returns ``logits`` ``(B, 2)``;
-EventNetC's graph also returns ``gradcam`` ``(B, L, M - 6)``, the signed Grad-CAM map of the
-predicted class. Beside it, ``<out>.json`` holds what turns rows into that input: the feature
-rows, the relative rows, the block size, the training scaler (``scale``, ``offset``: x * scale +
-offset) and the colour table (``rgb`` ``(N + 3, 3)``: N colours, then under, over, bad) with
-matplotlib's index arithmetic (:func:`kinodyn.data.encoding.color_indices`).
+EventNetC's graph also returns ``gradcam`` and ``hirescam`` ``(B, L, M - 6)``, the signed
+Grad-CAM and HiResCAM maps of the predicted class. Beside it, ``<out>.json`` holds what turns
+rows into that input: the feature rows, the relative rows, the block size, the training scaler
+(``scale``, ``offset``: x * scale + offset) and the colour table (``rgb`` ``(N + 3, 3)``: N
+colours, then under, over, bad) with matplotlib's index arithmetic
+(:func:`kinodyn.data.encoding.color_indices`).
 
 EventNetC's Grad-CAM is exported in closed form: its classifier is linear in the last conv's
 activations ``A`` ``(K, L, w)``, so d logit_c / d A_k is the classifier's row c reshaped, and
 Grad-CAM's weight ``w_ck`` its mean over (L, w): a fixed ``(C, K)`` matrix. The map
-``sum_k w_ck A_k`` is then one product, which ONNX can hold (it has no autograd);
-``tests/test_online.py`` checks it against :func:`kinodyn.explain.gradcam.grad_cam`. The
-ConvLSTM's Grad-CAM runs through time and is not exported.
+``sum_k w_ck A_k`` is then one product, which ONNX can hold (it has no autograd); HiResCAM's
+``sum_k (d logit_c / d A_k) * A_k`` is the classifier's row c times ``A``, summed over the
+channels, so its cells add up to the logit less the bias. ``tests/test_online.py`` checks
+both against :func:`kinodyn.explain.gradcam.grad_cam` and
+:func:`~kinodyn.explain.gradcam.hires_cam`. The ConvLSTM's maps run through time and are not
+exported.
 """
 
 from __future__ import annotations
@@ -65,22 +69,25 @@ def quiet_exporter() -> Iterator[None]:
 
 
 class GradCamHead(nn.Module):
-    """EventNetC with its closed-form Grad-CAM: ``images`` ``(B, 3, L, M)`` -> ``(logits
-    (B, C), signed map of the argmax class (B, L, M - 6))``."""
+    """EventNetC with its closed-form Grad-CAM and HiResCAM: ``images`` ``(B, 3, L, M)`` ->
+    ``(logits (B, C), Grad-CAM and HiResCAM signed maps of the argmax class (B, L, M - 6))``."""
 
     def __init__(self, model: EventNetC) -> None:
         super().__init__()
         self.model = model
         rows = model.classifier.weight.detach()  # (C, K * L * w)
         k = model.conv3.out_channels
-        self.register_buffer("weights", rows.reshape(rows.shape[0], k, -1).mean(dim=2))
+        self.register_buffer("gradients", rows.reshape(rows.shape[0], k, -1))  # (C, K, L * w)
+        self.register_buffer("weights", self.gradients.mean(dim=2))  # (C, K)
 
-    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         model = self.model
         activation = model.conv3(model.activation(model.conv2(model.conv1(images))))
         logits = model.classifier(activation.flatten(1))
-        chosen = self.weights[logits.argmax(dim=1)]  # (B, K)
-        return logits, torch.einsum("bk,bkhw->bhw", chosen, activation)
+        predicted = logits.argmax(dim=1)
+        gradcam = torch.einsum("bk,bkhw->bhw", self.weights[predicted], activation)
+        gradients = self.gradients[predicted].reshape(activation.shape)  # d logit / d A
+        return logits, gradcam, (gradients * activation).sum(dim=1)
 
 
 def input_shape(trained: TrainedRun) -> tuple[int, ...]:
@@ -92,7 +99,7 @@ def input_shape(trained: TrainedRun) -> tuple[int, ...]:
 def export_graph(trained: TrainedRun) -> tuple[nn.Module, list[str]]:
     """The module exported and its output names."""
     if isinstance(trained.model, EventNetC):
-        return GradCamHead(trained.model).eval(), ["logits", "gradcam"]
+        return GradCamHead(trained.model).eval(), ["logits", "gradcam", "hirescam"]
     return trained.model, ["logits"]
 
 

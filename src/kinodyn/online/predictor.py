@@ -62,6 +62,7 @@ logger = logging.getLogger(__name__)
 Method = Callable[[nn.Module, torch.Tensor], np.ndarray]
 METHODS: dict[str, Method] = {
     "paper": lambda model, x: gradcam_maps(model, x),
+    "hirescam": lambda model, x: gradcam_maps(model, x, method="hirescam"),
     "integrated_gradients": lambda model, x: integrated_gradients_rows(model, x)[:, :, None],
 }
 
