@@ -13,7 +13,7 @@ import pytest
 import yaml
 from conftest import BuiltProject
 from pipeline_copy import copy_built, dvc, dvc_executable
-from test_parallel import alive
+from test_parallel import alive, survivors_of_killing
 
 
 def descendants(pid: int) -> list[int]:
@@ -56,12 +56,7 @@ def test_sigkill_mid_epoch_then_repro_equals_an_uninterrupted_run(
     stage = descendants(process.pid)  # the shell and the train stage it runs
     try:
         assert stage and all(alive(pid) for pid in stage)
-        process.send_signal(signal.SIGKILL)  # dvc alone, not its process group
-        process.wait()
-        deadline = time.monotonic() + 20
-        while any(alive(pid) for pid in stage) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert [pid for pid in stage if alive(pid)] == []
+        assert survivors_of_killing(process, stage) == []  # dvc alone is killed
     finally:  # whatever happened, leave no process of this test behind
         try:
             os.killpg(process.pid, signal.SIGKILL)

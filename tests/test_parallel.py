@@ -39,6 +39,18 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+def survivors_of_killing(parent: subprocess.Popen, processes: list[int],
+                         seconds: float = 20) -> list[int]:
+    """Kill ``parent`` alone (SIGKILL, not its process group), reap it, and return those of
+    ``processes`` still running ``seconds`` later (sooner when all have ended)."""
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + seconds
+    while any(alive(pid) for pid in processes) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return [pid for pid in processes if alive(pid)]
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_workers_die_when_the_stage_process_is_killed(tmp_path: Path) -> None:
     (tmp_path / "sleeper.py").write_text(SLEEPER)
@@ -52,12 +64,7 @@ def test_workers_die_when_the_stage_process_is_killed(tmp_path: Path) -> None:
         assert parent.stdout is not None
         workers = [int(parent.stdout.readline()) for _ in range(2)]
         assert parent.pid not in workers and all(alive(pid) for pid in workers)
-        parent.send_signal(signal.SIGKILL)  # the parent only, not its process group
-        parent.wait()
-        deadline = time.monotonic() + 20
-        while any(alive(pid) for pid in workers) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert [pid for pid in workers if alive(pid)] == []
+        assert survivors_of_killing(parent, workers) == []
     finally:  # whatever happened, leave no process of this test behind
         for pid in [parent.pid, *workers]:
             if alive(pid):
