@@ -445,10 +445,12 @@ stages:
       - src/kinodyn/data/blocks.py
       - src/kinodyn/names/features.py
       - src/kinodyn/data/labels.py
+      - src/kinodyn/data/scaling.py
       - src/kinodyn/explain/__init__.py
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/maps.py
       - src/kinodyn/learn/__init__.py
+      - src/kinodyn/learn/baselines.py
       - src/kinodyn/learn/checkpoints.py
       - src/kinodyn/learn/ensemble.py
       - src/kinodyn/learn/ensemble_forward.py

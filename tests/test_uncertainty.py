@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 
 from kinodyn.evaluation import f1_per_class, feature_utilisation
+from kinodyn.learn.baselines import BaselinePrediction
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.report.intervals import (
     agreement_intervals,
+    baseline_difference_record,
     f1_differences,
     f1_intervals,
     resamplings,
@@ -147,3 +149,30 @@ def test_agreement_interval_of_identical_runs_is_one() -> None:
     (record,) = agreement_intervals(first, rows, [("c1", "c2")], samples["random"])
     assert record == {"models": "EventNetC1 vs EventNetC2", "prediction_agreement": [1.0, 1.0],
                       "main_feature_agreement": [1.0, 1.0]}
+
+
+def baseline(name: str, label, predicted, trial) -> BaselinePrediction:
+    return BaselinePrediction(name, np.array(trial), np.arange(len(label)), np.array(label),
+                              np.array(predicted))
+
+
+def test_a_model_predicting_as_the_baseline_differs_from_it_by_exactly_zero() -> None:
+    runs = [run("c1", s, **TWO_TRIALS) for s in (0, 1, 2)]
+    samples = resamplings({"c1": runs}, 2000, seed=0)
+    same = baseline("persistence", **TWO_TRIALS)
+    # the model's seed means are its F1: class 0 2*4 / (4 + 5) = 8/9, class 1 2*1 / (2 + 1)
+    record = baseline_difference_record(runs, same, samples["random"], (8 / 9, 2 / 3))
+    for k in (0, 1):
+        assert record[f"test_f1_{k}"] == {"difference": pytest.approx(0.0), "ci95": [0.0, 0.0],
+                                          "excludes_zero": False}
+
+
+def test_a_model_right_everywhere_beats_a_baseline_wrong_everywhere_on_every_resample() -> None:
+    label = [0, 1, 0, 1, 0, 1]
+    trial = ["A", "A", "B", "B", "C", "C"]
+    runs = [run("c1", s, label, label, trial) for s in (0, 1)]
+    wrong = baseline("persistence", label, [1, 0, 1, 0, 1, 0], trial)
+    record = baseline_difference_record(runs, wrong, resamplings({"c1": runs}, 200, 0)["random"],
+                                        (1.0, 1.0))
+    assert record["test_f1_0"] == {"difference": 1.0, "ci95": [1.0, 1.0], "excludes_zero": True}
+    assert record["test_f1_1"] == {"difference": 1.0, "ci95": [1.0, 1.0], "excludes_zero": True}

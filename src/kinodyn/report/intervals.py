@@ -5,7 +5,7 @@ between two models (paired: the same resamples for both)."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,12 +17,16 @@ from kinodyn.report.uncertainty import (
     Resampling,
     draw_resampling,
     excludes_zero,
+    f1_from_confusion,
     interval,
     ratio_resampled,
     seed_mean_f1,
     trial_confusion,
     trial_index,
 )
+
+if TYPE_CHECKING:  # its predictions only; the module needs scikit-learn's ensembles
+    from kinodyn.learn.baselines import BaselinePrediction
 
 #: The level of every interval the report prints (its metrics key is ``ci95``).
 LEVEL = 0.95
@@ -88,8 +92,31 @@ def f1_difference_record(first: list[RunResult], second: list[RunResult],
     """``test_f1_0`` and ``test_f1_1``: the seed-mean test F1 of ``first`` minus ``second``
     (their means per class), its paired interval (both on ``resampling``) and whether that
     excludes 0."""
-    bounds = interval(f1_resampled(first, resampling) - f1_resampled(second, resampling), LEVEL)
-    point = np.subtract(first_means, second_means)
+    return difference_record(f1_resampled(first, resampling),
+                             f1_resampled(second, resampling),
+                             np.subtract(first_means, second_means))
+
+
+def baseline_difference_record(runs: list[RunResult], baseline: BaselinePrediction,
+                               resampling: Resampling,
+                               means: Sequence[float]) -> dict[str, Any]:
+    """As :func:`f1_difference_record` for a model's seeds (``means``: their seed-mean test
+    F1) minus a baseline's predictions of the same test samples (one prediction, the same for
+    every seed), paired on ``resampling``."""
+    confusion = trial_confusion(baseline.label, baseline.predicted, baseline.trial,
+                                resampling.trials)
+    n_seeds = resampling.seed_weights.shape[1]
+    resampled = seed_mean_f1(np.repeat(confusion[None], n_seeds, axis=0), resampling)
+    point = np.subtract(means, f1_from_confusion(confusion.sum(axis=0)))
+    return difference_record(f1_resampled(runs, resampling), resampled, point)
+
+
+def difference_record(first: np.ndarray, second: np.ndarray,
+                      point: np.ndarray) -> dict[str, Any]:
+    """Per class k, ``test_f1_<k>``: the ``difference`` ``point[k]``, the :data:`LEVEL`
+    interval of the resampled differences ``first - second`` ``(B, 2)`` and whether it
+    excludes 0."""
+    bounds = interval(first - second, LEVEL)
     record: dict[str, Any] = {}
     for k in (0, 1):
         low, high = float(bounds[0, k]), float(bounds[1, k])
