@@ -2,24 +2,30 @@
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import signal
+import sys
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from typing import Any, TypeVar
 
-from kinodyn.pipeline.stage import die_with_parent, setup_logging
+from kinodyn.pipeline.stage import setup_logging
 
 T = TypeVar("T")
 U = TypeVar("U")
+PR_SET_PDEATHSIG = 1
 
 
 def _init_worker() -> None:
     """Log like the parent, and die with it: a killed stage leaves no worker writing on."""
     setup_logging()
-    if not die_with_parent(signal.SIGKILL):  # no glibc: workers then outlive a killed parent
-        logging.getLogger(__name__).warning("could not tie workers to the parent process")
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        except OSError:  # no glibc: workers then outlive a killed parent
+            logging.getLogger(__name__).warning("could not tie workers to the parent process")
 
 
 def _spawned_pool(workers: int) -> ProcessPoolExecutor:

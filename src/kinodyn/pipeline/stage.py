@@ -7,7 +7,6 @@ Every stage module is ``main(params, **paths)`` (callable in-process, e.g. from 
 
 from __future__ import annotations
 
-import ctypes
 import inspect
 import logging
 import os
@@ -24,8 +23,6 @@ from kinodyn.pipeline.params import Params, load_params, read_params
 
 #: Where the stages run torch: its default device. The report and its provenance name it.
 DEVICE = "cpu"
-#: prctl(2)'s option: the signal this process gets when the thread that started it exits.
-PR_SET_PDEATHSIG = 1
 #: The variable DVC sets for every stage command it runs (``dvc.env.DVC_STAGE``).
 DVC_STAGE_VARIABLE = "DVC_STAGE"
 #: The shells DVC may run a stage's command with (``$SHELL -c cmd``, else ``/bin/sh -c cmd``).
@@ -39,31 +36,16 @@ def setup_logging() -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
 
 
-def die_with_parent(signum: int) -> bool:
-    """Have Linux send ``signum`` to this process when its parent exits (``prctl``), so that a
-    killed parent leaves nothing of it writing on; False where that cannot be set (no glibc)."""
-    if not sys.platform.startswith("linux"):
-        return False
-    parent = os.getppid()
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signum)
-    except OSError:
-        return False
-    if os.getppid() != parent:  # the parent exited before the request took effect
-        os.kill(os.getpid(), signum)
-    return True
-
-
 def _stat_fields(pid: int) -> list[str]:
     """``/proc/<pid>/stat`` after the command name: state, parent, ..., start time (field 22)."""
     return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
 
 
-def dvc_process(pid: int | None = None) -> int:
-    """The process that runs stage process ``pid`` (default: this one): its parent, or its
-    grandparent where the parent is the ``<shell> -c <cmd>`` DVC wraps a command in and the
-    shell did not exec it (dash does not; bash does)."""
-    parent = int(_stat_fields(pid)[1]) if pid else os.getppid()
+def dvc_process() -> int:
+    """The process that runs this stage process: its parent, or its grandparent where the
+    parent is the ``<shell> -c <cmd>`` DVC wraps a command in and the shell did not exec it
+    (dash does not; bash does)."""
+    parent = os.getppid()
     argv = Path(f"/proc/{parent}/cmdline").read_bytes().split(b"\0")
     if Path(argv[0].decode(errors="replace")).name in SHELLS and b"-c" in argv[1:]:
         return int(_stat_fields(parent)[1])

@@ -105,6 +105,8 @@ def baseline_difference_record(runs: list[RunResult], baseline: BaselinePredicti
     every seed), paired on ``resampling``."""
     confusion = trial_confusion(baseline.label, baseline.predicted, baseline.trial,
                                 resampling.trials)
+    # the baseline as every seed, through the model's own arithmetic: equal predictions then
+    # differ by exactly 0 in every resample
     n_seeds = resampling.seed_weights.shape[1]
     resampled = seed_mean_f1(np.repeat(confusion[None], n_seeds, axis=0), resampling)
     point = np.subtract(means, f1_from_confusion(confusion.sum(axis=0)))
