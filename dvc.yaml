@@ -430,13 +430,17 @@ stages:
       --explanations ${processed}/explanations --trust ${processed}/trust.json
       --benchmark ${processed}/explain_benchmark.json
       --curves reports/${dataset.name}/training --rows ${interim}/rows.parquet
-      --report reports/${dataset.name}
+      --splits ${interim}/splits.json --scalers ${processed}/scalers.json
+      --labels ${processed}/labels.parquet --report reports/${dataset.name}
       --metrics reports/${dataset.name}/metrics.json
       --provenance reports/${dataset.name}/provenance.json
       --contact data/raw/pushing_contact.npz
     deps:
       - stages/aggregate.py
       - stages/__init__.py
+      - src/kinodyn/data/encoding.py
+      - src/kinodyn/data/splits.py
+      - src/kinodyn/report/baselines.py
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
@@ -491,6 +495,9 @@ stages:
       - src/kinodyn/report/trust.py
       - src/kinodyn/report/uncertainty.py
       - ${interim}/rows.parquet
+      - ${interim}/splits.json
+      - ${processed}/scalers.json
+      - ${processed}/labels.parquet
       - ${processed}/images
       - ${processed}/explanations
       - ${processed}/trust.json

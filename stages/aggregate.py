@@ -11,6 +11,7 @@ from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.pipeline.staging import staged_folder
 from kinodyn.report.aggregate import write_report
+from kinodyn.report.baselines import report_baselines
 from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
 from kinodyn.report.contact import report_section
 from kinodyn.report.runs import load_inputs
@@ -18,18 +19,22 @@ from kinodyn.report.timeline import timeline_section
 
 
 def main(params: Params, images: Path, explanations: Path, trust: Path, benchmark: Path,
-         curves: Path, rows: Path, report: Path, metrics: Path, provenance: Path,
-         contact: Path | None = None) -> None:
+         curves: Path, rows: Path, splits: Path, scalers: Path, labels: Path, report: Path,
+         metrics: Path, provenance: Path, contact: Path | None = None) -> None:
     """Write the report folder, the metrics and the provenance (with the git revision and the
     SHA-256 of every file of the folder), as a whole or not at all (:func:`staged_folder`);
-    ``contact`` is the simulate stage's frictionless replay (read for simulated data only;
-    None: no contact section)."""
+    ``splits``, ``scalers`` and ``labels`` are what the baselines need (ingest's, scale's and
+    label's outputs); ``contact`` is the simulate stage's frictionless replay (read for
+    simulated data only; None: no contact section)."""
     raw = params.raw  # the provenance records the composition as such (its text, its digest)
     runs, visual, histories = load_inputs(params, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
+    table = read_parquet(rows)
+    baselines = report_baselines(params, table, read_json(splits), read_json(scalers),
+                                 read_parquet(labels), sorted({r.spec.split for r in runs}))
     with staged_folder(report, "aggregate") as staged:
-        timeline, lead_time = timeline_section(runs, params, read_parquet(rows), explanations,
-                                               staged.path / "figures")
+        timeline, lead_time = timeline_section(runs, params, table, explanations,
+                                               staged.path / "figures", baselines)
         written = write_report(runs, params, visual, histories, staged.path,
                                trust=read_json(trust),
                                provenance=stable_provenance(raw, lock, DEVICE, upstream),
@@ -37,7 +42,8 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, benchmar
                                                       explanations),
                                timeline=timeline,
                                sections=[] if contact is None else report_section(params,
-                                                                                  contact))
+                                                                                  contact),
+                               baselines=baselines)
         write_json(staged.inside(metrics), {**written, **lead_time})
         staged.set_record(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 
@@ -54,5 +60,5 @@ def believe_inputs(params: Params, benchmark: dict[str, Any],
 
 
 if __name__ == "__main__":
-    run_stage(main, "images", "explanations", "trust", "benchmark", "curves", "rows",
-              "report", "metrics", "provenance", "contact")
+    run_stage(main, "images", "explanations", "trust", "benchmark", "curves", "rows", "splits",
+              "scalers", "labels", "report", "metrics", "provenance", "contact")

@@ -88,6 +88,6 @@ def test_the_block_summary_model_on_the_real_random_split(cutting) -> None:
     sides = {side: labels[(labels["split"] == "random") & (labels["side"] == side)]
              for side in ("train", "test")}
     result = summary_model(blocks["train"], sides["train"], blocks["test"], sides["test"],
-                           scalers_from_json(scalers["random"])[0], seed=0)
+                           scalers_from_json(scalers["random"])[0])
     assert len(result.predicted) == 2826
     assert f1(result.label, result.predicted) == [0.8737, 0.8625]

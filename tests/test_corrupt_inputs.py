@@ -144,7 +144,8 @@ def call(stage: str, params: Params, d: Path) -> None:
         "aggregate": lambda: aggregate.main(params, d / "images", d / "explanations",
                                             d / "trust.json", d / "explain_benchmark.json",
                                             d / "curves", d / "rows.parquet",
-                                            d / "out" / "report",
+                                            d / "splits.json", d / "scalers.json",
+                                            d / "labels.parquet", d / "out" / "report",
                                             d / "out" / "report" / "metrics.json",
                                             d / "out" / "report" / "provenance.json"),
     }

@@ -12,6 +12,7 @@ from conftest import PROJECT_ROOT
 from matplotlib.image import imread
 
 from kinodyn.config import compose_params
+from kinodyn.learn.baselines import BaselinePrediction, SplitBaselines
 from kinodyn.learn.experiment import RunSpec
 from kinodyn.pipeline.artifacts import write_npz
 from kinodyn.pipeline.params import read_params
@@ -96,16 +97,25 @@ def test_timeline_section_writes_the_table_and_two_figures(tmp_path: Path) -> No
     spec = RunSpec("c1", 0, "eventnet_c", "random", 1e-3, 1, 32, "last", 0.2)
     logits = np.stack([np.zeros(2 * n), predicted * 2.0 - 1.0], axis=1).astype(np.float32)
     write_npz(spec.run.explanation(tmp_path / "explanations"), {"test_logits": logits})
+    def baseline(name: str, guess: np.ndarray) -> BaselinePrediction:
+        return BaselinePrediction(name, side.trial, side.block, label, guess)
+
+    # persistence guessing the label itself, the block summaries never C = 1
+    baselines = {"random": SplitBaselines("random", baseline("persistence", label),
+                                          baseline("block_summaries", np.zeros(2 * n, int)))}
     lines, metrics = timeline_section([RunResult(spec, {"test": side, "train": side})],
                                       read_params(params), rows, tmp_path / "explanations",
-                                      tmp_path / "figures")
+                                      tmp_path / "figures", baselines)
     # onset at sample 2: block 2 + 3 = 5, first correct C = 1 at sample 2: lead 3 blocks,
     # 3 x 40 ms; one alarm per trial (sample 1, label 0: false) in 2 x 9 blocks of 40 ms:
-    # 2 / (0.72 s / 60) = 166.67 per minute
+    # 2 / (0.72 s / 60) = 166.67 per minute. Persistence as the label: the same lead, no false
+    # alarm; a baseline that never says C = 1 warns of nothing
     assert lines[-4:] == [
         "| model | test trials | with an onset | warned | lead, blocks: median [IQR] | "
         "lead, s: median [IQR] | false alarms / min |\n|---|---:|---:|---:|---|---|---:|\n"
-        "| EventNetC1 | 2 | 2 | 2 | 3.0 [3.0, 3.0] | 0.120 [0.120, 0.120] | 166.67 |\n",
+        "| EventNetC1 | 2 | 2 | 2 | 3.0 [3.0, 3.0] | 0.120 [0.120, 0.120] | 166.67 |\n"
+        "| baseline: persistence | 2 | 2 | 2 | 3.0 [3.0, 3.0] | 0.120 [0.120, 0.120] | 0.00 |\n"
+        "| baseline: block summaries (boosted trees) | 2 | 2 | 0 | n/a | n/a | 0.00 |\n",
         "\nDashed blue: the first correct C = 1 prediction; solid red: the inhibition; the "
         "bottom strip marks each block's main feature (Grad-CAM).\n",
         "![timeline of test trial 06_05/01](figures/timeline_c1-s0_06_05_01.png)",

@@ -161,7 +161,7 @@ def test_a_model_predicting_as_the_baseline_differs_from_it_by_exactly_zero() ->
     samples = resamplings({"c1": runs}, 2000, seed=0)
     same = baseline("persistence", **TWO_TRIALS)
     # the model's seed means are its F1: class 0 2*4 / (4 + 5) = 8/9, class 1 2*1 / (2 + 1)
-    record = baseline_difference_record(runs, same, samples["random"], (8 / 9, 2 / 3))
+    record = baseline_difference_record(runs, [same], samples["random"], (8 / 9, 2 / 3))
     for k in (0, 1):
         assert record[f"test_f1_{k}"] == {"difference": pytest.approx(0.0), "ci95": [0.0, 0.0],
                                           "excludes_zero": False}
@@ -172,7 +172,7 @@ def test_a_model_right_everywhere_beats_a_baseline_wrong_everywhere_on_every_res
     trial = ["A", "A", "B", "B", "C", "C"]
     runs = [run("c1", s, label, label, trial) for s in (0, 1)]
     wrong = baseline("persistence", label, [1, 0, 1, 0, 1, 0], trial)
-    record = baseline_difference_record(runs, wrong, resamplings({"c1": runs}, 200, 0)["random"],
+    record = baseline_difference_record(runs, [wrong], resamplings({"c1": runs}, 200, 0)["random"],
                                         (1.0, 1.0))
     assert record["test_f1_0"] == {"difference": 1.0, "ci95": [1.0, 1.0], "excludes_zero": True}
     assert record["test_f1_1"] == {"difference": 1.0, "ci95": [1.0, 1.0], "excludes_zero": True}

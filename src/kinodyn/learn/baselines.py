@@ -9,7 +9,10 @@
 - **Block summaries** is a model without images: scikit-learn's histogram gradient boosting on
   five summaries per feature of each scaled relative block (mean, standard deviation, minimum,
   maximum, last minus first row), trained on the split's training side with fixed
-  hyperparameters (nothing is chosen, so no protocol can leak the test side into it), seeded.
+  hyperparameters (nothing is chosen, so no protocol can leak the test side into it). Without
+  early stopping, with every feature considered at every split and fewer training samples than
+  the binning subsamples (200,000), the trees draw nothing at random: one fit stands for every
+  seed (``random_state`` is fixed all the same).
 
 Both predict the samples the models predict (one per labelled block of the test side, the
 labels table's rows), so their F1 pairs with a model's on the same test trials.
@@ -32,7 +35,7 @@ SUMMARIES: tuple[str, ...] = ("mean", "std", "min", "max", "change")
 #: The boosted trees' fixed hyperparameters (scikit-learn's defaults, early stopping off: it
 #: would carve a validation set of its own at random).
 BOOSTING: dict[str, object] = {"max_iter": 100, "learning_rate": 0.1, "max_leaf_nodes": 31,
-                               "early_stopping": False}
+                               "early_stopping": False, "random_state": 0}
 
 
 @dataclass(frozen=True)
@@ -81,18 +84,43 @@ def block_summaries(values: np.ndarray) -> np.ndarray:
 
 
 def summary_model(train_blocks: BlockSet, train_samples: pd.DataFrame, test_blocks: BlockSet,
-                  test_samples: pd.DataFrame, scaler: MinMaxScaler,
-                  seed: int) -> BaselinePrediction:
+                  test_samples: pd.DataFrame, scaler: MinMaxScaler) -> BaselinePrediction:
     """The block-summary model trained on the training side's samples and applied to the test
-    side's: boosted trees (:data:`BOOSTING`, ``random_state`` = ``seed``) on
-    :func:`block_summaries` of the blocks scaled by the split's training ``scaler``."""
+    side's: boosted trees (:data:`BOOSTING`) on :func:`block_summaries` of the blocks scaled by
+    the split's training ``scaler``."""
     def features(blocks: BlockSet, samples: pd.DataFrame) -> np.ndarray:
         return block_summaries(scaler.transform(blocks.values[samples["image_index"]
                                                                .to_numpy()]))
 
-    model = HistGradientBoostingClassifier(**BOOSTING, random_state=seed)  # type: ignore[arg-type]
+    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
     model.fit(features(train_blocks, train_samples), train_samples["label"].to_numpy())
     predicted = model.predict(features(test_blocks, test_samples)).astype(np.int64)
     return BaselinePrediction("block_summaries", test_samples["trial"].to_numpy(),
                               test_samples["block"].to_numpy(),
                               test_samples["label"].to_numpy(), predicted)
+
+
+@dataclass(frozen=True)
+class SplitBaselines:
+    """Both baselines' predictions of one split's test side."""
+
+    split: str
+    persistence: BaselinePrediction
+    block_summaries: BaselinePrediction
+
+    @property
+    def by_name(self) -> dict[str, BaselinePrediction]:
+        """The baselines by name, in the report's order."""
+        return {"persistence": self.persistence, "block_summaries": self.block_summaries}
+
+
+def split_baselines(split: str, blocks: dict[str, BlockSet], samples: pd.DataFrame,
+                    scaler: MinMaxScaler, row: int, threshold: float) -> SplitBaselines:
+    """Persistence and the block-summary model of one split: ``blocks`` its sides' relative
+    blocks ``(N, M, L)`` (:func:`kinodyn.data.splits.side_blocks`), ``samples`` its labels rows
+    (both sides, a ``side`` column), ``scaler`` its training scaler, ``row`` and ``threshold``
+    the label rule's feature row and threshold."""
+    sides = {side: samples[samples["side"] == side] for side in ("train", "test")}
+    return SplitBaselines(
+        split, persistence(blocks["test"], sides["test"], row, threshold),
+        summary_model(blocks["train"], sides["train"], blocks["test"], sides["test"], scaler))

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -20,6 +20,7 @@ from kinodyn.names.architectures import model_title
 from kinodyn.names.protocols import OPTIMISTIC
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.params import Params, TransitionParams
+from kinodyn.report.baselines import baseline_section, verdict_lines
 from kinodyn.report.believe import BelieveInputs, ReportView, believe_metrics, believe_section
 from kinodyn.report.dvcplots import write_dvc_plots
 from kinodyn.report.figures import (
@@ -40,6 +41,9 @@ from kinodyn.report.metrics import (
 from kinodyn.report.runs import RunResult
 from kinodyn.report.trust import trust_sections
 
+if TYPE_CHECKING:
+    from kinodyn.learn.baselines import SplitBaselines
+
 logger = logging.getLogger(__name__)
 
 
@@ -54,6 +58,7 @@ def write_report(
     believe: BelieveInputs | None = None,
     timeline: list[str] | None = None,
     sections: list[str] | None = None,
+    baselines: dict[str, SplitBaselines] | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics
     (:func:`kinodyn.report.metrics.report_metrics`, which computes them without writing).
@@ -65,11 +70,16 @@ def write_report(
     explanation to believe" and ``explain_benchmark`` to the metrics.
     ``timeline`` (:func:`kinodyn.report.timeline.timeline_section`'s lines) precedes it.
     ``sections`` are Markdown lines put before the trust study (e.g. :mod:`kinodyn.report.contact`).
+    ``baselines`` (:func:`kinodyn.report.baselines.report_baselines`) open the report with the
+    verdict against them and add their section after Table I.
     """
-    numbers = report_metrics(runs, params, trust, provenance)
+    numbers = report_metrics(runs, params, trust, provenance, baselines)
     figures = out_dir / "figures"
     lines = _introduction(runs, params, numbers)
+    lines += _summary(numbers)
     lines += _scores(numbers, curves, figures)
+    if numbers.baselines is not None:
+        lines += baseline_section(numbers.baselines, numbers.resamples)
     settings = params.aggregate
     assert settings is not None  # the aggregate stage's params (dvc.yaml)
     lines += _utilisation(numbers, settings.threshold, figures)
@@ -154,6 +164,15 @@ def _introduction(runs: list[RunResult], params: Params,
             "any x86-64 CPU with AVX2 (the numerics are pinned, `kinodyn.numerics`).\n")
     add(f"**Outcomes.** {OUTCOME_CONVENTION}\n")
     return lines
+
+
+def _summary(numbers: ReportNumbers) -> list[str]:
+    """The report's first section: whether any model beats the baselines, in plain words
+    computed from the paired intervals (:func:`kinodyn.report.baselines.verdict_lines`)."""
+    if numbers.baselines is None:
+        return []
+    titles = {m: model_title(m) for m in numbers.model_runs}
+    return ["## Summary\n", *verdict_lines(numbers.baselines, titles)]
 
 
 def _selection_text(selection: str, validation_fraction: float) -> str:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from kinodyn.evaluation import NO_FEATURE, OUTCOMES, main_feature
+from kinodyn.evaluation import NO_FEATURE, OUTCOMES, f1_per_class, main_feature
 from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
 from kinodyn.report.runs import RunResult
@@ -17,7 +17,6 @@ from kinodyn.report.uncertainty import (
     Resampling,
     draw_resampling,
     excludes_zero,
-    f1_from_confusion,
     interval,
     ratio_resampled,
     seed_mean_f1,
@@ -97,20 +96,39 @@ def f1_difference_record(first: list[RunResult], second: list[RunResult],
                              np.subtract(first_means, second_means))
 
 
-def baseline_difference_record(runs: list[RunResult], baseline: BaselinePrediction,
+def baseline_resampled(baseline: Sequence[BaselinePrediction],
+                       resampling: Resampling) -> np.ndarray:
+    """Seed-mean test F1 of class 0 and 1 of a baseline in each resample: ``(B, 2)``.
+
+    ``baseline`` holds one prediction per seed of the split's resampling (a seeded baseline,
+    its seeds paired with the models' in order) or one (a baseline without a seed, then the
+    same prediction for every seed, through the models' own arithmetic: a model that predicts
+    as the baseline differs from it by exactly 0 in every resample)."""
+    n_seeds = resampling.seed_weights.shape[1]
+    if len(baseline) not in (1, n_seeds):
+        raise ValueError(f"{baseline[0].name}: {len(baseline)} seeds, the split's resampling "
+                         f"{n_seeds}")
+    confusions = np.stack([trial_confusion(b.label, b.predicted, b.trial, resampling.trials)
+                           for b in baseline])
+    if len(baseline) == 1:
+        confusions = np.repeat(confusions, n_seeds, axis=0)
+    return seed_mean_f1(confusions, resampling)
+
+
+def baseline_f1(baseline: Sequence[BaselinePrediction]) -> np.ndarray:
+    """The baseline's test F1 of class 0 and 1 per prediction given: ``(S, 2)``."""
+    return np.array([f1_per_class(b.label, b.predicted) for b in baseline], dtype=np.float64)
+
+
+def baseline_difference_record(runs: list[RunResult], baseline: Sequence[BaselinePrediction],
                                resampling: Resampling,
                                means: Sequence[float]) -> dict[str, Any]:
     """As :func:`f1_difference_record` for a model's seeds (``means``: their seed-mean test
-    F1) minus a baseline's predictions of the same test samples (one prediction, the same for
-    every seed), paired on ``resampling``."""
-    confusion = trial_confusion(baseline.label, baseline.predicted, baseline.trial,
-                                resampling.trials)
-    # the baseline as every seed, through the model's own arithmetic: equal predictions then
-    # differ by exactly 0 in every resample
-    n_seeds = resampling.seed_weights.shape[1]
-    resampled = seed_mean_f1(np.repeat(confusion[None], n_seeds, axis=0), resampling)
-    point = np.subtract(means, f1_from_confusion(confusion.sum(axis=0)))
-    return difference_record(f1_resampled(runs, resampling), resampled, point)
+    F1) minus a baseline's predictions of the same test samples (:func:`baseline_resampled`:
+    one per seed or one for all), paired on ``resampling``."""
+    point = np.subtract(means, baseline_f1(baseline).mean(axis=0))
+    return difference_record(f1_resampled(runs, resampling),
+                             baseline_resampled(baseline, resampling), point)
 
 
 def difference_record(first: np.ndarray, second: np.ndarray,

@@ -8,7 +8,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -32,6 +32,7 @@ from kinodyn.names.features import FeatureLayout
 from kinodyn.names.protocols import OPTIMISTIC
 from kinodyn.pipeline.params import Params
 from kinodyn.pipeline.provenance import compact_provenance
+from kinodyn.report.baselines import BaselineNumbers, baseline_numbers
 from kinodyn.report.figures import (
     TransitionRow,
 )
@@ -44,6 +45,9 @@ from kinodyn.report.intervals import (
     utilisation_intervals,
 )
 from kinodyn.report.runs import SIDES, RunResult, by_model
+
+if TYPE_CHECKING:
+    from kinodyn.learn.baselines import SplitBaselines
 
 
 def score_table(runs: list[RunResult], paper_f1: dict[str, dict[str, tuple[float, float]]],
@@ -325,13 +329,17 @@ class ReportNumbers:
     comparison: dict[str, Any] | None
     metrics: dict[str, Any]
     resamples: int
+    baselines: BaselineNumbers | None = None
 
 
 def report_metrics(
     runs: list[RunResult], params: Params, trust: dict[str, Any] | None = None,
     provenance: dict[str, Any] | None = None,
+    baselines: dict[str, SplitBaselines] | None = None,
 ) -> ReportNumbers:
-    """Every number of the report (and its metrics JSON), without writing a file."""
+    """Every number of the report (and its metrics JSON), without writing a file;
+    ``baselines`` (:func:`kinodyn.report.baselines.report_baselines`) adds their rows and
+    ``baselines.*``."""
     settings = params.aggregate
     assert settings is not None  # the aggregate stage's params (dvc.yaml)
     model_runs = by_model(runs)
@@ -340,6 +348,10 @@ def report_metrics(
     samples = resamplings(model_runs, settings.bootstrap.resamples, settings.bootstrap.seed)
     table = _with_f1_intervals(table, score_metrics, model_runs, samples)
     metrics: dict[str, Any] = {"scores": score_metrics}
+    versus = None
+    if baselines:
+        versus = baseline_numbers(baselines, model_runs, samples, score_metrics)
+        metrics["baselines"] = versus.metrics
     if params.train is not None and params.train.selection in OPTIMISTIC:
         metrics["OPTIMISTIC"] = ("the test set chose each run's epoch (train.selection: "
                                  "test); every test number is optimistic")
@@ -382,4 +394,4 @@ def report_metrics(
         metrics["provenance"] = compact_provenance(provenance)
     heldout = [m for m in settings.heldout if m in model_runs]
     return ReportNumbers(model_runs, layout, table, utilisation, compared, heldout, empty,
-                         transition, result, metrics, settings.bootstrap.resamples)
+                         transition, result, metrics, settings.bootstrap.resamples, versus)

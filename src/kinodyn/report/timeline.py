@@ -15,7 +15,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -26,9 +26,13 @@ from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
 from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.params import Params
+from kinodyn.report.baselines import BASELINE_TITLES
 from kinodyn.report.figures import _save, feature_label
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.runs import RunResult, SideResult
+
+if TYPE_CHECKING:
+    from kinodyn.learn.baselines import BaselinePrediction, SplitBaselines
 
 logger = logging.getLogger(__name__)
 
@@ -174,22 +178,29 @@ def plot_timeline(timeline: Timeline, path: str | os.PathLike[str]) -> None:
 
 
 def lead_table(rows: dict[str, dict[str, float | int]]) -> pd.DataFrame:
-    """The report's table: one row per model title of :func:`lead_summary` numbers."""
+    """The report's table: one row per model title of :func:`lead_summary` numbers (``n/a``
+    for the lead of a row that warned of nothing)."""
+    def quartiles(s: dict[str, float | int], unit: str, digits: int) -> str:
+        if not s["warned"]:
+            return "n/a"
+        return (f"{s[f'lead_{unit}_median']:.{digits}f} [{s[f'lead_{unit}_q25']:.{digits}f}, "
+                f"{s[f'lead_{unit}_q75']:.{digits}f}]")
+
     records = []
     for title, s in rows.items():
         records.append({
             "model": title, "test trials": s["trials"], "with an onset": s["with_onset"],
             "warned": s["warned"],
-            "lead, blocks: median [IQR]": f"{s['lead_blocks_median']:.1f} "
-            f"[{s['lead_blocks_q25']:.1f}, {s['lead_blocks_q75']:.1f}]",
-            "lead, s: median [IQR]": f"{s['lead_seconds_median']:.3f} "
-            f"[{s['lead_seconds_q25']:.3f}, {s['lead_seconds_q75']:.3f}]",
+            "lead, blocks: median [IQR]": quartiles(s, "blocks", 1),
+            "lead, s: median [IQR]": quartiles(s, "seconds", 3),
             "false alarms / min": s["false_alarms_per_minute"]})
     return pd.DataFrame.from_records(records)
 
 
-def run_leads(side: SideResult, ends: dict[str, np.ndarray], horizon: int) -> dict[str, TrialLead]:
-    """:func:`trial_lead` of every trial of one run's test side (trials in their order)."""
+def run_leads(side: SideResult | BaselinePrediction, ends: dict[str, np.ndarray],
+              horizon: int) -> dict[str, TrialLead]:
+    """:func:`trial_lead` of every trial of one run's (or a baseline's) test side (trials in
+    their order)."""
     leads = {}
     for trial in dict.fromkeys(side.trial.tolist()):
         rows = side.trial == trial
@@ -218,10 +229,13 @@ def trial_timeline(title: str, trial_rows: pd.DataFrame, block: np.ndarray,
 
 
 def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFrame,
-                     explanations: Path, figures: Path) -> tuple[list[str], dict[str, Any]]:
+                     explanations: Path, figures: Path,
+                     baselines: dict[str, SplitBaselines] | None = None,
+                     ) -> tuple[list[str], dict[str, Any]]:
     """The report's section (lead-time table, two test trials' timelines) and its metrics,
-    for the first seed of each model of ``aggregate.compared``; ``rows`` is ingest's rows
-    table (stamps and raw signals)."""
+    for the first seed of each model of ``aggregate.compared``, and for the ``baselines`` of
+    the first compared model's split (its rows titled ``baseline: <name>``); ``rows`` is
+    ingest's rows table (stamps and raw signals)."""
     firsts = {run.spec.model: run for run in reversed(runs)}
     # as every section: the compared models that were trained (a model may be left out)
     compared = [m for m in (params.aggregate.compared if params.aggregate is not None else ())
@@ -236,7 +250,9 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
     lines.append("Lead time: blocks (and seconds) from the first correct C = 1 prediction to "
                  "the block whose own displacement shows the inhibition; false alarms: "
                  "predictions that switch to C = 1 while no inhibition is due within H blocks "
-                 "(docs/pipeline.md item 20). Over every test trial, first seed:\n")
+                 "(docs/pipeline.md item 20). Over every test trial, first seed"
+                 + ("; the baselines on every test sample of the same split"
+                    if baselines else "") + ":\n")
     drawn: list[str] = []
     for key in compared:
         run = firsts[key]
@@ -259,6 +275,12 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
                 side.block[mask], probability[mask], side.label[mask],
                 main_feature(side.maps[mask]), lead, layout, block_size), figures / name)
             drawn.append(figure_link(f"figures/{name}", f"timeline of test trial {trial}"))
+    split = firsts[compared[0]].spec.split
+    if baselines and split in baselines:
+        for name, prediction in baselines[split].by_name.items():
+            leads = run_leads(prediction, ends, label.horizon_of(split))
+            summaries[f"baseline: {BASELINE_TITLES[name]}"] = lead_summary(
+                list(leads.values()))
     lines.append(markdown_table(lead_table(summaries)))
     lines.append("\nDashed blue: the first correct C = 1 prediction; solid red: the inhibition; "
                  "the bottom strip marks each block's main feature (Grad-CAM).\n")

@@ -1,0 +1,198 @@
+"""Table I's baselines in the report: persistence and the block-summary model
+(:mod:`kinodyn.learn.baselines`) on each split the models were tested on, their test F1 with
+its trial-level interval, every model's F1 minus each baseline's with its paired interval, and
+the verdict in plain words, computed from those intervals.
+
+A model *beats* a baseline when its seed-mean test F1 is higher on at least one class by a
+paired 95 % interval that excludes 0 and lower on none; it *falls below* it when the reverse
+holds; it is *level* with it when no interval excludes 0; anything else is *mixed*. Each model
+is compared on its own test samples (the ConvLSTM has none for the first two blocks of a
+trial), the baseline's predictions of those same samples, resampled with the same trials and
+seeds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from kinodyn.data.scaling import scalers_from_json
+from kinodyn.data.splits import side_blocks
+from kinodyn.learn.baselines import BaselinePrediction, SplitBaselines, split_baselines
+from kinodyn.names.architectures import model_title
+from kinodyn.pipeline.params import Params
+from kinodyn.report.intervals import (
+    LEVEL,
+    baseline_difference_record,
+    baseline_f1,
+    baseline_resampled,
+    format_interval,
+)
+from kinodyn.report.markdown import markdown_table
+from kinodyn.report.runs import RunResult
+from kinodyn.report.uncertainty import Resampling, interval
+
+#: How the report names each baseline.
+BASELINE_TITLES: dict[str, str] = {"persistence": "persistence",
+                                   "block_summaries": "block summaries (boosted trees)"}
+#: What each baseline is, in the report's words.
+BASELINE_TEXT: dict[str, str] = {
+    "persistence": "each sample predicted as the state of its own block, which the model sees "
+                   "in its image",
+    "block_summaries": "boosted trees on five summaries per feature of the scaled block (mean, "
+                       "standard deviation, minimum, maximum, change), no image",
+}
+
+
+def report_baselines(params: Params, rows: pd.DataFrame, splits: dict[str, Any],
+                     scalers: dict[str, Any], labels: pd.DataFrame,
+                     names: list[str]) -> dict[str, SplitBaselines]:
+    """Both baselines of each split in ``names``, from ingest's rows, splits.json, the scale
+    stage's scalers and the label stage's labels table."""
+    layout, label = params.dataset.layout, params.label
+    return {split: split_baselines(
+        split, side_blocks(rows, splits[split], params.encode.block_size, layout),
+        labels[labels["split"] == split], scalers_from_json(scalers[split])[0],
+        layout.row(label.feature), label.threshold) for split in names}
+
+
+def on_samples(baseline: BaselinePrediction, trial: np.ndarray,
+               block: np.ndarray) -> BaselinePrediction:
+    """The baseline's predictions of the samples ``(trial, block)`` ``(N,)``, in that order
+    (each must be one of the baseline's)."""
+    index = pd.MultiIndex.from_arrays([baseline.trial, baseline.block])
+    rows = index.get_indexer(pd.MultiIndex.from_arrays([trial, block]))
+    if (rows < 0).any():
+        raise ValueError(f"{baseline.name}: {int((rows < 0).sum())} samples it has no "
+                         "prediction of")
+    return BaselinePrediction(baseline.name, baseline.trial[rows], baseline.block[rows],
+                              baseline.label[rows], baseline.predicted[rows])
+
+
+def standing(record: dict[str, Any]) -> str:
+    """``beats``, ``falls below``, ``level with`` or ``mixed against``: a model's standing
+    against a baseline from its per-class difference records (see the module docstring)."""
+    signs = [np.sign(record[f"test_f1_{k}"]["difference"]) if
+             record[f"test_f1_{k}"]["excludes_zero"] else 0.0 for k in (0, 1)]
+    above, below = any(s > 0 for s in signs), any(s < 0 for s in signs)
+    if above and not below:
+        return "beats"
+    if below and not above:
+        return "falls below"
+    return "mixed against" if above else "level with"
+
+
+@dataclass(frozen=True)
+class BaselineNumbers:
+    """The baselines' table, the models-minus-baselines table and the metrics
+    (``baselines.*``: per split and baseline the test F1 and its interval, per model and
+    baseline the paired differences and the standing)."""
+
+    table: pd.DataFrame
+    versus: pd.DataFrame
+    metrics: dict[str, Any]
+
+
+def baseline_numbers(baselines: dict[str, SplitBaselines],
+                     model_runs: dict[str, list[RunResult]], samples: dict[str, Resampling],
+                     score_metrics: dict[str, Any]) -> BaselineNumbers:
+    """The baselines' rows beside Table I and each model against them (``samples``: Table I's
+    resamplings per split; ``score_metrics``: Table I's metrics, for the models' seed means)."""
+    rows, split_metrics = [], {}
+    for split, found in baselines.items():
+        for name, prediction in found.by_name.items():
+            point = baseline_f1([prediction])[0]
+            bounds = interval(baseline_resampled([prediction], samples[split]), LEVEL)
+            entry: dict[str, Any] = {"test_samples": int(len(prediction.label))}
+            row: dict[str, Any] = {"baseline": BASELINE_TITLES[name], "split": split}
+            for k in (0, 1):
+                ci = [float(bounds[0, k]), float(bounds[1, k])]
+                entry[f"test_f1_{k}"] = {"value": float(point[k]), "ci95": ci}
+                row[f"test F1 C={k}"] = f"{point[k]:.2f} {format_interval(ci)}"
+            row["test samples"] = entry["test_samples"]
+            rows.append(row)
+            split_metrics.setdefault(split, {})[name] = entry
+    versus_rows, versus_metrics = [], {}
+    for model, runs in model_runs.items():
+        split = runs[0].spec.split
+        if split not in baselines:
+            continue
+        side = runs[0].sides["test"]
+        means = [score_metrics[model][f"test_f1_{k}"]["mean"] for k in (0, 1)]
+        for name, prediction in baselines[split].by_name.items():
+            record = baseline_difference_record(
+                runs, [on_samples(prediction, side.trial, side.block)], samples[split], means)
+            record["standing"] = standing(record)
+            versus_metrics.setdefault(model, {})[name] = record
+            row = {"model": model_title(model), "baseline": BASELINE_TITLES[name],
+                   "split": split}
+            for k in (0, 1):
+                entry = record[f"test_f1_{k}"]
+                mark = " *" if entry["excludes_zero"] else ""
+                row[f"test F1 C={k}, model − baseline"] = (
+                    f"{entry['difference']:+.3f} {format_interval(entry['ci95'], 3)}{mark}")
+            row["standing"] = record["standing"]
+            versus_rows.append(row)
+    return BaselineNumbers(pd.DataFrame(rows), pd.DataFrame(versus_rows),
+                           {"splits": split_metrics, "versus": versus_metrics})
+
+
+def verdict_lines(numbers: BaselineNumbers, titles: dict[str, str]) -> list[str]:
+    """The summary's plain words: per baseline, which models beat it, fall below it or are
+    level with it (``titles``: model key to its title, in Table I's order)."""
+    lines = []
+    for name in BASELINE_TITLES:
+        groups: dict[str, list[str]] = {}
+        for model, title in titles.items():
+            record = numbers.metrics["versus"].get(model, {}).get(name)
+            if record is not None:
+                groups.setdefault(record["standing"], []).append(title)
+        if not groups:
+            continue
+        beaten = groups.get("beats", [])
+        head = (f"**Does any model beat {BASELINE_TITLES[name]}?** "
+                + (f"Yes: {_listed(beaten)} {'beats' if len(beaten) == 1 else 'beat'} it."
+                   if beaten else "No."))
+        parts = [f"{_listed(groups[s])} {_verb(s, len(groups[s]))} it"
+                 for s in ("falls below", "level with", "mixed against") if groups.get(s)]
+        lines.append(head + (" " + "; ".join(parts) + "." if parts else "")
+                     + f" ({BASELINE_TITLES[name].capitalize()}: {BASELINE_TEXT[name]}.)\n")
+    return lines
+
+
+def _verb(standing_name: str, count: int) -> str:
+    plural = count > 1
+    return {"falls below": "fall below" if plural else "falls below",
+            "level with": "are level with" if plural else "is level with",
+            "mixed against": ("are mixed against (above on one class, below on the other)"
+                              if plural else "is mixed against (above on one class, below "
+                              "on the other)")}[standing_name]
+
+
+def _listed(names: list[str]) -> str:
+    """``A``, ``A and B``, ``A, B and C``."""
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def baseline_section(numbers: BaselineNumbers, resamples: int) -> list[str]:
+    """The report's section after Table I: the baselines' scores and every model against
+    them."""
+    if numbers.table.empty:
+        return []
+    return ["\n## Baselines beside Table I\n",
+            "What a model must beat before its score says it learned anything: "
+            + "; ".join(f"**{BASELINE_TITLES[n]}**, {BASELINE_TEXT[n]}" for n in BASELINE_TITLES)
+            + ". Both predict the models' test samples (one per labelled block) of the same "
+            "split; neither has a seed. Test F1 with its trial-level 95 % interval "
+            f"({resamples} resamples, as Table I):\n",
+            markdown_table(numbers.table),
+            "\nEach model minus each baseline, on the model's own test samples: its seed-mean "
+            "test F1 minus the baseline's, with the paired trial-level 95 % interval (the same "
+            "resampled trials and seeds for both); * marks an interval that excludes 0. A "
+            "model *beats* a baseline when it is above it on at least one class and below on "
+            "none.\n",
+            markdown_table(numbers.versus)]
+
