@@ -5,11 +5,18 @@ the numbers and plain words of a toy report, by hand."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from test_uncertainty import run
 
 from kinodyn.learn.baselines import BaselinePrediction, SplitBaselines
-from kinodyn.report.baselines import baseline_numbers, on_samples, standing, verdict_lines
+from kinodyn.report.baselines import (
+    BaselineNumbers,
+    baseline_numbers,
+    on_samples,
+    standing,
+    verdict_lines,
+)
 from kinodyn.report.intervals import resamplings
 
 
@@ -69,8 +76,21 @@ def test_a_perfect_model_beats_a_wrong_baseline_and_is_level_with_an_equal_one()
     assert numbers.metrics["splits"]["random"]["persistence"]["test_f1_0"] == {
         "value": 0.0, "ci95": [0.0, 0.0]}
     lines = verdict_lines(numbers, {"c1": "EventNetC1"})
-    assert lines[0].startswith("**Does any model beat persistence?** Yes: EventNetC1 beats "
-                               "it. (Persistence: each sample predicted as the state of its "
-                               "own block")
-    assert lines[1].startswith("**Does any model beat block summaries (boosted trees)?** No. "
+    assert lines[0].startswith("**Does any model beat persistence?** Yes: EventNetC1 beats it "
+                               "on both classes. (Persistence: each sample predicted as the "
+                               "state of its own block")
+    assert lines[1].startswith("**Does any model beat block summaries (boosted trees)?** No: "
                                "EventNetC1 is level with it. (Block summaries")
+
+
+def test_the_verdict_groups_the_models_by_standing_and_class() -> None:
+    versus = {"c1": {"persistence": {**record(0.1, True, 0.0, False), "standing": "beats"}},
+              "c2": {"persistence": {**record(0.1, True, 0.2, True), "standing": "beats"}},
+              "clstm": {"persistence": {**record(0.1, True, 0.0, False), "standing": "beats"}},
+              "gen_zucchini": {"persistence": {**record(0.0, False, -0.2, True),
+                                               "standing": "falls below"}}}
+    numbers = BaselineNumbers(pd.DataFrame(), pd.DataFrame(), {"splits": {}, "versus": versus})
+    titles = {"c1": "C1", "c2": "C2", "clstm": "CLSTM", "gen_zucchini": "Gen"}
+    (line,) = verdict_lines(numbers, titles)
+    assert line.startswith("**Does any model beat persistence?** Yes: C1 and CLSTM beat it on "
+                           "C=0; C2 beats it on both classes; Gen falls below it on C=1. (")

@@ -99,11 +99,13 @@ class BaselineNumbers:
 def baseline_numbers(baselines: dict[str, SplitBaselines],
                      model_runs: dict[str, list[RunResult]], samples: dict[str, Resampling],
                      score_metrics: dict[str, Any]) -> BaselineNumbers:
-    """The baselines' rows beside Table I and each model against them (``samples``: Table I's
-    resamplings per split; ``score_metrics``: Table I's metrics, for the models' seed means)."""
+    """The baselines' rows beside Table I (its splits in the order its models first name them)
+    and each model against them (``samples``: Table I's resamplings per split;
+    ``score_metrics``: Table I's metrics, for the models' seed means)."""
     rows, split_metrics = [], {}
-    for split, found in baselines.items():
-        for name, prediction in found.by_name.items():
+    order = [r[0].spec.split for r in model_runs.values()] + list(baselines)
+    for split in dict.fromkeys(s for s in order if s in baselines):
+        for name, prediction in baselines[split].by_name.items():
             point = baseline_f1([prediction])[0]
             bounds = interval(baseline_resampled([prediction], samples[split]), LEVEL)
             entry: dict[str, Any] = {"test_samples": int(len(prediction.label))}
@@ -141,31 +143,42 @@ def baseline_numbers(baselines: dict[str, SplitBaselines],
 
 
 def verdict_lines(numbers: BaselineNumbers, titles: dict[str, str]) -> list[str]:
-    """The summary's plain words: per baseline, which models beat it, fall below it or are
-    level with it (``titles``: model key to its title, in Table I's order)."""
+    """The summary's plain words: per baseline, which models beat it (and on which class),
+    fall below it, are level or mixed against it (``titles``: model key to its title, in
+    Table I's order)."""
     lines = []
     for name in BASELINE_TITLES:
-        groups: dict[str, list[str]] = {}
+        groups: dict[tuple[str, str], list[str]] = {}
         for model, title in titles.items():
             record = numbers.metrics["versus"].get(model, {}).get(name)
             if record is not None:
-                groups.setdefault(record["standing"], []).append(title)
+                kind = record["standing"]
+                groups.setdefault((kind, _classes(record, kind)), []).append(title)
         if not groups:
             continue
-        beaten = groups.get("beats", [])
-        head = (f"**Does any model beat {BASELINE_TITLES[name]}?** "
-                + (f"Yes: {_listed(beaten)} {'beats' if len(beaten) == 1 else 'beat'} it."
-                   if beaten else "No."))
-        parts = [f"{_listed(groups[s])} {_verb(s, len(groups[s]))} it"
-                 for s in ("falls below", "level with", "mixed against") if groups.get(s)]
-        lines.append(head + (" " + "; ".join(parts) + "." if parts else "")
-                     + f" ({BASELINE_TITLES[name].capitalize()}: {BASELINE_TEXT[name]}.)\n")
+        parts = [f"{_listed(names)} {_verb(kind, len(names))} it{' ' + where if where else ''}"
+                 for kind in ("beats", "falls below", "level with", "mixed against")
+                 for (found, where), names in groups.items() if found == kind]
+        answer = "Yes" if any(kind == "beats" for kind, _ in groups) else "No"
+        lines.append(f"**Does any model beat {BASELINE_TITLES[name]}?** {answer}: "
+                     + "; ".join(parts) + f". ({BASELINE_TITLES[name].capitalize()}: "
+                     f"{BASELINE_TEXT[name]}.)\n")
     return lines
+
+
+def _classes(record: dict[str, Any], kind: str) -> str:
+    """``on C=0``, ``on C=1`` or ``on both classes``: where a model that beats (or falls below)
+    a baseline does so; empty for the other standings."""
+    if kind not in ("beats", "falls below"):
+        return ""
+    found = [k for k in (0, 1) if record[f"test_f1_{k}"]["excludes_zero"]]
+    return "on both classes" if len(found) == 2 else f"on C={found[0]}"
 
 
 def _verb(standing_name: str, count: int) -> str:
     plural = count > 1
-    return {"falls below": "fall below" if plural else "falls below",
+    return {"beats": "beat" if plural else "beats",
+            "falls below": "fall below" if plural else "falls below",
             "level with": "are level with" if plural else "is level with",
             "mixed against": ("are mixed against (above on one class, below on the other)"
                               if plural else "is mixed against (above on one class, below "
