@@ -21,6 +21,8 @@ from kinodyn.report.timeline import (
     TrialLead,
     block_ends,
     lead_summary,
+    lead_table,
+    seeds_lead_summary,
     timeline_section,
     trial_lead,
 )
@@ -77,6 +79,20 @@ def test_summary_medians_quartiles_and_alarm_rate() -> None:
     assert math.isclose(summary["false_alarms_per_minute"], 50.0)
 
 
+def test_the_seeds_pooled_with_their_mean_counts() -> None:
+    """Seed 0 warns 3 blocks ahead, seed 1 misses the onset and raises one false alarm: the lead
+    is seed 0's alone, the counts are the seeds' means, the alarm rate over both seeds'
+    minutes."""
+    seed_0 = [TrialLead(7, 4, 3.0, 0.12, 1, 0, 30.0)]
+    seed_1 = [TrialLead(7, None, math.nan, math.nan, 2, 1, 30.0)]
+    summary = seeds_lead_summary([seed_0, seed_1])
+    assert {k: summary[k] for k in ("trials", "with_onset", "warned", "false_alarms", "seeds",
+                                    "lead_blocks_median", "false_alarms_per_minute")} == {
+        "trials": 1, "with_onset": 1.0, "warned": 0.5, "false_alarms": 0.5, "seeds": 2,
+        "lead_blocks_median": 3.0, "false_alarms_per_minute": 1.0}
+    assert lead_table({"C1": summary})["warned"].tolist() == ["0.5"]
+
+
 def test_timeline_section_writes_the_table_and_two_figures(tmp_path: Path) -> None:
     params = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
     params["aggregate"]["compared"] = ["c1"]
@@ -112,7 +128,7 @@ def test_timeline_section_writes_the_table_and_two_figures(tmp_path: Path) -> No
     # alarm; a baseline that never says C = 1 warns of nothing
     assert lines[-4:] == [
         "| model | test trials | with an onset | warned | lead, blocks: median [IQR] | "
-        "lead, s: median [IQR] | false alarms / min |\n|---|---:|---:|---:|---|---|---:|\n"
+        "lead, s: median [IQR] | false alarms / min |\n|---|---:|---|---|---|---|---:|\n"
         "| EventNetC1 | 2 | 2 | 2 | 3.0 [3.0, 3.0] | 0.120 [0.120, 0.120] | 166.67 |\n"
         "| baseline: persistence | 2 | 2 | 2 | 3.0 [3.0, 3.0] | 0.120 [0.120, 0.120] | 0.00 |\n"
         "| baseline: block summaries (boosted trees) | 2 | 2 | 0 | n/a | n/a | 0.00 |\n",

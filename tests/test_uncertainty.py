@@ -17,6 +17,7 @@ from kinodyn.report.intervals import (
     resamplings,
     utilisation_intervals,
 )
+from kinodyn.report.metrics import comparison
 from kinodyn.report.runs import RunResult, SideResult
 from kinodyn.report.uncertainty import (
     draw_resampling,
@@ -144,9 +145,8 @@ def test_utilisation_interval_of_one_trial_is_its_share() -> None:
 
 def test_agreement_interval_of_identical_runs_is_one() -> None:
     first = {"c1": run("c1", 0, **TWO_TRIALS), "c2": run("c2", 0, **TWO_TRIALS)}
-    rows = {"c1": np.arange(6), "c2": np.arange(6)}
     samples = resamplings({m: [r] for m, r in first.items()}, 300, 0)
-    (record,) = agreement_intervals(first, rows, [("c1", "c2")], samples["random"])
+    (record,) = agreement_intervals([first], [("c1", "c2")], samples["random"])
     assert record == {"models": "EventNetC1 vs EventNetC2", "prediction_agreement": [1.0, 1.0],
                       "main_feature_agreement": [1.0, 1.0]}
 
@@ -176,3 +176,26 @@ def test_a_model_right_everywhere_beats_a_baseline_wrong_everywhere_on_every_res
                                         (1.0, 1.0))
     assert record["test_f1_0"] == {"difference": 1.0, "ci95": [1.0, 1.0], "excludes_zero": True}
     assert record["test_f1_1"] == {"difference": 1.0, "ci95": [1.0, 1.0], "excludes_zero": True}
+
+
+def test_model_agreement_is_the_mean_over_paired_seeds() -> None:
+    """C2's seed 1 predicts trial A's four samples the other way: against C1's seed 1 it
+    agrees on 2 of 6 samples, seed 0 on all 6, so the seeds' mean is (1 + 1/3) / 2; its own two
+    seeds agree on 1/3 as well."""
+    flipped = {**TWO_TRIALS, "predicted": [1, 1, 1, 1, 0, 1]}
+    model_runs = {"c1": [run("c1", s, **TWO_TRIALS) for s in (0, 1)],
+                  "c2": [run("c2", 0, **TWO_TRIALS), run("c2", 1, **flipped)]}
+    result = comparison(model_runs, ["c1", "c2"], PAPER_FEATURES)
+    assert result["n_seeds"] == 2 and result["n_samples"] == 6
+    assert result["agreement"]["prediction_agreement"].tolist() == [pytest.approx(2 / 3)]
+    assert result["agreement"]["main_feature_agreement"].tolist() == [1.0]
+    assert result["seed_baseline"].to_dict(orient="records") == [
+        {"model": "EventNetC1", "seeds": "0, 1", "prediction_agreement": 1.0,
+         "main_feature_agreement": 1.0},
+        {"model": "EventNetC2", "seeds": "0, 1", "prediction_agreement": pytest.approx(1 / 3),
+         "main_feature_agreement": 1.0}]
+    seeds = [{m: runs[i] for m, runs in model_runs.items()} for i in (0, 1)]
+    (record,) = agreement_intervals(seeds, [("c1", "c2")],
+                                    resamplings(model_runs, 300, 0)["random"])
+    # a resample drawing seed 1 twice and trial A alone agrees on nothing, seed 0 on all
+    assert record["prediction_agreement"] == [0.0, 1.0]

@@ -281,9 +281,10 @@ def _comparison(numbers: ReportNumbers) -> list[str]:
     if result is None:
         return []
     lines = ["\n## Model comparison\n",
-             f"On the {result['n_samples']} test samples that every compared model has (first "
-             "seed): how often two models predict the same class and name the same main "
-             "feature.\n",
+             f"On the {result['n_samples']} test samples that every compared model has: how "
+             "often two models predict the same class and name the same main feature, seed i "
+             f"of one against seed i of the other, averaged over {result['n_seeds']} seeds; "
+             "the intervals resample trials and seeds as Table I's.\n",
              markdown_table(_with_agreement_intervals(result))]
     differences = _f1_difference_table(result["f1_difference"])
     if not differences.empty:
@@ -292,7 +293,8 @@ def _comparison(numbers: ReportNumbers) -> list[str]:
                   "and seeds); * marks an interval that excludes 0, a difference that chance "
                   "alone would rarely give.\n", markdown_table(differences)]
     if not result["seed_baseline"].empty:
-        lines += ["\nBaseline: the same model, two seeds.\n",
+        lines += ["\nBaseline: the same model against itself, every pair of its seeds "
+                  "(averaged).\n",
                   markdown_table(result["seed_baseline"])]
     lines += ["\nJensen-Shannon distance (base 2; 0 = same, 1 = disjoint) between the models' "
               "utilisation distributions, per outcome:\n",

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pandas as pd
 
 from kinodyn.evaluation import NO_FEATURE, OUTCOMES, f1_per_class, main_feature
 from kinodyn.names.architectures import model_title
@@ -176,33 +177,50 @@ def utilisation_intervals(runs: list[RunResult], layout: FeatureLayout,
             for i, o in enumerate(OUTCOMES)}
 
 
-def agreement_intervals(first: dict[str, RunResult], rows: dict[str, np.ndarray],
+def agreement_intervals(seeds: Sequence[dict[str, RunResult]],
                         pairs: Sequence[tuple[str, str]],
                         resampling: Resampling) -> list[dict[str, Any]]:
-    """Per pair of first-seed runs, over the aligned test samples ``rows`` (positions per
-    model): intervals of the prediction and main-feature agreement (trials resampled, one
-    seed)."""
-    single = Resampling(resampling.trials, resampling.trial_weights,
-                        np.ones((len(resampling.trial_weights), 1), dtype=np.int64),
-                        resampling.level)
-    reference = next(iter(first))
-    trial = trial_index(first[reference].sides["test"].trial[rows[reference]],
-                        resampling.trials)
+    """Per pair of models, the intervals of the seed-mean prediction and main-feature
+    agreement: ``seeds`` holds, per seed index, each model's run of that seed (seed i of one
+    model against seed i of the other, on the test samples both have); trials and seeds are
+    resampled as Table I's (``resampling``), the seeds held fixed where the models have fewer
+    seeds than the split's resampling."""
+    n_seeds = len(seeds)
+    if n_seeds != resampling.seed_weights.shape[1]:
+        resampling = Resampling(resampling.trials, resampling.trial_weights,
+                                np.ones((len(resampling.trial_weights), n_seeds),
+                                        dtype=np.int64), resampling.level)
     records = []
     for a, b in pairs:
-        side_a, side_b = first[a].sides["test"], first[b].sides["test"]
-        same_class = side_a.predicted[rows[a]] == side_b.predicted[rows[b]]
-        same_feature = (main_feature(side_a.maps[rows[a]])
-                        == main_feature(side_b.maps[rows[b]]))
-        agree = np.stack([np.bincount(trial, weights=v.astype(np.float64),
-                                      minlength=len(resampling.trials))
-                          for v in (same_class, same_feature)], axis=1)
-        total = np.bincount(trial, minlength=len(resampling.trials))[:, None]
-        bounds = interval(ratio_resampled(agree[None], total[None], single), LEVEL)
+        agree, total = [], []
+        for runs in seeds:
+            rows = aligned({m: runs[m] for m in (a, b)})
+            side_a, side_b = runs[a].sides["test"], runs[b].sides["test"]
+            trial = trial_index(side_a.trial[rows[a]], resampling.trials)
+            same_class = side_a.predicted[rows[a]] == side_b.predicted[rows[b]]
+            same_feature = (main_feature(side_a.maps[rows[a]])
+                            == main_feature(side_b.maps[rows[b]]))
+            agree.append(np.stack([np.bincount(trial, weights=v.astype(np.float64),
+                                               minlength=len(resampling.trials))
+                                   for v in (same_class, same_feature)], axis=1))
+            total.append(np.bincount(trial, minlength=len(resampling.trials))[:, None])
+        bounds = interval(ratio_resampled(np.stack(agree), np.stack(total), resampling), LEVEL)
         records.append({"models": f"{model_title(a)} vs {model_title(b)}",
                         "prediction_agreement": [float(bounds[0, 0]), float(bounds[1, 0])],
                         "main_feature_agreement": [float(bounds[0, 1]), float(bounds[1, 1])]})
     return records
+
+
+def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndarray]:
+    """Row positions of the (trial, block) samples that every run has, in a common order."""
+    keys = {name: pd.MultiIndex.from_arrays([r.sides[side].trial, r.sides[side].block])
+            for name, r in runs.items()}
+    common = None
+    for index in keys.values():
+        common = index if common is None else common.intersection(index)
+    assert common is not None
+    common = common.sort_values()
+    return {name: index.get_indexer(common) for name, index in keys.items()}
 
 
 def format_interval(bounds: Sequence[float], digits: int = 2) -> str:

@@ -38,6 +38,7 @@ from kinodyn.report.figures import (
 )
 from kinodyn.report.intervals import (
     agreement_intervals,
+    aligned,
     f1_differences,
     f1_intervals,
     format_interval,
@@ -162,45 +163,44 @@ def above_threshold_table(
     return table.loc[list(OUTCOMES), list(layout.block_names)].reset_index()
 
 
-def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndarray]:
-    """Row positions of the (trial, block) samples that every run has, in a common order."""
-    keys = {name: pd.MultiIndex.from_arrays([r.sides[side].trial, r.sides[side].block])
-            for name, r in runs.items()}
-    common = None
-    for index in keys.values():
-        common = index if common is None else common.intersection(index)
-    assert common is not None
-    common = common.sort_values()
-    return {name: index.get_indexer(common) for name, index in keys.items()}
-
-
 def comparison(model_runs: dict[str, list[RunResult]], compared: list[str],
                layout: FeatureLayout) -> dict[str, Any]:
     """Agreement of predictions and main features, and utilisation distances, between models.
 
-    Uses each model's first seed on the test samples all compared models have; the agreement
-    between two seeds of the same model is given as the baseline of what "agree" means.
+    Seed i of one model against seed i of the other, on the test samples all compared models
+    have, averaged over the seeds every compared model has; the agreement between two seeds of
+    the same model (every pair of its seeds, averaged) is given as the baseline of what
+    "agree" means.
     """
-    first = {m: model_runs[m][0] for m in compared}
-    rows = aligned(first)
-    predictions = {model_title(m): first[m].sides["test"].predicted[rows[m]] for m in compared}
-    features = {model_title(m): main_feature(first[m].sides["test"].maps[rows[m]])
-                for m in compared}
-    agreement = model_agreement(predictions, features)
+    n_seeds = min(len(model_runs[m]) for m in compared)
+    frames = []
+    for i in range(n_seeds):
+        runs = {m: model_runs[m][i] for m in compared}
+        rows = aligned(runs)
+        frames.append(model_agreement(
+            {model_title(m): runs[m].sides["test"].predicted[rows[m]] for m in compared},
+            {model_title(m): main_feature(runs[m].sides["test"].maps[rows[m]])
+             for m in compared}))
+    agreement = frames[0][["model_a", "model_b"]].copy()
+    for column in ("prediction_agreement", "main_feature_agreement"):
+        agreement[column] = np.mean([f[column].to_numpy() for f in frames], axis=0)
     baseline = []
     for m in compared:
-        if len(model_runs[m]) > 1:
-            pair = {"a": model_runs[m][0], "b": model_runs[m][1]}
-            seed_rows = aligned(pair)
+        runs = model_runs[m]
+        if len(runs) > 1:
+            same_class, same_feature = [], []
+            for a, b in itertools.combinations(runs, 2):
+                seed_rows = aligned({"a": a, "b": b})
+                same_class.append(np.mean(a.sides["test"].predicted[seed_rows["a"]]
+                                          == b.sides["test"].predicted[seed_rows["b"]]))
+                same_feature.append(np.mean(main_feature(a.sides["test"].maps[seed_rows["a"]])
+                                            == main_feature(b.sides["test"].maps[
+                                                seed_rows["b"]])))
             baseline.append({
                 "model": model_title(m),
-                "seeds": f"{pair['a'].spec.seed} vs {pair['b'].spec.seed}",
-                "prediction_agreement": float(np.mean(
-                    pair["a"].sides["test"].predicted[seed_rows["a"]]
-                    == pair["b"].sides["test"].predicted[seed_rows["b"]])),
-                "main_feature_agreement": float(np.mean(
-                    main_feature(pair["a"].sides["test"].maps[seed_rows["a"]])
-                    == main_feature(pair["b"].sides["test"].maps[seed_rows["b"]]))),
+                "seeds": ", ".join(str(r.spec.seed) for r in runs),
+                "prediction_agreement": float(np.mean(same_class)),
+                "main_feature_agreement": float(np.mean(same_feature)),
             })
     distances = []
     utilisations = {m: utilisation_of(model_runs[m], "test", layout)[0] for m in compared}
@@ -210,8 +210,10 @@ def comparison(model_runs: dict[str, list[RunResult]], compared: list[str],
         distances.append(frame)
     distance = pd.concat(distances, ignore_index=True).pivot(
         index="models", columns="outcome", values="js_distance")[list(OUTCOMES)].reset_index()
-    return {"n_samples": int(len(next(iter(rows.values())))), "agreement": agreement,
-            "seed_baseline": pd.DataFrame(baseline), "distance": distance}
+    first = {m: model_runs[m][0] for m in compared}
+    return {"n_samples": int(len(next(iter(aligned(first).values())))), "n_seeds": n_seeds,
+            "agreement": agreement, "seed_baseline": pd.DataFrame(baseline),
+            "distance": distance}
 
 
 def defined_records(frame: pd.DataFrame) -> list[dict[str, Any]]:
@@ -376,9 +378,9 @@ def report_metrics(
     if len(compared) >= 2:
         result = comparison(model_runs, compared, layout)
         pairs = list(itertools.combinations(compared, 2))
-        first = {m: model_runs[m][0] for m in compared}
+        seeds = [{m: model_runs[m][i] for m in compared} for i in range(result["n_seeds"])]
         result["agreement_ci95"] = agreement_intervals(
-            first, aligned(first), pairs, samples[first[compared[0]].spec.split])
+            seeds, pairs, samples[model_runs[compared[0]][0].spec.split])
         means = {m: (score_metrics[m]["test_f1_0"]["mean"], score_metrics[m]["test_f1_1"]["mean"])
                  for m in compared}
         result["f1_difference"] = f1_differences(model_runs, pairs, samples, means)

@@ -177,6 +177,25 @@ def plot_timeline(timeline: Timeline, path: str | os.PathLike[str]) -> None:
     _save(fig, path)
 
 
+def seeds_lead_summary(per_seed: Sequence[Sequence[TrialLead]]) -> dict[str, float | int]:
+    """:func:`lead_summary` over every seed's trials pooled (the lead's quartiles over every
+    warned onset of every seed, false alarms per minute over every seed's minutes), with the
+    counts per seed: ``trials`` of one seed, ``with_onset``, ``warned`` and ``false_alarms``
+    the seeds' mean; ``seeds`` their number."""
+    summary = lead_summary([lead for leads in per_seed for lead in leads])
+    n = len(per_seed)
+    summary["trials"] = len(per_seed[0])
+    for key in ("with_onset", "warned", "false_alarms"):
+        summary[key] = summary[key] / n if n > 1 else summary[key]
+    summary["seeds"] = n
+    return summary
+
+
+def _count(value: float | int) -> str:
+    """A count or a seeds' mean count: ``8``, ``8.3``."""
+    return f"{value:.1f}".removesuffix(".0")
+
+
 def lead_table(rows: dict[str, dict[str, float | int]]) -> pd.DataFrame:
     """The report's table: one row per model title of :func:`lead_summary` numbers (``n/a``
     for the lead of a row that warned of nothing)."""
@@ -189,8 +208,8 @@ def lead_table(rows: dict[str, dict[str, float | int]]) -> pd.DataFrame:
     records = []
     for title, s in rows.items():
         records.append({
-            "model": title, "test trials": s["trials"], "with an onset": s["with_onset"],
-            "warned": s["warned"],
+            "model": title, "test trials": s["trials"],
+            "with an onset": _count(s["with_onset"]), "warned": _count(s["warned"]),
             "lead, blocks: median [IQR]": quartiles(s, "blocks", 1),
             "lead, s: median [IQR]": quartiles(s, "seconds", 3),
             "false alarms / min": s["false_alarms_per_minute"]})
@@ -233,10 +252,12 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
                      baselines: dict[str, SplitBaselines] | None = None,
                      ) -> tuple[list[str], dict[str, Any]]:
     """The report's section (lead-time table, two test trials' timelines) and its metrics,
-    for the first seed of each model of ``aggregate.compared``, and for the ``baselines`` of
+    over every seed of each model of ``aggregate.compared`` (:func:`seeds_lead_summary`; the
+    timelines drawn are the first model's first seed), and for the ``baselines`` of
     the first compared model's split (its rows titled ``baseline: <name>``); ``rows`` is
     ingest's rows table (stamps and raw signals)."""
     firsts = {run.spec.model: run for run in reversed(runs)}
+    seeds = {m: [r for r in runs if r.spec.model == m] for m in firsts}
     # as every section: the compared models that were trained (a model may be left out)
     compared = [m for m in (params.aggregate.compared if params.aggregate is not None else ())
                 if m in firsts]
@@ -250,16 +271,19 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
     lines.append("Lead time: blocks (and seconds) from the first correct C = 1 prediction to "
                  "the block whose own displacement shows the inhibition; false alarms: "
                  "predictions that switch to C = 1 while no inhibition is due within H blocks "
-                 "(docs/pipeline.md item 20). Over every test trial, first seed"
-                 + ("; the baselines on every test sample of the same split"
-                    if baselines else "") + ":\n")
+                 "(docs/pipeline.md item 20). Over every test trial and seed: the lead's "
+                 "quartiles over every warned onset of every seed, the counts per seed (their "
+                 "mean)" + ("; the baselines on every test sample of the same split"
+                            if baselines else "") + ":\n")
     drawn: list[str] = []
     for key in compared:
         run = firsts[key]
         horizon = label.horizon_of(run.spec.split)
         side = run.sides["test"]
         leads = run_leads(side, ends, horizon)
-        summaries[model_title(key)] = lead_summary(list(leads.values()))
+        summaries[model_title(key)] = seeds_lead_summary(
+            [list(leads.values())] + [list(run_leads(r.sides["test"], ends, horizon).values())
+                                      for r in seeds[key][1:]])
         if drawn:
             continue
         logits = read_npz(run.spec.run.explanation(explanations), ("test_logits",))["test_logits"]
@@ -279,8 +303,8 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
     if baselines and split in baselines:
         for name, prediction in baselines[split].by_name.items():
             leads = run_leads(prediction, ends, label.horizon_of(split))
-            summaries[f"baseline: {BASELINE_TITLES[name]}"] = lead_summary(
-                list(leads.values()))
+            summaries[f"baseline: {BASELINE_TITLES[name]}"] = seeds_lead_summary(
+                [list(leads.values())])
     lines.append(markdown_table(lead_table(summaries)))
     lines.append("\nDashed blue: the first correct C = 1 prediction; solid red: the inhibition; "
                  "the bottom strip marks each block's main feature (Grad-CAM).\n")
