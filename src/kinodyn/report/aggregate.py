@@ -91,7 +91,7 @@ def write_report(
         lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
     if believe is not None:
         views = method_views(numbers.model_runs, believe.method_runs or {}, numbers.compared,
-                             numbers.layout)
+                             numbers.layout, numbers.samples)
         lines += believe_section(believe, trust, _view(numbers, settings.transition,
                                                        visual_by_split, views), figures)
         numbers.metrics["explain_benchmark"] = believe_metrics(believe)

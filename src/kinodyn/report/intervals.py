@@ -185,11 +185,7 @@ def agreement_intervals(seeds: Sequence[dict[str, RunResult]],
     model against seed i of the other, on the test samples both have); trials and seeds are
     resampled as Table I's (``resampling``), the seeds held fixed where the models have fewer
     seeds than the split's resampling."""
-    n_seeds = len(seeds)
-    if n_seeds != resampling.seed_weights.shape[1]:
-        resampling = Resampling(resampling.trials, resampling.trial_weights,
-                                np.ones((len(resampling.trial_weights), n_seeds),
-                                        dtype=np.int64), resampling.level)
+    resampling = seeds_resampling(resampling, len(seeds))
     records = []
     for a, b in pairs:
         agree, total = [], []
@@ -209,6 +205,27 @@ def agreement_intervals(seeds: Sequence[dict[str, RunResult]],
                         "prediction_agreement": [float(bounds[0, 0]), float(bounds[1, 0])],
                         "main_feature_agreement": [float(bounds[0, 1]), float(bounds[1, 1])]})
     return records
+
+
+def seeds_resampling(resampling: Resampling, n_seeds: int) -> Resampling:
+    """``resampling`` for statistics of ``n_seeds`` seeds: as it is when it resamples that
+    many, else its trials with the seeds held fixed."""
+    if n_seeds == resampling.seed_weights.shape[1]:
+        return resampling
+    return Resampling(resampling.trials, resampling.trial_weights,
+                      np.ones((len(resampling.trial_weights), n_seeds), dtype=np.int64),
+                      resampling.level)
+
+
+def share_interval(hits: Sequence[np.ndarray], totals: Sequence[np.ndarray],
+                   resampling: Resampling) -> list[float]:
+    """The interval of a seed-mean share: per seed, ``hits`` ``(T,)`` and ``totals`` ``(T,)``
+    its counts per test trial of ``resampling`` (:func:`seeds_resampling` for their number)."""
+    resampling = seeds_resampling(resampling, len(hits))
+    shares = ratio_resampled(np.stack(hits)[..., None].astype(np.float64),
+                             np.stack(totals)[..., None], resampling)
+    bounds = interval(shares, LEVEL)
+    return [float(bounds[0, 0]), float(bounds[1, 0])]
 
 
 def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndarray]:

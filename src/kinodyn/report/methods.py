@@ -20,6 +20,7 @@ from kinodyn.evaluation import OUTCOMES, main_feature
 from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
 from kinodyn.report.figures import plot_transition
+from kinodyn.report.intervals import format_interval, share_interval
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.metrics import (
     aligned,
@@ -30,20 +31,35 @@ from kinodyn.report.metrics import (
     utilisation_of,
 )
 from kinodyn.report.runs import RunResult
+from kinodyn.report.uncertainty import Resampling, trial_index
 
 
 def paper_agreement(paper_runs: dict[str, list[RunResult]],
-                    method_runs: dict[str, list[RunResult]]) -> dict[str, float]:
-    """Per model (first seed, test side): the share of samples whose main feature is the same
-    with the method's maps as with Grad-CAM's (a sample with no main feature under both
-    counts as the same)."""
-    shares = {}
+                    method_runs: dict[str, list[RunResult]],
+                    samples: dict[str, Resampling] | None = None) -> dict[str, dict[str, Any]]:
+    """Per model (test side): the share of samples whose main feature is the same with the
+    method's maps as with Grad-CAM's (a sample with no main feature under both counts as the
+    same), each seed's method maps against the same seed's Grad-CAM: ``per_seed``, their
+    ``mean`` and, given Table I's resamplings ``samples``, its trial-level interval
+    ``ci95``."""
+    shares: dict[str, dict[str, Any]] = {}
     for model, runs in method_runs.items():
-        pair = {"paper": paper_runs[model][0], "method": runs[0]}
-        rows = aligned(pair)
-        shares[model] = float(np.mean(
-            main_feature(pair["paper"].sides["test"].maps[rows["paper"]])
-            == main_feature(pair["method"].sides["test"].maps[rows["method"]])))
+        per_seed, hits, totals = [], [], []
+        for paper, method in zip(paper_runs[model], runs, strict=True):
+            rows = aligned({"paper": paper, "method": method})
+            same = (main_feature(paper.sides["test"].maps[rows["paper"]])
+                    == main_feature(method.sides["test"].maps[rows["method"]]))
+            per_seed.append(float(np.mean(same)))
+            if samples is not None:
+                trials = samples[paper.spec.split].trials
+                index = trial_index(paper.sides["test"].trial[rows["paper"]], trials)
+                hits.append(np.bincount(index, weights=same.astype(np.float64),
+                                        minlength=len(trials)))
+                totals.append(np.bincount(index, minlength=len(trials)))
+        entry: dict[str, Any] = {"mean": float(np.mean(per_seed)), "per_seed": per_seed}
+        if samples is not None:
+            entry["ci95"] = share_interval(hits, totals, samples[runs[0].spec.split])
+        shares[model] = entry
     return shares
 
 
@@ -55,18 +71,20 @@ class MethodView:
     comparison (:func:`~kinodyn.report.metrics.comparison`) drawn from its maps."""
 
     runs: dict[str, list[RunResult]]
-    agreement: dict[str, float]
+    agreement: dict[str, dict[str, Any]]
     comparison: dict[str, Any] | None
 
 
 def method_views(paper_runs: dict[str, list[RunResult]],
                  method_runs: dict[str, dict[str, list[RunResult]]], compared: list[str],
-                 layout: FeatureLayout) -> dict[str, MethodView]:
-    """Per method of ``method_runs`` (besides the paper's): its :class:`MethodView`."""
+                 layout: FeatureLayout,
+                 samples: dict[str, Resampling] | None = None) -> dict[str, MethodView]:
+    """Per method of ``method_runs`` (besides the paper's): its :class:`MethodView`
+    (``samples``: Table I's resamplings, for the intervals of :func:`paper_agreement`)."""
     views = {}
     for method, runs in method_runs.items():
         shown = [m for m in compared if m in runs]
-        views[method] = MethodView(runs, paper_agreement(paper_runs, runs),
+        views[method] = MethodView(runs, paper_agreement(paper_runs, runs, samples),
                                    comparison(runs, shown, layout) if len(shown) >= 2 else None)
     return views
 
@@ -108,6 +126,13 @@ def side_by_side_table(paper: dict[str, Any], other: dict[str, Any],
     return pd.DataFrame(rows)
 
 
+def _agreement_text(entry: dict[str, Any]) -> str:
+    """``0.312 [0.210, 0.405] (0.312, 0.180, 0.444)``: mean, interval, per seed."""
+    bounds = f" {format_interval(entry['ci95'], 3)}" if "ci95" in entry else ""
+    seeds = ", ".join(f"{v:.3f}" for v in entry["per_seed"])
+    return f"{entry['mean']:.3f}{bounds} ({seeds})"
+
+
 def _number(value: float) -> str:
     return "n/a" if np.isnan(value) else f"{value:.3f}"
 
@@ -131,9 +156,11 @@ def methods_section(views: dict[str, MethodView], paper_comparison: dict[str, An
         if not shown:
             continue
         lines += [f"\n**{title} beside Grad-CAM on this dataset's models.** How often the two "
-                  "name the same main feature on the same test sample (first seed): "
-                  + ", ".join(f"{model_title(m)} {view.agreement[m]:.3f}" for m in shown)
-                  + ".\n"]
+                  "name the same main feature on the same test sample, each seed's maps "
+                  "against the same seed's Grad-CAM (seed mean, its trial-level 95 % interval "
+                  "where computed, and each seed): "
+                  + ", ".join(f"{model_title(m)} {_agreement_text(view.agreement[m])}"
+                              for m in shown) + ".\n"]
         if transition is not None and visual is not None:
             trial, block = transition
             path = figures / f"transition_{method}.png"
@@ -146,8 +173,9 @@ def methods_section(views: dict[str, MethodView], paper_comparison: dict[str, An
                       figure_link(f"figures/{path.name}", f"transition sequence, {title}")
                       + "\n"]
         if view.comparison is not None and paper_comparison is not None:
-            lines += ["\nThe model comparison with each method's maps (first seed; the "
-                      "prediction agreement does not depend on the method): main-feature "
+            lines += ["\nThe model comparison with each method's maps (seed i against seed i, "
+                      "averaged; the prediction agreement does not depend on the method): "
+                      "main-feature "
                       "agreement, and the Jensen-Shannon distance between the models' "
                       "utilisation per outcome:\n",
                       markdown_table(side_by_side_table(paper_comparison, view.comparison,

@@ -46,6 +46,7 @@ from kinodyn.report.intervals import (
     utilisation_intervals,
 )
 from kinodyn.report.runs import SIDES, RunResult, by_model
+from kinodyn.report.uncertainty import Resampling
 
 if TYPE_CHECKING:
     from kinodyn.learn.baselines import SplitBaselines
@@ -318,7 +319,7 @@ def _with_f1_intervals(table: pd.DataFrame, score_metrics: dict[str, Any],
 class ReportNumbers:
     """What the report shows, computed once: the metrics JSON (``metrics``) and the tables and
     choices the Markdown and figures are drawn from. ``utilisation[model][side]`` is
-    :func:`utilisation_of` (frame, totals)."""
+    :func:`utilisation_of` (frame, totals); ``samples`` Table I's resamplings per split."""
 
     model_runs: dict[str, list[RunResult]]
     layout: FeatureLayout
@@ -332,6 +333,7 @@ class ReportNumbers:
     metrics: dict[str, Any]
     resamples: int
     baselines: BaselineNumbers | None = None
+    samples: dict[str, Resampling] | None = None
 
 
 def report_metrics(
@@ -396,4 +398,5 @@ def report_metrics(
         metrics["provenance"] = compact_provenance(provenance)
     heldout = [m for m in settings.heldout if m in model_runs]
     return ReportNumbers(model_runs, layout, table, utilisation, compared, heldout, empty,
-                         transition, result, metrics, settings.bootstrap.resamples, versus)
+                         transition, result, metrics, settings.bootstrap.resamples, versus,
+                         samples)
