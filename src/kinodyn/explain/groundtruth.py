@@ -105,6 +105,63 @@ def area_under_precision_recall(maps: np.ndarray, truth: np.ndarray,
     if n_true == 0:
         raise ValueError("truth has no true cell")
     hits = truth.reshape(-1)[_ranked(maps, rng)].cumsum(axis=1)  # (N, L * M)
-    kept = -(-KEPT_PERCENTS * n_cells // 100)  # ceil(k % of the cells), exact in integers
+    kept = kept_cells(n_cells)  # ceil(k % of the cells), exact in integers
     found = hits[:, kept - 1]  # (N, 100)
     return {"aup": float((found / kept).mean()), "aur": float((found / n_true).mean())}
+
+
+def row_occlusion(model: nn.Module, images: torch.Tensor, neutral: torch.Tensor,
+                  target: torch.Tensor | None = None) -> np.ndarray:
+    """The exact per-row reference: the drop of the ``target`` logit (None: the predicted
+    class) when one row's 3 channels and every column are replaced by ``neutral``'s.
+    ``images`` ``(N, 3, L, M)``, ``neutral`` ``(3, L, M)`` -> ``(N, L)`` float64.
+
+    Exact for EventNetC (:class:`~kinodyn.learn.models.EventNetC`): every kernel is one row
+    high (``(1, 5)``, ``(1, 3)``, ``(1, 1)``), the LeakyReLU acts cell by cell, and the classifier
+    is linear, so each logit is ``b + sum_r g_r(x_r)``, ``g_r`` a nonlinear function of row
+    ``r`` alone. The drop of row ``r`` is then exactly ``g_r(x_r) - g_r(neutral_r)`` (no
+    interaction with the other rows' values), the rows' drops are the rows' Shapley values and
+    sum to ``logit(x) - logit(neutral)`` (up to float32 rounding). Exact for the logit, not for
+    the probability: the softmax couples the two logits, so for the ``released`` variant (which
+    explains the probability) it is the logit's reference all the same.
+    """
+    with eval_mode(model), torch.no_grad():
+        target = model(images).argmax(dim=1) if target is None else target
+        index = target[:, None]
+        base = model(images).gather(1, index)[:, 0]
+        drops = []
+        for row in range(images.shape[2]):
+            occluded = images.clone()
+            occluded[:, :, row, :] = neutral[:, row, :]
+            drops.append(base - model(occluded).gather(1, index)[:, 0])
+    return torch.stack(drops, dim=1).to(torch.float64).numpy()
+
+
+def row_agreement(maps: np.ndarray, reference: np.ndarray) -> float:
+    """Share of the samples whose main feature (of the ReLU'd map ``(N, L, M)``) is the row of
+    the largest reference drop (``reference`` ``(N, L)``, :func:`row_occlusion`); chance
+    (a uniformly random map) is exactly ``1 / L``."""
+    main = main_feature(np.maximum(maps, 0.0))
+    return float((main == reference.argmax(axis=1)).mean())
+
+
+def kept_cells(n_cells: int) -> np.ndarray:
+    """Cells kept at k = 1..100 % of ``n_cells``: ``ceil(k n / 100)``, ``(100,)`` int."""
+    return -(-KEPT_PERCENTS * n_cells // 100)
+
+
+def precision_recall_bounds(truth: np.ndarray) -> dict[str, dict[str, float]]:
+    """Chance and ceiling of :func:`area_under_precision_recall` for ``truth`` ``(L, M)`` bool
+    (``T`` true cells of ``n``; ``kept_k`` cells kept at k %), exact, not simulated.
+
+    *Chance* (a uniformly random ranking; ties, broken at random, are one): the true cells among
+    the first ``kept_k`` are hypergeometric, mean ``kept_k T / n``, so the expected precision is
+    ``T / n`` at every k (AUP chance ``T / n``) and the expected recall ``kept_k / n`` (AUR
+    chance: its mean over k, a little above 0.5 because of the ceiling). *Ceiling* (the true
+    cells ranked first): ``min(kept_k, T)`` found, AUP ceiling the mean of
+    ``min(kept_k, T) / kept_k``, AUR ceiling the mean of ``min(kept_k, T) / T``."""
+    n_cells, n_true = truth.size, int(truth.sum())
+    kept = kept_cells(n_cells)
+    best = np.minimum(kept, n_true)
+    return {"chance": {"aup": n_true / n_cells, "aur": float((kept / n_cells).mean())},
+            "ceiling": {"aup": float((best / kept).mean()), "aur": float((best / n_true).mean())}}
