@@ -391,6 +391,8 @@ stages:
       - src/kinodyn/explain/groundtruth_tasks.py
       - src/kinodyn/explain/gradcam.py
       - src/kinodyn/explain/groundtruth.py
+      - src/kinodyn/explain/groundtruth_standard.py
+      - src/kinodyn/explain/groundtruth_verdict.py
       - src/kinodyn/explain/maps.py
       - src/kinodyn/explain/quantus_metrics.py
       - src/kinodyn/explain/rows.py
@@ -478,6 +480,8 @@ stages:
       - src/kinodyn/report/__init__.py
       - src/kinodyn/report/aggregate.py
       - src/kinodyn/report/believe.py
+      - src/kinodyn/report/believe_tables.py
+      - src/kinodyn/explain/groundtruth_verdict.py
       - src/kinodyn/report/dvcplots.py
       - src/kinodyn/report/contact.py
       - src/kinodyn/evaluation.py

@@ -139,7 +139,12 @@ gradcam:
   - hirescam
   batch_size: 256
 explain_benchmark:
-  seed: 0
+  seeds:
+  - 0
+  - 1
+  - 2
+  - 3
+  - 4
   n_trials: 6
   test_trials: 2
   epochs: 4
@@ -152,11 +157,15 @@ explain_benchmark:
     row: F_y
     start: 3
     width: 4
+    edge_start: 8
+    edge_width: 2
     amplitude: 1.0
   shortcut:
     agreement: 0.95
     contrast: 0.5
-  max_samples: 256
+    min_accuracy_drop: 0.1
+  max_samples: 64
+  standard_samples: 32
   ig_steps: 16
   methods:
   - paper

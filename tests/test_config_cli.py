@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "b068fcd4ac5a6346b502fc5bbce6fcbf2a6ade969a34582a6726dba4cd2e12b2")
+        "ed2b3586c2e4972a496edcab8ba7ec8b04475c7c3b81f6b42061af2e5953013a")
 
 
 def test_override_keys_and_merging():

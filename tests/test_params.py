@@ -38,12 +38,13 @@ def test_dvc_exp_run_composes_what_kinodyn_config_composes(tmp_path, overrides):
 
 
 @pytest.mark.parametrize(("dataset", "sizes"), [
-    ("smoke", (1, 32, 4)),  # conf/dataset/smoke.yaml's explain_benchmark
-    ("pushing", (4, 256, 16)), ("cutting", (4, 256, 16)), ("pushing_joints", (4, 256, 16))])
+    ("smoke", ([0, 1], 1, 16, 8, 4)),  # conf/dataset/smoke.yaml's explain_benchmark
+    ("pushing", ([0, 1, 2, 3, 4], 4, 64, 32, 16)), ("cutting", ([0, 1, 2, 3, 4], 4, 64, 32, 16)),
+    ("pushing_joints", ([0, 1, 2, 3, 4], 4, 64, 32, 16))])
 def test_only_the_smoke_dataset_shrinks_the_ground_truth_benchmark(dataset, sizes):
     default = composed_params(PROJECT_ROOT / "conf", [])["explain_benchmark"]
     composed = composed_params(PROJECT_ROOT / "conf", [f"dataset={dataset}"])["explain_benchmark"]
-    assert (composed["epochs"], composed["max_samples"], composed["ig_steps"]) == sizes
-    unchanged = {"epochs", "max_samples", "ig_steps"}
+    unchanged = {"seeds", "epochs", "max_samples", "standard_samples", "ig_steps"}
+    assert tuple(composed[k] for k in sorted(unchanged, key=list(composed).index)) == sizes
     assert {k: v for k, v in composed.items() if k not in unchanged} == {
         k: v for k, v in default.items() if k not in unchanged}

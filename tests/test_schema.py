@@ -67,6 +67,10 @@ def test_committed_params_are_valid():
     ("gradcam.methods", [], "gradcam.methods must be a non-empty list of distinct names"),
     ("explain_benchmark.planted.width", 9, "explain_benchmark.planted.start + width must be "
      "<= encode.block_size (10), got 3 + 9"),
+    ("explain_benchmark.planted.edge_width", 3, "explain_benchmark.planted.edge_start + "
+     "edge_width must be <= encode.block_size (10), got 8 + 3"),
+    ("explain_benchmark.shortcut.min_accuracy_drop", 1.5, "explain_benchmark.shortcut."
+     "min_accuracy_drop must be in [0, 1], got 1.5"),
     ("explain_benchmark.shortcut.agreement", 0.4, "explain_benchmark.shortcut.agreement must "
      "be in [0.5, 1], got 0.4"),
     ("explain_benchmark.test_trials", 6, "explain_benchmark.test_trials must be below "

@@ -38,12 +38,16 @@ aggregate:
   transition:
     offsets: [-1, 0, 4]
 # The ground-truth benchmark (stage explain_benchmark) at smoke size, merged over
-# conf/explain_benchmark/default.yaml: one epoch, 32 explained samples, 4 Integrated Gradients
-# steps. 2.7 s instead of 24 s, for the many throwaway smoke pipelines of the slow tests (#16);
-# its scores test the plumbing, not the methods. A dataset of your own needs none of this.
+# conf/explain_benchmark/default.yaml: two seeds (the fewest with an interval, so the gate and
+# the tiers still run), one epoch, 16 explained samples (8 of them for the standard metrics),
+# 4 Integrated Gradients steps: a few seconds instead of a minute, for the many throwaway smoke
+# pipelines of the slow tests (#16); its scores test the plumbing, not the methods. A dataset
+# of your own needs none of this.
 explain_benchmark:
+  seeds: [0, 1]
   epochs: 1
-  max_samples: 32
+  max_samples: 16
+  standard_samples: 8
   ig_steps: 4
 # A few short simulated trials for smoke tests (seconds, not minutes). The robot (kp,
 # command_delay_s, the force sensor) is the calibrated one of conf/config.yaml's simulation.

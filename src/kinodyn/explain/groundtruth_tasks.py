@@ -1,14 +1,22 @@
 """The ground-truth benchmark of the explanation methods (stage explain_benchmark,
-docs/pipeline.md item 18): two tasks built from simulated pushing trials whose cause is known,
-a model trained on each, and every method scored against the truth
-(:mod:`kinodyn.explain.groundtruth`).
+docs/pipeline.md item 18): four tasks built from simulated pushing trials whose cause is known,
+a model trained on each at every seed, and every method scored against the truth
+(:mod:`kinodyn.explain.groundtruth`); the verdict over the seeds is
+:mod:`kinodyn.explain.groundtruth_verdict`'s.
 
-*Planted cause*: the labels are drawn at random and written into one row and time window as a
-zigzag ``(+a, -a, +a, ...)`` whose sign is the label (``a`` = ``amplitude`` x the row's standard
-deviation over the training blocks); every other row is the simulated trial's, independent of
-the label. *Shortcut*: the pushing labels of the trials (items 4-6) and one extra row, constant
-``0.5 +- contrast``, equal to the label in ``agreement`` of the training samples and random at
-test.
+*Planted causes* (:func:`planted_tasks`): the labels are drawn at random and written into one
+row and time window, every other row the simulated trial's, independent of the label
+(``a`` = ``amplitude`` x the row's standard deviation over the training blocks): ``zigzag``,
+``(+a, -a, +a, ...)`` of sign the label in columns 3-6 (inside the receptive field of every
+``conv3`` column, and relational: no cell alone tells the label); ``edge``, the same zigzag in
+the block's last two columns, which only the last two of EventNetC's four ``conv3`` columns
+see (column ``j`` sees input columns ``j .. j + 6``), so a class-activation map can localise
+it in time; ``offset``, ``+a`` or ``-a`` (the label's sign) over columns 3-6, a cue each cell
+carries alone. *Shortcut*: the pushing labels of the trials (items 4-6) and one extra row,
+constant ``0.5 +- contrast``, equal to the label in ``agreement`` of the training samples and
+random at test; the *reliance gate* marks a seed whose model loses less than
+``min_accuracy_drop`` of test accuracy with a random marker (it does not rely on the marker,
+so whether a map names it says nothing of the map).
 """
 
 from __future__ import annotations
@@ -16,7 +24,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -36,22 +44,20 @@ from kinodyn.explain.attributions import neutral_image
 from kinodyn.explain.groundtruth import (
     area_under_precision_recall,
     method_maps,
+    precision_recall_bounds,
+    row_agreement,
+    row_occlusion,
     top_row_precision,
 )
-from kinodyn.explain.quantus_metrics import (
-    cell_noise,
-    efficient_mprt,
-    infidelity,
-    max_sensitivity,
-    random_logit,
-    sparseness,
-    uniform_noise,
-)
+from kinodyn.explain.groundtruth_standard import standard_metrics
+from kinodyn.explain.groundtruth_verdict import verdict
 from kinodyn.learn.training import TrainConfig, predict_logits, seeded_model, train_classifier
 from kinodyn.names.features import PAPER_FEATURES
 from kinodyn.pipeline.params import ExplainBenchmarkParams
 
 logger = logging.getLogger(__name__)
+
+Pattern = Literal["zigzag", "offset"]
 
 
 @dataclass(frozen=True)
@@ -64,12 +70,36 @@ class Blocks:
     train: np.ndarray
 
 
-def simulated_blocks(settings: ExplainBenchmarkParams, block_size: int) -> Blocks:
+@dataclass(frozen=True)
+class PlantedTask:
+    """One planted cause: ``pattern`` in ``row``'s columns ``start .. start + width - 1``,
+    of amplitude ``amplitude`` x the row's training spread."""
+
+    name: str
+    pattern: Pattern
+    row: str
+    start: int
+    width: int
+    amplitude: float
+
+
+def planted_tasks(settings: ExplainBenchmarkParams) -> tuple[PlantedTask, ...]:
+    """The three planted causes (``zigzag``, ``edge``, ``offset``; see the module)."""
+    row, amplitude = settings.planted_row, settings.amplitude
+    return (PlantedTask("zigzag", "zigzag", row, settings.planted_start,
+                        settings.planted_width, amplitude),
+            PlantedTask("edge", "zigzag", row, settings.edge_start, settings.edge_width,
+                        amplitude),
+            PlantedTask("offset", "offset", row, settings.planted_start,
+                        settings.planted_width, amplitude))
+
+
+def simulated_blocks(settings: ExplainBenchmarkParams, block_size: int, seed: int) -> Blocks:
     """Simulate ``n_trials`` pushing trials (trial i: combination i, seed ``[seed, i]``), cut
     them into relative blocks of ``block_size`` and label them with the pushing rule; the last
     ``test_trials`` trials test."""
     specs = [draw_trial(BOX_MASS_KG + ADDED_MASSES_G[i % 4] / 1000.0, SURFACE_NAMES[i % 5],
-                        [settings.seed, i]) for i in range(settings.n_trials)]
+                        [seed, i]) for i in range(settings.n_trials)]
     result = simulate_specs(specs)
     layout = PAPER_FEATURES
     label_row = layout.row(settings.label_feature)
@@ -87,19 +117,20 @@ def simulated_blocks(settings: ExplainBenchmarkParams, block_size: int) -> Block
     return Blocks(scaler.transform(blocks), np.concatenate(labels), is_train)
 
 
-def planted_task(blocks: Blocks, settings: ExplainBenchmarkParams,
+def planted_task(blocks: Blocks, task: PlantedTask,
                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Scaled values ``(N, M, L)`` with the zigzag planted, random labels ``(N,)`` and the true
-    cells ``(L, M)`` bool."""
-    row = PAPER_FEATURES.row(settings.planted_row)
-    start, width = settings.planted_start, settings.planted_width
+    """Scaled values ``(N, M, L)`` with ``task``'s pattern planted, random labels ``(N,)`` and
+    the true cells ``(L, M)`` bool."""
+    row = PAPER_FEATURES.row(task.row)
+    start, width = task.start, task.width
     labels = rng.integers(0, 2, len(blocks.labels))
     spread = float(blocks.values[blocks.train][:, :, row].std())
-    zigzag = np.where(np.arange(width) % 2 == 0, 1.0, -1.0)
+    pattern = (np.where(np.arange(width) % 2 == 0, 1.0, -1.0) if task.pattern == "zigzag"
+               else np.ones(width))
     values = blocks.values.copy()
     sign = (2 * labels - 1).astype(np.float64)
-    values[:, start : start + width, row] += (settings.amplitude * spread * sign[:, None]
-                                              * zigzag[None, :])
+    values[:, start : start + width, row] += (task.amplitude * spread * sign[:, None]
+                                              * pattern[None, :])
     truth = np.zeros((values.shape[2], values.shape[1]), dtype=bool)
     truth[row, start : start + width] = True
     return values, labels, truth
@@ -118,13 +149,19 @@ def _marker(labels: np.ndarray, agreement: float, rng: np.random.Generator) -> n
     return np.where(rng.random(len(labels)) < agreement, labels, 1 - labels)
 
 
+def relies_on_marker(accuracy_drop: float, settings: ExplainBenchmarkParams) -> bool:
+    """The reliance gate: the shortcut model relies on the marker when its test accuracy drops
+    by at least ``min_accuracy_drop`` with a random marker."""
+    return accuracy_drop >= settings.min_accuracy_drop
+
+
 def _train(images: np.ndarray, labels: np.ndarray, settings: ExplainBenchmarkParams,
-           block_size: int) -> torch.nn.Module:
-    model = seeded_model("eventnet_c", images.shape[2], block_size, seed=settings.seed)
+           block_size: int, seed: int) -> torch.nn.Module:
+    model = seeded_model("eventnet_c", images.shape[2], block_size, seed=seed)
     train_classifier(model, torch.from_numpy(images), torch.from_numpy(labels.astype(np.int64)),
                      None, None, TrainConfig(learning_rate=settings.learning_rate,
                                              epochs=settings.epochs, batch_size=64,
-                                             seed=settings.seed, selection="last"))
+                                             seed=seed, selection="last"))
     return model
 
 
@@ -141,101 +178,133 @@ def _explained(test: np.ndarray, settings: ExplainBenchmarkParams,
     return np.sort(rng.choice(test, settings.max_samples, replace=False))
 
 
-#: Samples (the first of those explained) whose max-sensitivity is measured: each costs
-#: ``SENSITIVITY_PERTURBATIONS`` explanations more.
-SENSITIVITY_SAMPLES = 64
-SENSITIVITY_PERTURBATIONS = 4
+@dataclass(frozen=True)
+class Explained:
+    """A task's model, its explained images ``(n, 3, L, M)``, the neutral image ``(3, L, M)``,
+    every method's map ``(n, L, M)`` and row occlusion's drops ``(n, L)``."""
+
+    model: torch.nn.Module
+    images: torch.Tensor
+    neutral: torch.Tensor
+    maps: dict[str, np.ndarray]
+    reference: np.ndarray
 
 
-def standard_metrics(model: torch.nn.Module, images: torch.Tensor, predicted: np.ndarray,
-                     maps: np.ndarray, method: str, neutral: torch.Tensor,
-                     settings: ExplainBenchmarkParams) -> dict[str, float]:
-    """Quantus' sparseness of the maps ``(N, L, M)``, Random Logit (lower: the map depends on
-    the class explained) and eMPRT (higher: the map depends on the learned weights), captum's
-    infidelity of the predicted class's logit under Gaussian noise of 0.1 per cell (lower:
-    more faithful) and captum's max-sensitivity under uniform noise of 0.02 per element
-    (lower: steadier), on the first :data:`SENSITIVITY_SAMPLES` samples."""
-    rng = np.random.default_rng(settings.seed)
+def _explain(model: torch.nn.Module, images: np.ndarray, train: np.ndarray,
+             explained: np.ndarray, settings: ExplainBenchmarkParams,
+             rng: np.random.Generator) -> Explained:
+    neutral = neutral_image(torch.from_numpy(images[train]))
+    chosen = torch.from_numpy(images[explained])
+    maps = method_maps(model, chosen, settings.methods, neutral, settings.ig_steps, rng)
+    return Explained(model, chosen, neutral, maps, row_occlusion(model, chosen, neutral))
 
-    def explain(x: torch.Tensor) -> torch.Tensor:
-        return torch.from_numpy(method_maps(model, x, [method], neutral, settings.ig_steps,
-                                            rng)[method])
 
-    def explain_class(candidate: torch.nn.Module, inputs: np.ndarray,
-                      targets: np.ndarray) -> np.ndarray:
-        return method_maps(candidate, torch.as_tensor(inputs), [method], neutral,
-                           settings.ig_steps, rng, torch.as_tensor(targets))[method]
+def _planted_seed(blocks: Blocks, task: PlantedTask, settings: ExplainBenchmarkParams,
+                  table: np.ndarray, block_size: int, seed: int,
+                  rng: np.random.Generator) -> tuple[dict[str, Any], Explained]:
+    """One planted task at one seed: its model's accuracy and every method's scores."""
+    test_index = np.flatnonzero(~blocks.train)
+    values, labels, truth = planted_task(blocks, task, rng)
+    images = encode_images(values, table)
+    model = _train(images[blocks.train], labels[blocks.train], settings, block_size, seed)
+    accuracy = _accuracy(model, images[test_index], labels[test_index])
+    explained = _explained(test_index, settings, rng)
+    result = _explain(model, images, blocks.train, explained, settings, rng)
+    row = PAPER_FEATURES.row(task.row)
+    methods = {m: {"top_row_precision": top_row_precision(v, row),
+                   **area_under_precision_recall(v, truth, rng),
+                   "row_agreement": row_agreement(v, result.reference)}
+               for m, v in result.maps.items()}
+    return {"seed": seed, "test_accuracy": accuracy, "n_test": int(len(test_index)),
+            "n_explained": int(len(explained)),
+            "reference_top_row_precision": float((result.reference.argmax(1) == row).mean()),
+            "methods": methods}, result
 
-    few = images[:SENSITIVITY_SAMPLES]
-    array = images.numpy()
-    return {"sparseness": sparseness(maps),
-            "random_logit": random_logit(model, explain_class, array, predicted, 2,
-                                         settings.seed),
-            "emprt": efficient_mprt(model, explain_class, array, predicted, settings.seed),
-            "infidelity": infidelity(model, images, predicted, maps,
-                                     cell_noise(0.1, settings.seed)),
-            "max_sensitivity": max_sensitivity(explain, few, uniform_noise(0.02, settings.seed),
-                                               SENSITIVITY_PERTURBATIONS)}
+
+def _shortcut_seed(blocks: Blocks, settings: ExplainBenchmarkParams, table: np.ndarray,
+                   block_size: int, seed: int, rng: np.random.Generator) -> dict[str, Any]:
+    """The shortcut task at one seed: accuracies, the gate and the detection rates (maps of
+    the test samples with a random marker)."""
+    test_index = np.flatnonzero(~blocks.train)
+    marker_row = len(PAPER_FEATURES)
+    train_marker = _marker(blocks.labels, settings.agreement, rng)
+    images = encode_images(with_marker(blocks.values, train_marker, settings.contrast), table)
+    model = _train(images[blocks.train], blocks.labels[blocks.train], settings, block_size,
+                   seed)
+    test_labels = blocks.labels[test_index]
+    as_train = _accuracy(model, images[test_index], test_labels)
+    random_marker = rng.integers(0, 2, len(blocks.labels))
+    random_images = encode_images(with_marker(blocks.values, random_marker, settings.contrast),
+                                  table)
+    at_random = _accuracy(model, random_images[test_index], test_labels)
+    random_images[blocks.train] = images[blocks.train]  # the neutral image: training's
+    explained = _explained(test_index, settings, rng)
+    result = _explain(model, random_images, blocks.train, explained, settings, rng)
+    methods = {m: {"detection_rate": top_row_precision(v, marker_row),
+                   "row_agreement": row_agreement(v, result.reference)}
+               for m, v in result.maps.items()}
+    drop = as_train - at_random
+    return {"seed": seed, "test_accuracy_marker_as_train": as_train,
+            "test_accuracy_marker_random": at_random, "accuracy_drop": drop,
+            "relies": relies_on_marker(drop, settings),
+            "test_label_share_1": float(test_labels.mean()), "n_explained": int(len(explained)),
+            "reference_detection_rate": float((result.reference.argmax(1) == marker_row).mean()),
+            "methods": methods}
+
+
+def _task_bounds(truth: np.ndarray) -> dict[str, dict[str, float]]:
+    """Chance and ceiling of every planted-task metric (``truth`` ``(L, M)``, one true row)."""
+    bounds = precision_recall_bounds(truth)
+    n_rows = truth.shape[0]
+    return {"chance": {"top_row_precision": 1 / n_rows, **bounds["chance"],
+                       "row_agreement": 1 / n_rows},
+            "ceiling": {"top_row_precision": 1.0, **bounds["ceiling"], "row_agreement": 1.0}}
 
 
 def run_benchmark(settings: ExplainBenchmarkParams, block_size: int,
                   colormap: str) -> dict[str, Any]:
-    """Both tasks, their models and every method's scores (a JSON-ready mapping)."""
+    """Every task at every seed, the models and every method's scores, the chance levels and
+    ceilings, the standard metrics (zigzag task, the first ``standard_samples`` explained):
+    a JSON-ready mapping; the verdict (:func:`~kinodyn.explain.groundtruth_verdict.verdict`)
+    is the report's, only logged here."""
     started = time.perf_counter()
     torch.set_num_threads(1)
-    rng = np.random.default_rng(settings.seed)
     table = color_table(colormap)
-    blocks = simulated_blocks(settings, block_size)
-    test_index = np.flatnonzero(~blocks.train)
-    # planted cause
-    values, labels, truth = planted_task(blocks, settings, rng)
-    images = encode_images(values, table)
-    model = _train(images[blocks.train], labels[blocks.train], settings, block_size)
-    accuracy = _accuracy(model, images[test_index], labels[test_index])
-    explained = _explained(test_index, settings, rng)
-    neutral = neutral_image(torch.from_numpy(images[blocks.train]))
-    maps = method_maps(model, torch.from_numpy(images[explained]), settings.methods, neutral,
-                       settings.ig_steps, rng)
-    explained_images = torch.from_numpy(images[explained])
-    predicted = predict_logits(model, explained_images).argmax(1).numpy()
-    planted = {m: {"top_row_precision": top_row_precision(v, truth.any(axis=1).argmax()),
-                   **area_under_precision_recall(v, truth, rng),
-                   **standard_metrics(model, explained_images, predicted, v, m, neutral,
-                                       settings)}
-               for m, v in maps.items()}
-    # shortcut
-    marker_row = len(PAPER_FEATURES)
-    train_marker = _marker(blocks.labels, settings.agreement, rng)
-    shortcut_images = encode_images(with_marker(blocks.values, train_marker, settings.contrast),
-                                    table)
-    shortcut_model = _train(shortcut_images[blocks.train], blocks.labels[blocks.train],
-                            settings, block_size)
-    test_labels = blocks.labels[test_index]
-    as_train = _accuracy(shortcut_model, shortcut_images[test_index], test_labels)
-    random_marker = rng.integers(0, 2, len(blocks.labels))
-    random_images = encode_images(with_marker(blocks.values, random_marker, settings.contrast),
-                                  table)
-    at_random = _accuracy(shortcut_model, random_images[test_index], test_labels)
-    shortcut_neutral = neutral_image(torch.from_numpy(shortcut_images[blocks.train]))
-    shortcut_maps = method_maps(shortcut_model, torch.from_numpy(random_images[explained]),
-                                settings.methods, shortcut_neutral, settings.ig_steps, rng)
-    shortcut = {m: {"detection_rate": top_row_precision(v, marker_row)}
-                for m, v in shortcut_maps.items()}
-    result = {
-        "planted": {"row": settings.planted_row,
-                    "window": [settings.planted_start,
-                               settings.planted_start + settings.planted_width],
-                    "test_accuracy": accuracy, "n_test": int(len(test_index)),
-                    "n_explained": int(len(explained)), "methods": planted},
-        "shortcut": {"marker_row": marker_row, "agreement": settings.agreement,
-                     "test_accuracy_marker_as_train": as_train,
-                     "test_accuracy_marker_random": at_random,
-                     "accuracy_drop": as_train - at_random,
-                     "test_label_share_1": float(test_labels.mean()),
-                     "methods": shortcut},
-    }
-    logger.info("explain benchmark: planted-cause test accuracy %.3f; shortcut accuracy %.3f "
-                "with the marker as in training, %.3f with a random marker (drop %.3f); %.1f s",
-                accuracy, as_train, at_random, as_train - at_random,
+    n_rows = len(PAPER_FEATURES)
+    tasks: dict[str, Any] = {}
+    for task in planted_tasks(settings):
+        truth = np.zeros((n_rows, block_size), dtype=bool)
+        truth[PAPER_FEATURES.row(task.row), task.start : task.start + task.width] = True
+        tasks[task.name] = {"pattern": task.pattern, "row": task.row,
+                            "window": [task.start, task.start + task.width],
+                            **_task_bounds(truth), "seeds": []}
+    tasks["shortcut"] = {"marker_row": n_rows, "agreement": settings.agreement,
+                         "min_accuracy_drop": settings.min_accuracy_drop,
+                         "chance": {"detection_rate": 1 / (n_rows + 1),
+                                    "row_agreement": 1 / (n_rows + 1)},
+                         "ceiling": {"detection_rate": 1.0, "row_agreement": 1.0}, "seeds": []}
+    standard = []
+    for seed in settings.seeds:
+        rng = np.random.default_rng(seed)
+        blocks = simulated_blocks(settings, block_size, seed)
+        for task in planted_tasks(settings):
+            record, result = _planted_seed(blocks, task, settings, table, block_size, seed, rng)
+            tasks[task.name]["seeds"].append(record)
+            if task.name == "zigzag":
+                standard.append({"seed": seed, "methods": standard_metrics(
+                    result.model, result.images[: settings.standard_samples], result.maps,
+                    result.neutral, settings, seed)})
+        tasks["shortcut"]["seeds"].append(
+            _shortcut_seed(blocks, settings, table, block_size, seed, rng))
+        logger.info("explain benchmark, seed %d: planted accuracies %s; shortcut drop %.3f; "
+                    "%.1f s so far", seed, ", ".join(
+                        f"{n} {tasks[n]['seeds'][-1]['test_accuracy']:.3f}"
+                        for n in ("zigzag", "edge", "offset")),
+                    tasks["shortcut"]["seeds"][-1]["accuracy_drop"],
+                    time.perf_counter() - started)
+    result = {"seeds": list(settings.seeds), "n_rows": n_rows, "tasks": tasks,
+              "standard": {"task": "zigzag", "n_samples": settings.standard_samples,
+                           "seeds": standard}}
+    logger.info("explain benchmark: %s (%.1f s)", verdict(result)["sentence"],
                 time.perf_counter() - started)
     return result

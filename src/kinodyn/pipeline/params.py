@@ -173,10 +173,10 @@ class GradcamParams:
 
 @dataclass(frozen=True, kw_only=True)
 class ExplainBenchmarkParams:
-    """``explain_benchmark``: the ground-truth benchmark's sizes, label rule, planted window
-    and shortcut (docs/pipeline.md item 18)."""
+    """``explain_benchmark``: the ground-truth benchmark's seeds, sizes, label rule, planted
+    windows, shortcut and reliance gate (docs/pipeline.md item 18)."""
 
-    seed: int = setting(integer(0))
+    seeds: tuple[int, ...] = setting(seeds)
     n_trials: int = setting(integer(2))
     test_trials: int = setting(integer(1))
     epochs: int = setting(integer(1))
@@ -187,11 +187,16 @@ class ExplainBenchmarkParams:
     planted_row: str = setting(one_of(PAPER_FEATURES.names), "planted.row")
     planted_start: int = setting(integer(0), "planted.start")
     planted_width: int = setting(integer(1), "planted.width")
+    edge_start: int = setting(integer(0), "planted.edge_start")
+    edge_width: int = setting(integer(1), "planted.edge_width")
     amplitude: float = setting(number(lambda v: v > 0, "a number > 0"), "planted.amplitude")
     agreement: float = setting(number(lambda v: 0.5 <= v <= 1, "in [0.5, 1]"),
                                "shortcut.agreement")
     contrast: float = setting(number(lambda v: 0 < v <= 0.5, "in (0, 0.5]"), "shortcut.contrast")
-    max_samples: int = setting(integer(1))
+    min_accuracy_drop: float = setting(number(lambda v: 0 <= v <= 1, "in [0, 1]"),
+                                       "shortcut.min_accuracy_drop")
+    max_samples: int = setting(integer(2))
+    standard_samples: int = setting(integer(2))
     ig_steps: int = setting(integer(1))
     methods: tuple[str, ...] = setting(names_from(ALL_METHODS, distinct=True))
 
@@ -365,10 +370,11 @@ def _check_explain_benchmark(settings: ExplainBenchmarkParams, block_size: int) 
     if settings.test_trials >= settings.n_trials:
         raise ConfigError(f"{key}.test_trials must be below {key}.n_trials "
                           f"({settings.n_trials}), got {settings.test_trials}")
-    if settings.planted_start + settings.planted_width > block_size:
-        raise ConfigError(f"{key}.planted.start + width must be <= encode.block_size "
-                          f"({block_size}), got {settings.planted_start} + "
-                          f"{settings.planted_width}")
+    for at, start, width in (("", settings.planted_start, settings.planted_width),
+                             ("edge_", settings.edge_start, settings.edge_width)):
+        if start + width > block_size:
+            raise ConfigError(f"{key}.planted.{at}start + {at}width must be <= "
+                              f"encode.block_size ({block_size}), got {start} + {width}")
 
 
 def _optional(raw: dict[str, Any], name: str, cls: type[T]) -> T | None:
