@@ -112,16 +112,29 @@ def no_metadata_checkpoint(path: Path) -> str:
 
 
 CHECKPOINT = "models/c1-s0.safetensors"
-#: A stage explain_benchmark result of two methods (its shape, not its numbers, matters here).
+#: A stage explain_benchmark result of two methods and one seed (its shape, not its numbers,
+#: matters here).
+_BOUNDS = {"chance": dict.fromkeys(("top_row_precision", "aup", "aur", "row_agreement",
+                                    "detection_rate"), 0.1),
+           "ceiling": dict.fromkeys(("top_row_precision", "aup", "aur", "row_agreement",
+                                     "detection_rate"), 1.0)}
 BENCHMARK = {
-    "planted": {"row": "F_y", "window": [3, 7], "test_accuracy": 1.0, "n_test": 10,
-                "n_explained": 10,
-                "methods": {m: {"top_row_precision": 0.5, "aup": 0.1, "aur": 0.5}
-                            for m in ("paper", "random")}},
-    "shortcut": {"marker_row": 9, "agreement": 0.95, "test_accuracy_marker_as_train": 0.9,
-                 "test_accuracy_marker_random": 0.7, "accuracy_drop": 0.2,
-                 "test_label_share_1": 0.5,
-                 "methods": {m: {"detection_rate": 0.1} for m in ("paper", "random")}}}
+    "seeds": [0], "n_rows": 9,
+    "tasks": {**{name: {"row": "F_y", "window": [3, 7], "pattern": "zigzag", **_BOUNDS,
+                        "seeds": [{"seed": 0, "test_accuracy": 1.0, "n_test": 10,
+                                   "n_explained": 10,
+                                   "methods": {m: {"top_row_precision": 0.5, "aup": 0.1,
+                                                   "aur": 0.5, "row_agreement": 0.5}
+                                               for m in ("paper", "random")}}]}
+                 for name in ("zigzag", "edge", "offset")},
+              "shortcut": {"marker_row": 9, "agreement": 0.95, "min_accuracy_drop": 0.1,
+                           **_BOUNDS, "seeds": [
+                               {"seed": 0, "test_accuracy_marker_as_train": 0.9,
+                                "test_accuracy_marker_random": 0.7, "accuracy_drop": 0.2,
+                                "relies": True, "reference_detection_rate": 0.3,
+                                "methods": {m: {"detection_rate": 0.1, "row_agreement": 0.5}
+                                            for m in ("paper", "random")}}]}},
+    "standard": {"task": "zigzag", "n_samples": 2, "seeds": []}}
 IMAGES = "images/random.npz"
 
 

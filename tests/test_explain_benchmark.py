@@ -11,14 +11,26 @@ from torch import nn
 from kinodyn.explain.groundtruth import (
     area_under_precision_recall,
     method_maps,
+    precision_recall_bounds,
+    row_agreement,
+    row_occlusion,
     top_row_precision,
 )
 from kinodyn.explain.groundtruth_tasks import (
     Blocks,
     _marker,
     planted_task,
+    planted_tasks,
+    relies_on_marker,
     run_benchmark,
     with_marker,
+)
+from kinodyn.explain.groundtruth_verdict import (
+    normalised,
+    t_interval,
+    tiers,
+    tiers_sentence,
+    verdict,
 )
 from kinodyn.explain.quantus_metrics import (
     cell_noise,
@@ -27,13 +39,15 @@ from kinodyn.explain.quantus_metrics import (
     sparseness,
     uniform_noise,
 )
+from kinodyn.learn.training import seeded_model
 from kinodyn.pipeline.params import ExplainBenchmarkParams
-from kinodyn.report.believe import drawn_method, ground_truth_table, recommended
+from kinodyn.report.believe import drawn_method, recommended
 
 SETTINGS = ExplainBenchmarkParams(
-    seed=0, n_trials=6, test_trials=2, epochs=4, learning_rate=1e-3, label_feature="p_y",
+    seeds=(0,), n_trials=6, test_trials=2, epochs=4, learning_rate=1e-3, label_feature="p_y",
     label_threshold=8e-5, label_horizon=5, planted_row="F_y", planted_start=3, planted_width=4,
-    amplitude=1.0, agreement=0.95, contrast=0.5, max_samples=512, ig_steps=16,
+    edge_start=8, edge_width=2, amplitude=1.0, agreement=0.95, contrast=0.5,
+    min_accuracy_drop=0.1, max_samples=128, standard_samples=16, ig_steps=16,
     methods=("paper", "hirescam", "released", "integrated_gradients", "occlusion", "random"))
 
 
@@ -90,21 +104,26 @@ def test_integrated_gradients_and_occlusion_of_a_linear_model_are_weight_times_i
                     np.random.default_rng(0))
 
 
-def test_planted_task_writes_a_signed_zigzag_of_the_rows_spread() -> None:
+def test_planted_tasks_write_a_signed_zigzag_or_offset_of_the_rows_spread() -> None:
     rng = np.random.default_rng(1)
     values = rng.random((40, 10, 9))
     blocks = Blocks(values, np.zeros(40, np.int64), np.arange(40) < 30)
-    planted, labels, truth = planted_task(blocks, SETTINGS, np.random.default_rng(2))
+    zigzag, edge, offset = planted_tasks(SETTINGS)
+    assert (zigzag.name, edge.name, offset.name) == ("zigzag", "edge", "offset")
+    assert (edge.pattern, edge.start, edge.width, offset.pattern) == ("zigzag", 8, 2, "offset")
     row = 4  # F_y
     spread = values[:30, :, row].std()
-    delta = planted - values
-    sign = 2 * labels - 1
-    np.testing.assert_allclose(delta[:, 3:7, row],
-                               spread * sign[:, None] * np.array([1, -1, 1, -1])[None, :])
-    delta[:, 3:7, row] = 0
-    assert not delta.any()  # every other cell untouched
-    assert truth.sum() == 4 and truth[row, 3:7].all()
-    assert 0 < labels.mean() < 1
+    for task, columns, pattern in ((zigzag, slice(3, 7), [1, -1, 1, -1]),
+                                   (edge, slice(8, 10), [1, -1]), (offset, slice(3, 7), [1] * 4)):
+        planted, labels, truth = planted_task(blocks, task, np.random.default_rng(2))
+        delta = planted - values
+        sign = 2 * labels - 1
+        np.testing.assert_allclose(delta[:, columns, row],
+                                   spread * sign[:, None] * np.array(pattern)[None, :])
+        delta[:, columns, row] = 0
+        assert not delta.any()  # every other cell untouched
+        assert truth.sum() == len(pattern) and truth[row, columns].all()
+        assert 0 < labels.mean() < 1
 
 
 def test_marker_row_and_its_agreement() -> None:
@@ -118,30 +137,148 @@ def test_marker_row_and_its_agreement() -> None:
     assert agree == pytest.approx(0.95, abs=0.01)
 
 
-def _benchmark(scores: dict[str, tuple[float, float, float, float]]) -> dict:
-    return {"planted": {"methods": {m: {"top_row_precision": s[0], "aup": s[1], "aur": s[2]}
-                                    for m, s in scores.items()}},
-            "shortcut": {"methods": {m: {"detection_rate": s[3]} for m, s in scores.items()}}}
+def test_chance_levels_and_ceilings_of_the_precision_recall_areas_hand_computed() -> None:
+    """4 cells, one true: kept = 1, 2, 3, 4 cells, 25 k each. Chance: precision 1/4 at every
+    k, recall kept/4: AUP 1/4, AUR (1 + 2 + 3 + 4) / 16 = 0.625. Ceiling: the ranked-first map
+    of the test above, AUP (1 + 1/2 + 1/3 + 1/4) / 4, AUR 1."""
+    bounds = precision_recall_bounds(np.array([[True, False], [False, False]]))
+    assert bounds["chance"] == pytest.approx({"aup": 0.25, "aur": 0.625})
+    assert bounds["ceiling"] == pytest.approx({"aup": (1 + 1 / 2 + 1 / 3 + 1 / 4) / 4,
+                                               "aur": 1.0})
+    # random maps average to the chance levels (10 x 9 cells, 4 true, as the zigzag)
+    truth = np.zeros((9, 10), bool)
+    truth[4, 3:7] = True
+    rng = np.random.default_rng(0)
+    simulated = area_under_precision_recall(rng.random((4000, 9, 10)), truth, rng)
+    exact = precision_recall_bounds(truth)["chance"]
+    assert exact == pytest.approx({"aup": 4 / 90, "aur": 0.51})
+    assert simulated == pytest.approx(exact, abs=0.005)
+    assert normalised(0.5, 0.1, 0.9) == pytest.approx(0.5)
+    assert normalised(0.1, 0.1, 0.9) == 0.0 and normalised(0.9, 0.1, 0.9) == pytest.approx(1.0)
 
 
-def test_the_recommendation_is_computed_from_the_numbers() -> None:
-    benchmark = _benchmark({"random": (1.0, 1.0, 1.0, 1.0), "paper": (0.4, 0.1, 0.5, 0.0),
-                            "released": (0.8, 0.2, 0.6, 0.2), "hirescam": (0.6, 0.2, 0.6, 0.2)})
-    table = ground_truth_table(benchmark)
-    assert list(table["method"]) == ["paper", "hirescam", "released", "random"]  # baseline last
-    assert table["score"].tolist() == pytest.approx([0.25, 0.4, 0.45, 1.0])
-    assert recommended(table) == "released"  # the random baseline never is
+def test_row_occlusion_is_exactly_additive_over_eventnetc_rows() -> None:
+    """EventNetC's kernels are one row high and its classifier linear: occluding rows 0 and 1
+    together drops the logit by the sum of their drops, and all rows' drops sum to
+    logit(x) - logit(neutral)."""
+    model = seeded_model("eventnet_c", 9, 10, seed=0)
+    generator = torch.Generator().manual_seed(0)
+    images = torch.rand(5, 3, 9, 10, generator=generator)
+    neutral = torch.rand(3, 9, 10, generator=generator)
+    target = torch.tensor([0, 1, 1, 0, 1])
+    drops = row_occlusion(model, images, neutral, target)
+    assert drops.shape == (5, 9)
+    with torch.no_grad():
+        logits = model(images).gather(1, target[:, None])[:, 0]
+        both = images.clone()
+        both[:, :, :2] = neutral[:, :2]
+        pair = logits - model(both).gather(1, target[:, None])[:, 0]
+        everything = logits - model(neutral.expand_as(images)).gather(1, target[:, None])[:, 0]
+    np.testing.assert_allclose(drops[:, 0] + drops[:, 1], pair.numpy(), atol=1e-5)
+    np.testing.assert_allclose(drops.sum(axis=1), everything.numpy(), atol=1e-5)
+    assert model.training  # mode restored
+    maps = np.zeros((3, 2, 2))
+    maps[0, 1, 0], maps[1, 0, 1], maps[2] = 1.0, 1.0, -1.0  # rows 1, 0, none
+    reference = np.array([[0.0, 2.0], [0.5, 0.1], [3.0, 0.0]])  # rows 1, 0, 0
+    assert row_agreement(maps, reference) == pytest.approx(2 / 3)
+
+
+def test_the_reliance_gate_at_its_threshold() -> None:
+    assert relies_on_marker(0.169, SETTINGS) and relies_on_marker(0.1, SETTINGS)
+    assert not relies_on_marker(0.014, SETTINGS)
+
+
+def test_t_interval_hand_computed() -> None:
+    """(0.4, -0.1, 0.0): mean 0.1, s = sqrt(0.07), t(0.975, 2) = 4.3027: 0.1 +- 0.6573."""
+    interval = t_interval([0.4, -0.1, 0.0])
+    assert interval["mean"] == pytest.approx(0.1)
+    assert interval["low"] == pytest.approx(0.1 - 0.6573, abs=1e-4)
+    assert interval["high"] == pytest.approx(0.1 + 0.6573, abs=1e-4)
+    assert t_interval([0.3]) == {"mean": 0.3, "low": None, "high": None}
+
+
+def test_tiers_from_paired_intervals_hand_made() -> None:
+    """HiResCAM beats Grad-CAM by 0.1 at every seed (interval [0.1, 0.1]); occlusion differs
+    from Grad-CAM by (0.4, -0.1, 0.0) (interval above) and from HiResCAM by (0.3, -0.2, -0.1):
+    neither excludes 0. Every method beats the random map."""
+    scores = {"paper": [0.5, 0.6, 0.7], "hirescam": [0.6, 0.7, 0.8],
+              "occlusion": [0.9, 0.5, 0.7], "random": [0.0, 0.0, 0.0]}
+    found = tiers(scores)
+    assert found == [["hirescam", "occlusion"], ["paper"], ["random"]]
+    assert tiers_sentence(found, scores) == (
+        "HiResCAM and Occlusion are indistinguishable from each other; HiResCAM is better "
+        "than Grad-CAM and random map; Occlusion is better than random map, indistinguishable "
+        "from Grad-CAM; Grad-CAM is better than random map; random map is last.")
+    assert tiers({"paper": [0.5], "hirescam": [0.9]}) == [["paper", "hirescam"]]  # one seed
+
+
+def _benchmark(values: dict[str, list[float]], detection: dict[str, list[float]],
+               drops: list[float]) -> dict:
+    """A benchmark of ``len(drops)`` seeds whose every metric's chance is 0 and ceiling 1
+    (normalised = raw): each planted metric and row agreement ``values[m][seed]``, the
+    shortcut detection ``detection[m][seed]``, the gate at 0.1."""
+    bounds = {"chance": dict.fromkeys(("top_row_precision", "aup", "aur", "row_agreement",
+                                       "detection_rate"), 0.0),
+              "ceiling": dict.fromkeys(("top_row_precision", "aup", "aur", "row_agreement",
+                                        "detection_rate"), 1.0)}
+    seeds = list(range(len(drops)))
+    tasks = {name: {"row": "F_y", "window": window, **bounds, "seeds": [
+        {"seed": i, "test_accuracy": 1.0, "n_explained": 8,
+         "methods": {m: dict.fromkeys(("top_row_precision", "aup", "aur", "row_agreement"),
+                                      v[i]) for m, v in values.items()}} for i in seeds]}
+        for name, window in (("zigzag", [3, 7]), ("edge", [8, 10]), ("offset", [3, 7]))}
+    tasks["shortcut"] = {"agreement": 0.95, "min_accuracy_drop": 0.1, **bounds, "seeds": [
+        {"seed": i, "accuracy_drop": drop, "relies": drop >= 0.1,
+         "reference_detection_rate": 0.25,
+         "methods": {m: {"detection_rate": detection[m][i], "row_agreement": v[i]}
+                     for m, v in values.items()}} for i, drop in enumerate(drops)]}
+    standard = {"task": "zigzag", "n_samples": 8, "seeds": [
+        {"seed": i, "methods": {m: {"infidelity": {"random": 2.0, "occlusion": 0.5}.get(m, 2.0),
+                                    "emprt": 1.0, "random_logit": 0.0, "max_sensitivity": 0.1,
+                                    "sparseness": 0.5} for m in values}} for i in seeds]}
+    return {"seeds": seeds, "tasks": tasks, "standard": standard}
+
+
+def test_the_gate_leaves_the_non_relying_seeds_out_of_the_score() -> None:
+    """Seed 0's model does not rely on the marker (drop 0.05): its score is the mean of the
+    three planted tasks and the reference (0.5); seed 1's adds the detection 1.0: 0.6."""
+    benchmark = _benchmark({"hirescam": [0.5, 0.5]}, {"hirescam": [0.0, 1.0]}, [0.05, 0.3])
+    found = verdict(benchmark)
+    rows = found["methods"]["hirescam"]["per_seed"]
+    assert "shortcut" not in rows[0] and rows[1]["shortcut"] == 1.0
+    assert [r["score"] for r in rows] == pytest.approx([0.5, 0.6])
+    assert found["methods"]["hirescam"]["intervals"]["shortcut"] == {
+        "mean": 1.0, "low": None, "high": None}
+
+
+TOY = {"paper": [0.5, 0.6, 0.7], "hirescam": [0.6, 0.7, 0.8], "occlusion": [0.9, 0.5, 0.7],
+       "random": [0.0, 0.0, 0.0]}
+
+
+def test_the_recommendation_and_the_drawn_method_come_from_the_tiers() -> None:
+    """Detection equal to the values, every seed relying: the scores are :data:`TOY`'s, the
+    tiers those of the test above."""
+    benchmark = _benchmark(TOY, TOY, [0.3, 0.3, 0.3])
+    found = verdict(benchmark)
+    assert found["tiers"] == [["hirescam", "occlusion"], ["paper"], ["random"]]
+    assert recommended(found) == "hirescam"  # the first of the top tier, never the baseline
+    assert recommended(found, ("occlusion", "paper")) == "occlusion"
     assert drawn_method(benchmark, ("paper", "hirescam")) == "hirescam"
+    assert drawn_method(benchmark, ("hirescam", "paper")) == "paper"  # down to tier 2
     assert drawn_method(benchmark, ("paper",)) is None
 
 
 @pytest.mark.slow
 def test_benchmark_is_solvable_and_the_shortcut_is_used() -> None:
     result = run_benchmark(SETTINGS, 10, "seismic")
-    assert result["planted"]["test_accuracy"] >= 0.95
-    assert result["shortcut"]["accuracy_drop"] >= 0.1
-    methods = result["planted"]["methods"]
-    assert methods["hirescam"]["top_row_precision"] > methods["random"]["top_row_precision"]
+    tasks = result["tasks"]
+    for name in ("zigzag", "edge", "offset"):
+        assert tasks[name]["seeds"][0]["test_accuracy"] >= 0.7, name
+        methods = tasks[name]["seeds"][0]["methods"]
+        assert methods["hirescam"]["top_row_precision"] > methods["random"]["top_row_precision"]
+    shortcut = tasks["shortcut"]["seeds"][0]
+    assert shortcut["accuracy_drop"] >= 0.1 and shortcut["relies"]
+    assert set(result["standard"]["seeds"][0]["methods"]) == set(SETTINGS.methods)
 
 
 def test_quantus_sparseness_is_the_gini_index_hand_computed() -> None:
@@ -180,7 +317,7 @@ def test_captum_infidelity_of_a_linear_model_hand_computed() -> None:
     assert torch.equal(noise[:, 0], noise[:, 2]) and torch.allclose(perturbed, images - noise)
 
 
-def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
+def test_believe_section_reads_top_down_from_the_numbers(tmp_path) -> None:
     from kinodyn.names.features import PAPER_FEATURES
     from kinodyn.report.believe import (
         BelieveInputs,
@@ -189,12 +326,7 @@ def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
         believe_section,
     )
 
-    benchmark = _benchmark({"paper": (0.4, 0.1, 0.5, 0.0), "hirescam": (0.6, 0.2, 0.6, 0.2),
-                            "occlusion": (0.9, 0.2, 0.7, 0.3), "random": (0.1, 0.0, 0.5, 0.1)})
-    benchmark["planted"].update(row="F_y", window=[3, 7], test_accuracy=0.99, n_test=100,
-                                n_explained=50)
-    benchmark["shortcut"].update(agreement=0.95, test_accuracy_marker_as_train=0.9,
-                                 test_accuracy_marker_random=0.6, accuracy_drop=0.3)
+    benchmark = _benchmark(TOY, TOY, [0.3, 0.05, 0.3])
     trust = {"models": {"c1": {
         "method_agreement": [{"methods": "Grad-CAM vs Occlusion", "top_feature_agreement": 0.4},
                              {"methods": "Grad-CAM vs HiResCAM", "top_feature_agreement": 0.5}],
@@ -202,12 +334,28 @@ def test_believe_section_states_the_computed_recommendation(tmp_path) -> None:
     inputs = BelieveInputs(benchmark, ("paper",), None, None)
     view = ReportView({}, PAPER_FEATURES, [], None, [], None)
     text = "\n".join(believe_section(inputs, trust, view, tmp_path))
-    assert "**The numbers recommend Occlusion**: the highest score, 0.525, against 0.250" in text
-    assert "| Grad-CAM | 0.400 | 0.100 | 0.500 | 0.000 | 0.250 |" in text  # paper's row first
+    verdict_at = text.index("**Verdict** (tiers from paired 95% t intervals over 3 seeds")
+    assert verdict_at < text.index("| method | tier | score |") < text.index(
+        "**Reliance gate**") < text.index("Standard metrics, not scored")
+    assert "The first of the top tier, HiResCAM, is the one the numbers recommend" in text
+    # Grad-CAM: every component 0.5, 0.6, 0.7 (seed 1's shortcut left out): 0.6 +- 0.248
+    assert "| Grad-CAM | 2 | 0.600 [0.352, 0.848] |" in text
+    assert "| chance | 0.000 |" in text and "| ceiling | 1.000 |" in text
+    assert ("seeds 0 (drop 0.300), 2 (drop 0.300) rely; seed 1 (drop 0.050) does not, and "
+            "its detection rate is left out of the score") in text
+    assert "only 25% of the samples" in text
+    assert "infidelity (lower is better): Occlusion (as a multiple of the random maps': " \
+           "Grad-CAM 1.00x, HiResCAM 1.00x, Occlusion 0.25x)" in text
     assert "| EventNetC1 | Grad-CAM | 0.150 | 0.030 | 0.400 |" in text
     assert "Fig. 5 is not redrawn: `gradcam.methods` lists no method besides" in text
     metrics = believe_metrics(inputs)
-    assert metrics["recommended"] == "occlusion" and metrics["shortcut_accuracy_drop"] == 0.3
+    assert metrics["recommended"] == "hirescam"
+    assert metrics["tiers"] == [["hirescam", "occlusion"], ["paper"], ["random"]]
+    assert metrics["reliance_gate"] == {"min_accuracy_drop": 0.1,
+                                        "relying": {"0": 0.3, "2": 0.3},
+                                        "not_relying": {"1": 0.05}}
+    assert metrics["tasks"]["zigzag"]["chance"]["aup"] == 0.0
+    assert metrics["methods"]["paper"]["intervals"]["score"]["mean"] == pytest.approx(0.6)
 
 
 def test_captum_max_sensitivity_hand_computed() -> None:

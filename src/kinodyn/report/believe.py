@@ -3,10 +3,13 @@ truth first (stage explain_benchmark, docs/pipeline.md item 18), then the real m
 test (stage trust), the method the numbers recommend and Fig. 5 redrawn for it beside the
 paper's Grad-CAM.
 
-The recommendation is computed, never written in: the method (random baseline excluded) of the
-highest *ground-truth score*, the mean of its top-row precision, area under precision, area
-under recall and shortcut detection rate (each in [0, 1], higher is better); ties go to the
-earlier method of :data:`~kinodyn.names.methods.ALL_METHODS`.
+The verdict is computed, never written in (:mod:`kinodyn.explain.groundtruth_verdict`):
+tiers from paired t intervals over the seeds of each method's normalised score (every metric
+mapped to 0 at its chance level and 1 at its ceiling), the sentence built from them; the
+recommended method is the first (in :data:`~kinodyn.names.methods.ALL_METHODS` order) of the
+top tier, the random baseline excluded. The tables (:mod:`kinodyn.report.believe_tables`) give
+the normalised components with their intervals, the raw metrics with their chance levels and
+ceilings, the reliance gate's outcome and the standard metrics, discussed from their numbers.
 """
 
 from __future__ import annotations
@@ -18,28 +21,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from kinodyn.explain.groundtruth_verdict import verdict
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import run_specs
 from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
-from kinodyn.names.methods import ALL_METHODS, METHODS
 from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.params import Params
+from kinodyn.report.believe_tables import TITLES, ground_truth_lines, reliance_gate
 from kinodyn.report.figures import plot_utilisation_grid
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.methods import MethodView, methods_section
 from kinodyn.report.metrics import utilisation_of
 from kinodyn.report.runs import RunResult, SideResult
-
-#: How the report names each method (:mod:`kinodyn.names.methods`).
-TITLES: dict[str, str] = {name: method.title for name, method in METHODS.items()}
-#: The ground-truth columns whose mean is the score.
-SCORE_COLUMNS: tuple[str, ...] = ("top-row precision", "AUP", "AUR", "shortcut detection")
-#: The standard metrics (kinodyn.explain.quantus_metrics) shown beside them, not scored.
-STANDARD_COLUMNS: dict[str, str] = {"sparseness": "sparseness",
-                                    "random_logit": "Random Logit", "emprt": "eMPRT",
-                                    "infidelity": "infidelity",
-                                    "max_sensitivity": "max-sensitivity"}
 
 
 @dataclass(frozen=True)
@@ -79,41 +73,23 @@ class ReportView:
     views: dict[str, MethodView] = field(default_factory=dict)
 
 
-def ground_truth_table(benchmark: dict[str, Any]) -> pd.DataFrame:
-    """Per method: the four ground-truth numbers and their mean (``score``)."""
-    planted, shortcut = benchmark["planted"]["methods"], benchmark["shortcut"]["methods"]
-    rows = []
-    # the JSON's keys are sorted: show them in the benchmark's order, the baseline last
-    order = [m for m in ALL_METHODS if m in planted and m != "random"]
-    order += sorted(m for m in planted if m not in order and m != "random")
-    order += ["random"] if "random" in planted else []
-    for method in order:
-        scores = planted[method]
-        row = {"method": method, "top-row precision": scores["top_row_precision"],
-               "AUP": scores["aup"], "AUR": scores["aur"],
-               "shortcut detection": shortcut[method]["detection_rate"]}
-        row["score"] = float(np.mean([row[c] for c in SCORE_COLUMNS]))
-        for key, column in STANDARD_COLUMNS.items():  # reported, not scored
-            if key in scores:
-                row[column] = scores[key]
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def recommended(table: pd.DataFrame, among: tuple[str, ...] | None = None) -> str | None:
-    """The method of the highest score, the random baseline excluded (``among``: only those);
-    None when no method qualifies."""
-    eligible = table[(table["method"] != "random")
-                     & (table["method"].isin(among) if among is not None else True)]
-    if eligible.empty:
-        return None
-    return str(eligible.loc[eligible["score"].idxmax(), "method"])
+def recommended(found: dict[str, Any], among: tuple[str, ...] | None = None) -> str | None:
+    """The first method (in the tiers' order, :data:`ALL_METHODS`') of the highest tier of the
+    verdict ``found`` (:func:`~kinodyn.explain.groundtruth_verdict.verdict`) that holds a
+    method other than the random baseline (``among``: only those); None when none
+    qualifies."""
+    for tier in found["tiers"]:
+        eligible = [m for m in tier if m != "random" and (among is None or m in among)]
+        if eligible:
+            return eligible[0]
+    return None
 
 
 def drawn_method(benchmark: dict[str, Any], cam_methods: tuple[str, ...]) -> str | None:
-    """The method Fig. 5 is redrawn for: the best-scoring of the gradcam stage's methods other
-    than its first (the paper's, already drawn); None when there is none to draw."""
-    return recommended(ground_truth_table(benchmark), tuple(cam_methods[1:]))
+    """The method Fig. 5 is redrawn for: among the gradcam stage's methods other than its first
+    (the paper's, already drawn), the first, in :data:`ALL_METHODS` order, of the highest tier
+    that holds any of them; None when there is none to draw."""
+    return recommended(verdict(benchmark), tuple(cam_methods[1:]))
 
 
 def load_method_runs(params: Params, explanations: Path, method: str,
@@ -134,21 +110,16 @@ def load_method_runs(params: Params, explanations: Path, method: str,
 
 
 def believe_metrics(inputs: BelieveInputs) -> dict[str, Any]:
-    """``explain_benchmark.*`` of metrics.json."""
-    benchmark, table = inputs.benchmark, ground_truth_table(inputs.benchmark)
-    shortcut = benchmark["shortcut"]
-    return {
-        "planted_test_accuracy": benchmark["planted"]["test_accuracy"],
-        "shortcut_test_accuracy_marker_as_train": shortcut["test_accuracy_marker_as_train"],
-        "shortcut_test_accuracy_marker_random": shortcut["test_accuracy_marker_random"],
-        "shortcut_accuracy_drop": shortcut["accuracy_drop"],
-        "recommended": recommended(table),
-        "methods": {r["method"]: {"top_row_precision": r["top-row precision"], "aup": r["AUP"],
-                                  "aur": r["AUR"], "shortcut_detection_rate":
-                                  r["shortcut detection"], "score": r["score"],
-                                  **{k: r[c] for k, c in STANDARD_COLUMNS.items() if c in r}}
-                    for r in table.to_dict(orient="records")},
-    }
+    """``explain_benchmark.*`` of metrics.json: the seeds, per task its chance levels,
+    ceilings and per-seed results (the shortcut's with the reliance gate's outcome), the gate
+    in short, the standard metrics per seed, and the verdict (per method the per-seed
+    normalised components and their intervals, the paired comparisons, the tiers, their
+    sentence and the recommended method)."""
+    benchmark = inputs.benchmark
+    found = verdict(benchmark)
+    return {"seeds": benchmark["seeds"], "tasks": benchmark["tasks"],
+            "reliance_gate": reliance_gate(benchmark), "standard": benchmark["standard"],
+            **found}
 
 
 def _real_models_table(trust: dict[str, Any] | None) -> pd.DataFrame | None:
@@ -175,51 +146,11 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None, view: R
                     figures: Path) -> list[str]:
     """The section's Markdown lines (and its figures: Fig. 5 redrawn, and per method besides
     the paper's the transition figure, :mod:`kinodyn.report.methods`)."""
-    benchmark = inputs.benchmark
-    planted, shortcut = benchmark["planted"], benchmark["shortcut"]
-    table = ground_truth_table(benchmark)
-    best = recommended(table)
     lines = ["\n## Which explanation to believe\n",
              "First against a known truth (stage explain_benchmark: SIMULATED pushing trials, "
-             "one EventNetC per task, docs/pipeline.md item 18), then on this dataset's models "
-             "(the trust study's deletion test).\n",
-             f"**Ground truth.** *Planted cause*: labels drawn at random and written as a "
-             f"zigzag into row {planted['row']}, columns {planted['window'][0]} .. "
-             f"{planted['window'][1] - 1}; the model's test accuracy is "
-             f"{planted['test_accuracy']:.3f} on {planted['n_test']} samples (the task is "
-             f"solvable), {planted['n_explained']} of them explained. *Shortcut*: the pushing "
-             f"labels and a marker row equal to the label in {shortcut['agreement']:.0%} of the "
-             f"training samples; test accuracy {shortcut['test_accuracy_marker_as_train']:.3f} "
-             f"with the marker as in training, {shortcut['test_accuracy_marker_random']:.3f} "
-             f"with a random marker: the model relies on it (drop "
-             f"{shortcut['accuracy_drop']:.3f}).\n",
-             "Top-row precision: share of samples whose map's main feature is the planted row. "
-             "AUP, AUR: areas under precision and recall of the true cells as the top k % of "
-             "cells are kept, k = 1..100 (Ismail et al. 2020). Shortcut detection: share of "
-             "samples whose main feature is the marker row. Score: the mean of the four. "
-             "Beside them, not scored, on the planted-cause samples: sparseness (Quantus, the "
-             "Gini index of |map|; 1 = one cell), Random Logit (Quantus: the Spearman "
-             "correlation of the map of the predicted class with the map of the other class; "
-             "lower: the map depends on the class explained; with two classes a map linear in "
-             "the class's weights is nearly the other's negated, so it separates little "
-             "beyond the random baseline), eMPRT (Quantus: the relative "
-             "rise of the map's entropy when every layer is re-initialised; higher: the map "
-             "depends on what the model learned), infidelity (captum: the squared error of "
-             "the map, optimally scaled, dotted with Gaussian cell noise of 0.1 as a predictor "
-             "of the logit's change; lower is more faithful) and max-sensitivity (captum: the "
-             "largest relative change of the map under uniform input noise of 0.02, on 64 "
-             "samples; lower is steadier).\n"]
-    shown = table.copy()
-    shown["method"] = [TITLES.get(m, m) + (" (baseline)" if m == "random" else "")
-                       for m in shown["method"]]
-    lines.append(markdown_table(shown, float_format="{:.3f}".format))
-    if best is not None:
-        paper = table[table["method"] == "paper"]
-        against = (f", against {paper['score'].iloc[0]:.3f} for the paper's Grad-CAM"
-                   if not paper.empty and best != "paper" else "")
-        lines.append(f"\n**The numbers recommend {TITLES.get(best, best)}**: the highest "
-                     f"score, {table.loc[table['method'] == best, 'score'].iloc[0]:.3f}"
-                     f"{against}. The paper's figures above stay drawn with Grad-CAM.\n")
+             "one EventNetC per task and seed, docs/pipeline.md item 18), then on this "
+             "dataset's models (the trust study's deletion test).\n",
+             *ground_truth_lines(inputs.benchmark)]
     real = _real_models_table(trust)
     if real is not None:
         lines += ["\n**On this dataset's models** (trust study, first seed): the drop of the "
@@ -250,6 +181,7 @@ def _redrawn(inputs: BelieveInputs, paper_runs: dict[str, list[RunResult]],
             grids[name], totals[name] = utilisation_of(model_runs, "test", layout)
     path = figures / f"utilisation_test_{inputs.drawn}.png"
     plot_utilisation_grid(grids, path, totals=totals)
-    return [f"\nFig. 5 (test set, seed mean) with {title}, the best-scoring of the gradcam "
-            "stage's other methods, beside the paper's Grad-CAM:\n",
+    return [f"\nFig. 5 (test set, seed mean) with {title} (of the gradcam stage's other "
+            "methods, the first of the highest ground-truth tier), beside the paper's "
+            "Grad-CAM:\n",
             figure_link(f"figures/{path.name}", f"feature utilisation, {title}") + "\n"]
