@@ -158,14 +158,14 @@ def explanation_benchmarks(params: Params, x: torch.Tensor,
     gradcam stage's HiResCAM (shared with Grad-CAM's pass), the explain_benchmark stage.
 
     ``x`` ``(N, 3, L, M)`` real images. The ConvLSTM is timed on ``N // 8`` random sequences
-    (its time does not depend on the values). Target: the whole addition at most 60 s.
+    (its time does not depend on the values). Target: the stage at most 90 s on 2 cores.
     """
     assert params.explain_benchmark is not None  # conf/config.yaml composes it
     settings = params.explain_benchmark
     block_size, colormap = params.encode.block_size, params.encode.colormap
     stage = median_seconds(lambda: run_benchmark(settings, block_size, colormap), 1)
-    rows = [target_row("explain_benchmark stage (both tasks, every method)", stage, "s", 45.0,
-                 "at most", "simulated trials; the explanation methods' budget is 60 s in all")]
+    rows = [target_row("explain_benchmark stage (4 tasks x 5 seeds, every method)", stage, "s",
+                       90.0, "at most", "simulated trials, on 2 cores")]
     model = seeded_model("eventnet_c", 9, block_size, seed=0)
     lstm = seeded_model("eventnet_clstm", 9, block_size, seed=0)
     sequences = torch.rand(max(len(x) // 8, 32), 3, *x.shape[1:],
