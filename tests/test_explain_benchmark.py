@@ -210,6 +210,16 @@ def test_tiers_from_paired_intervals_hand_made() -> None:
         "than Grad-CAM and random map; Occlusion is better than random map, indistinguishable "
         "from Grad-CAM; Grad-CAM is better than random map; random map is last.")
     assert tiers({"paper": [0.5], "hirescam": [0.9]}) == [["paper", "hirescam"]]  # one seed
+    # Occlusion beats Grad-CAM by (0.1, 0.1), HiResCAM does not ((0.0, 0.1)): only occlusion's
+    # clause says "better"; Grad-CAM beats the released one by (0.4, 0.4)
+    two = {"paper": [0.5, 0.6], "hirescam": [0.5, 0.7], "released": [0.1, 0.2],
+           "occlusion": [0.6, 0.7]}
+    assert tiers(two) == [["hirescam", "occlusion"], ["paper"], ["released"]]
+    assert tiers_sentence(tiers(two), two) == (
+        "HiResCAM and Occlusion are indistinguishable from each other; Occlusion is better "
+        "than Grad-CAM and Grad-CAM (released code); HiResCAM is indistinguishable from "
+        "Grad-CAM and Grad-CAM (released code); Grad-CAM is better than Grad-CAM (released "
+        "code); Grad-CAM (released code) is last.")
 
 
 def _benchmark(values: dict[str, list[float]], detection: dict[str, list[float]],

@@ -141,8 +141,13 @@ def tiers_sentence(found: list[list[str]], scores: dict[str, list[float]]) -> st
             parts.append(subject + (" and" if len(tier) > 1 else "")
                          + _against(better[tier[0]], lower, i == 0))
         else:
-            parts.append(subject + "; " + "; ".join(
-                f"{method_title(m)} is{_against(better[m], lower, False)}" for m in tier))
+            clauses = [f"{method_title(m)} is{_against(better[m], lower, False)}"
+                       for m in tier if better[m]]
+            rest = [m for m in tier if not better[m]]
+            if rest:
+                clauses.append(f"{_names(rest)} {'are' if len(rest) > 1 else 'is'} "
+                               f"indistinguishable from {_names(lower)}")
+            parts.append(subject + "; " + "; ".join(clauses))
     return "; ".join(parts) + "."
 
 
