@@ -222,11 +222,12 @@ def test_tiers_from_paired_intervals_hand_made() -> None:
         "code); Grad-CAM (released code) is last.")
 
 
-def _benchmark(values: dict[str, list[float]], detection: dict[str, list[float]],
+def _benchmark(values: dict[str, list[float]], shortcut: dict[str, list[float]],
                drops: list[float]) -> dict:
     """A benchmark of ``len(drops)`` seeds whose every metric's chance is 0 and ceiling 1
     (normalised = raw): each planted metric and row agreement ``values[m][seed]``, the
-    shortcut detection ``detection[m][seed]``, the gate at 0.1."""
+    shortcut task's row agreement ``shortcut[m][seed]`` and a detection rate of 1 (every map
+    names the marker everywhere, which the score must not reward), the gate at 0.1."""
     bounds = {"chance": dict.fromkeys(("top_row_precision", "aup", "aur", "row_agreement",
                                        "detection_rate"), 0.0),
               "ceiling": dict.fromkeys(("top_row_precision", "aup", "aur", "row_agreement",
@@ -240,8 +241,8 @@ def _benchmark(values: dict[str, list[float]], detection: dict[str, list[float]]
     tasks["shortcut"] = {"agreement": 0.95, "min_accuracy_drop": 0.1, **bounds, "seeds": [
         {"seed": i, "accuracy_drop": drop, "relies": drop >= 0.1,
          "reference_detection_rate": 0.25,
-         "methods": {m: {"detection_rate": detection[m][i], "row_agreement": v[i]}
-                     for m, v in values.items()}} for i, drop in enumerate(drops)]}
+         "methods": {m: {"detection_rate": 1.0, "row_agreement": shortcut[m][i]}
+                     for m in values}} for i, drop in enumerate(drops)]}
     standard = {"task": "zigzag", "n_samples": 8, "seeds": [
         {"seed": i, "methods": {m: {"infidelity": {"random": 2.0, "occlusion": 0.5}.get(m, 2.0),
                                     "emprt": 1.0, "random_logit": 0.0, "max_sensitivity": 0.1,
@@ -251,14 +252,17 @@ def _benchmark(values: dict[str, list[float]], detection: dict[str, list[float]]
 
 def test_the_gate_leaves_the_non_relying_seeds_out_of_the_score() -> None:
     """Seed 0's model does not rely on the marker (drop 0.05): its score is the mean of the
-    three planted tasks and the reference (0.5); seed 1's adds the detection 1.0: 0.6."""
-    benchmark = _benchmark({"hirescam": [0.5, 0.5]}, {"hirescam": [0.0, 1.0]}, [0.05, 0.3])
+    three planted tasks and the reference (0.5); seed 1's adds the shortcut's agreement with
+    the reference, 0.4: (4 x 0.5 + 0.4) / 5 = 0.48. The detection rate (1.0 at both seeds) is
+    not scored, nor is the shortcut task's agreement part of the reference."""
+    benchmark = _benchmark({"hirescam": [0.5, 0.5]}, {"hirescam": [0.0, 0.4]}, [0.05, 0.3])
     found = verdict(benchmark)
     rows = found["methods"]["hirescam"]["per_seed"]
-    assert "shortcut" not in rows[0] and rows[1]["shortcut"] == 1.0
-    assert [r["score"] for r in rows] == pytest.approx([0.5, 0.6])
+    assert "shortcut" not in rows[0] and rows[1]["shortcut"] == 0.4
+    assert [r["reference"] for r in rows] == [0.5, 0.5]
+    assert [r["score"] for r in rows] == pytest.approx([0.5, 0.48])
     assert found["methods"]["hirescam"]["intervals"]["shortcut"] == {
-        "mean": 1.0, "low": None, "high": None}
+        "mean": 0.4, "low": None, "high": None}
 
 
 TOY = {"paper": [0.5, 0.6, 0.7], "hirescam": [0.6, 0.7, 0.8], "occlusion": [0.9, 0.5, 0.7],
@@ -266,8 +270,8 @@ TOY = {"paper": [0.5, 0.6, 0.7], "hirescam": [0.6, 0.7, 0.8], "occlusion": [0.9,
 
 
 def test_the_recommendation_and_the_drawn_method_come_from_the_tiers() -> None:
-    """Detection equal to the values, every seed relying: the scores are :data:`TOY`'s, the
-    tiers those of the test above."""
+    """The shortcut's agreement equal to the values, every seed relying: the scores are
+    :data:`TOY`'s, the tiers those of the test above."""
     benchmark = _benchmark(TOY, TOY, [0.3, 0.3, 0.3])
     found = verdict(benchmark)
     assert found["tiers"] == [["hirescam", "occlusion"], ["paper"], ["random"]]
@@ -352,7 +356,7 @@ def test_believe_section_reads_top_down_from_the_numbers(tmp_path) -> None:
     assert "| Grad-CAM | 2 | 0.600 [0.352, 0.848] |" in text
     assert "| chance | 0.000 |" in text and "| ceiling | 1.000 |" in text
     assert ("seeds 0 (drop 0.300), 2 (drop 0.300) rely; seed 1 (drop 0.050) does not, and "
-            "its detection rate is left out of the score") in text
+            "its shortcut component is left out of the score") in text
     assert "only 25% of the samples" in text
     assert "infidelity (lower is better): Occlusion (as a multiple of the random maps': " \
            "Grad-CAM 1.00x, HiResCAM 1.00x, Occlusion 0.25x)" in text

@@ -6,10 +6,14 @@ written in.
 
 *Normalised*: ``(value - chance) / (ceiling - chance)``: 0 is a random map, 1 the truth.
 *Components* of a seed's score, each normalised: per planted task (``zigzag``, ``edge``,
-``offset``) the mean of its top-row precision, AUP and AUR; the shortcut's detection rate (only
-at a seed whose model relies on the marker: the reliance gate); the agreement with row
-occlusion's top row (the exact reference, the mean over the four tasks). The *score* is the
-mean of the components present, so every task weighs alike whatever its metrics' ranges.
+``offset``) the mean of its top-row precision, AUP and AUR; ``shortcut``, the share of the
+shortcut task's samples whose map names row occlusion's top row (only at a seed whose model
+relies on the marker: the reliance gate); ``reference``, the same agreement with row occlusion
+(the exact per-row contribution) on the planted tasks, their mean. The shortcut's detection
+rate (how often the map names the marker) is not scored: its ceiling of 1 rewards naming the
+marker on samples where the model's own decomposition says another row decided, and the maps
+that name it most do so far more often than row occlusion does. The *score* is the mean of the
+components present, so every task weighs alike whatever its metrics' ranges.
 
 *Intervals*: Student's t interval (95 %) of the mean over seeds, ``mean +- t(n-1) s / sqrt(n)``.
 Not the bootstrap: with 5 seeds a percentile bootstrap has only 126 distinct resamples and
@@ -85,12 +89,12 @@ def seed_components(benchmark: dict[str, Any]) -> dict[str, list[dict[str, float
                 seed = task["seeds"][i]
                 values = _normalised_metrics(task, seed["methods"][method])
                 row |= {f"{name}.{k}": v for k, v in values.items()}
-                agreements.append(values["row_agreement"])
                 if name == "shortcut":
                     if seed["relies"]:
-                        row["shortcut"] = values["detection_rate"]
+                        row["shortcut"] = values["row_agreement"]
                 else:
                     row[name] = float(np.mean([values[k] for k in PLANTED_METRICS]))
+                    agreements.append(values["row_agreement"])
             row["reference"] = float(np.mean(agreements))
             row["score"] = float(np.mean([row[c] for c in COMPONENTS if c in row]))
             result[method].append(row)

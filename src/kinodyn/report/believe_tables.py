@@ -27,7 +27,8 @@ STANDARD_COLUMNS: dict[str, tuple[str, bool]] = {
 RAW_COLUMNS: tuple[tuple[str, str, str], ...] = tuple(
     (task, metric, f"{task} {title}") for task in ("zigzag", "edge", "offset")
     for metric, title in (("top_row_precision", "top row"), ("aup", "AUP"), ("aur", "AUR"))
-) + (("shortcut", "detection_rate", "shortcut detection"),)
+) + (("shortcut", "row_agreement", "shortcut agreement with the reference"),
+     ("shortcut", "detection_rate", "shortcut detection (not scored)"))
 
 
 def _title(method: str) -> str:
@@ -129,8 +130,8 @@ def _gate_lines(benchmark: dict[str, Any], found: dict[str, Any]) -> list[str]:
     if gate["not_relying"]:
         one = len(gate["not_relying"]) == 1
         text += (f"; {'seed' if one else 'seeds'} {listed(gate['not_relying'])} "
-                 f"{'does' if one else 'do'} not, and {'its' if one else 'their'} detection "
-                 f"{'rate is' if one else 'rates are'} left out of the score")
+                 f"{'does' if one else 'do'} not, and {'its' if one else 'their'} shortcut "
+                 f"{'component is' if one else 'components are'} left out of the score")
     if relying:
         reference = np.mean([s["reference_detection_rate"] for s in relying])
         detected = {m: np.mean([s["methods"][m]["detection_rate"] for s in relying])
@@ -139,7 +140,9 @@ def _gate_lines(benchmark: dict[str, Any], found: dict[str, Any]) -> list[str]:
                  f"network) finds the marker the largest contribution in only {reference:.0%} "
                  "of the samples; the maps name it in " + ", ".join(
                      f"{v:.0%} ({TITLES.get(m, m)})" for m, v in detected.items())
-                 + ": a rate far above the reference's over-attributes to the marker")
+                 + ": a rate far above the reference's over-attributes to the marker, which is "
+                 "why the shortcut is scored by the agreement with the reference, not by the "
+                 "detection rate")
     return [text + ".\n"]
 
 
@@ -171,15 +174,17 @@ def ground_truth_lines(benchmark: dict[str, Any]) -> list[str]:
         f"{tasks['shortcut']['agreement']:.0%} of the training samples, random at test.\n")
     lines += ["Normalised: (value - chance) / (ceiling - chance), 0 for a random map and 1 for "
               "the truth. Components: each planted task's mean of its normalised top-row "
-              "precision, AUP and AUR; the shortcut's normalised detection rate (relying seeds "
-              "only); *reference*: the normalised share of samples whose map's top row is row "
-              "occlusion's, the exact per-row contribution for EventNetC (rows do not interact "
+              "precision, AUP and AUR; *shortcut*: the normalised share of the shortcut "
+              "task's samples whose map's top row is row occlusion's (relying seeds only); "
+              "*reference*: the same share on the planted tasks (their mean). Row occlusion "
+              "gives the exact per-row contribution for EventNetC (rows do not interact "
               "before its linear classifier; exact for the mean-training-image baseline, which "
               "Integrated Gradients and occlusion share, so it favours them). Score: the mean "
               "of the components; mean [95 % t interval] over seeds:\n",
               markdown_table(components_table(found))]
     lines += ["\nThe raw metrics (mean over seeds) with their analytic chance levels (top row "
-              "1/L; AUP: the share of true cells; AUR: the mean kept share of cells; detection "
+              "1/L; AUP: the share of true cells; AUR: the mean kept share of cells; the "
+              "shortcut's agreement and detection "
               "1/(L + 1)) and ceilings:\n",
               markdown_table(raw_table(benchmark), float_format="{:.3f}".format), "\n"]
     lines += _gate_lines(benchmark, found)
