@@ -43,7 +43,7 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, benchmar
                                timeline=timeline,
                                sections=[] if contact is None else report_section(params,
                                                                                   contact),
-                               baselines=baselines)
+                               baselines=baselines, lead_time=lead_time["lead_time"])
         write_json(staged.inside(metrics), {**written, **lead_time})
         staged.set_record(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))
 

@@ -20,7 +20,7 @@ from kinodyn.names.architectures import model_title
 from kinodyn.names.protocols import OPTIMISTIC
 from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.params import Params, TransitionParams
-from kinodyn.report.baselines import baseline_section, verdict_lines
+from kinodyn.report.baselines import baseline_section
 from kinodyn.report.believe import BelieveInputs, ReportView, believe_metrics, believe_section
 from kinodyn.report.dvcplots import write_dvc_plots
 from kinodyn.report.figures import (
@@ -39,6 +39,7 @@ from kinodyn.report.metrics import (
     transition_rows,
 )
 from kinodyn.report.runs import RunResult
+from kinodyn.report.summary import summary_section
 from kinodyn.report.trust import trust_sections
 
 if TYPE_CHECKING:
@@ -59,6 +60,7 @@ def write_report(
     timeline: list[str] | None = None,
     sections: list[str] | None = None,
     baselines: dict[str, SplitBaselines] | None = None,
+    lead_time: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Write ``report.md`` and its figures under ``out_dir``; return the metrics
     (:func:`kinodyn.report.metrics.report_metrics`, which computes them without writing).
@@ -70,18 +72,19 @@ def write_report(
     explanation to believe" and ``explain_benchmark`` to the metrics.
     ``timeline`` (:func:`kinodyn.report.timeline.timeline_section`'s lines) precedes it.
     ``sections`` are Markdown lines put before the trust study (e.g. :mod:`kinodyn.report.contact`).
-    ``baselines`` (:func:`kinodyn.report.baselines.report_baselines`) open the report with the
-    verdict against them and add their section after Table I.
+    ``baselines`` (:func:`kinodyn.report.baselines.report_baselines`) add their section after
+    Table I; they, ``believe`` and ``lead_time`` (the timeline section's ``lead_time``
+    metrics) open the report with its summary (:mod:`kinodyn.report.summary`).
     """
     numbers = report_metrics(runs, params, trust, provenance, baselines)
     figures = out_dir / "figures"
     lines = _introduction(runs, params, numbers)
-    lines += _summary(numbers)
+    settings = params.aggregate
+    assert settings is not None  # the aggregate stage's params (dvc.yaml)
+    lines += summary_section(numbers, settings.paper_f1, believe, lead_time)
     lines += _scores(numbers, curves, figures)
     if numbers.baselines is not None:
         lines += baseline_section(numbers.baselines, numbers.resamples)
-    settings = params.aggregate
-    assert settings is not None  # the aggregate stage's params (dvc.yaml)
     lines += _utilisation(numbers, settings.threshold, figures)
     lines += _transition(numbers, settings.transition, visual_by_split, figures)
     lines += _comparison(numbers)
@@ -164,15 +167,6 @@ def _introduction(runs: list[RunResult], params: Params,
             "any x86-64 CPU with AVX2 (the numerics are pinned, `kinodyn.numerics`).\n")
     add(f"**Outcomes.** {OUTCOME_CONVENTION}\n")
     return lines
-
-
-def _summary(numbers: ReportNumbers) -> list[str]:
-    """The report's first section: whether any model beats the baselines, in plain words
-    computed from the paired intervals (:func:`kinodyn.report.baselines.verdict_lines`)."""
-    if numbers.baselines is None:
-        return []
-    titles = {m: model_title(m) for m in numbers.model_runs}
-    return ["## Summary\n", *verdict_lines(numbers.baselines, titles)]
 
 
 def _selection_text(selection: str, validation_fraction: float) -> str:

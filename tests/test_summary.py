@@ -1,0 +1,35 @@
+"""The report's summary (kinodyn.report.summary): Table I against the paper and the lead time
+in one sentence each, from hand-made numbers."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from kinodyn.report.summary import lead_line, table_line
+
+
+def test_the_paper_values_inside_and_outside_the_intervals() -> None:
+    scores = {"c1": {"test_f1_0": {"mean": 0.82, "ci95": [0.73, 0.89]},
+                     "test_f1_1": {"mean": 0.84, "ci95": [0.76, 0.87]}},
+              "gen_zucchini": {"test_f1_0": {"mean": 0.93, "ci95": [0.92, 0.94]},
+                               "test_f1_1": {"mean": 0.55, "ci95": [0.46, 0.64]}},
+              "p": {"test_f1_0": {"mean": 0.96, "ci95": [0.95, 0.98]},
+                    "test_f1_1": {"mean": 0.61, "ci95": [0.42, 0.69]}}}
+    numbers = SimpleNamespace(model_runs=dict.fromkeys(scores), metrics={"scores": scores})
+    paper = {"c1": {"test": (0.85, 0.85)}, "gen_zucchini": {"test": (0.91, 0.55)}}
+    assert table_line(numbers, paper) == (
+        "**Table I against the paper.** 3 of the paper's 4 test F1 values lie inside this "
+        "report's trial-level 95 % intervals; not EventNetGen (zucchini out)'s C=0 (0.91; here "
+        "0.93 [0.92, 0.94]).\n")
+    assert table_line(numbers, {}) is None  # a dataset the paper has no numbers for
+
+
+def test_the_lead_of_every_row_that_warned() -> None:
+    lead_time = {"EventNetC1": {"lead_blocks_median": 2.0, "lead_seconds_median": 0.081,
+                                "warned": 6.6666667, "with_onset": 9},
+                 "baseline: block summaries (boosted trees)": {"lead_blocks_median": None,
+                                                                "warned": 0, "with_onset": 9}}
+    assert lead_line(lead_time) == ("**Lead time** (median over the test trials' warned "
+                                    "onsets, every seed): EventNetC1 2.0 blocks (0.081 s; 6.67 "
+                                    "of 9 onsets warned).\n")
+    assert lead_line({}) is None
