@@ -88,9 +88,13 @@ def test_the_verdict_groups_the_models_by_standing_and_class() -> None:
               "c2": {"persistence": {**record(0.1, True, 0.2, True), "standing": "beats"}},
               "clstm": {"persistence": {**record(0.1, True, 0.0, False), "standing": "beats"}},
               "gen_zucchini": {"persistence": {**record(0.0, False, -0.2, True),
-                                               "standing": "falls below"}}}
+                                               "standing": "falls below"}},
+              "gen_carrot": {"persistence": {**record(0.1, True, -0.2, True),
+                                             "standing": "mixed against"}}}
     numbers = BaselineNumbers(pd.DataFrame(), pd.DataFrame(), {"splits": {}, "versus": versus})
-    titles = {"c1": "C1", "c2": "C2", "clstm": "CLSTM", "gen_zucchini": "Gen"}
+    titles = {"c1": "C1", "c2": "C2", "clstm": "CLSTM", "gen_zucchini": "Gen",
+              "gen_carrot": "Gen carrot"}
     (line,) = verdict_lines(numbers, titles)
     assert line.startswith("**Does any model beat persistence?** Yes: C1 and CLSTM beat it on "
-                           "C=0; C2 beats it on both classes; Gen falls below it on C=1. (")
+                           "C=0; C2 beats it on both classes; Gen falls below it on C=1; "
+                           "Gen carrot is above it on one class and below it on the other. (")

@@ -156,7 +156,7 @@ def verdict_lines(numbers: BaselineNumbers, titles: dict[str, str]) -> list[str]
                 groups.setdefault((kind, _classes(record, kind)), []).append(title)
         if not groups:
             continue
-        parts = [f"{_listed(names)} {_verb(kind, len(names))} it{' ' + where if where else ''}"
+        parts = [f"{_listed(names)} {_verb(kind, len(names))}{' ' + where if where else ''}"
                  for kind in ("beats", "falls below", "level with", "mixed against")
                  for (found, where), names in groups.items() if found == kind]
         answer = "Yes" if any(kind == "beats" for kind, _ in groups) else "No"
@@ -176,13 +176,13 @@ def _classes(record: dict[str, Any], kind: str) -> str:
 
 
 def _verb(standing_name: str, count: int) -> str:
+    """The verb phrase of a standing, ``it`` the baseline."""
     plural = count > 1
-    return {"beats": "beat" if plural else "beats",
-            "falls below": "fall below" if plural else "falls below",
-            "level with": "are level with" if plural else "is level with",
-            "mixed against": ("are mixed against (above on one class, below on the other)"
-                              if plural else "is mixed against (above on one class, below "
-                              "on the other)")}[standing_name]
+    return {"beats": "beat it" if plural else "beats it",
+            "falls below": "fall below it" if plural else "falls below it",
+            "level with": "are level with it" if plural else "is level with it",
+            "mixed against": (f"{'are' if plural else 'is'} above it on one class and below it "
+                              "on the other")}[standing_name]
 
 
 def _listed(names: list[str]) -> str:
