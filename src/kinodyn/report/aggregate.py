@@ -86,7 +86,8 @@ def write_report(
     if numbers.baselines is not None:
         lines += baseline_section(numbers.baselines, numbers.resamples)
     lines += _utilisation(numbers, settings.threshold, figures)
-    lines += _transition(numbers, settings.transition, visual_by_split, figures)
+    lines += _transition(numbers, settings.transition, visual_by_split, figures,
+                         params.encode.colormap)
     lines += _comparison(numbers)
     lines += _heldout(numbers, figures)
     lines += sections or []
@@ -96,7 +97,8 @@ def write_report(
         views = method_views(numbers.model_runs, believe.method_runs or {}, numbers.compared,
                              numbers.layout, numbers.samples)
         lines += believe_section(believe, trust, _view(numbers, settings.transition,
-                                                       visual_by_split, views), figures)
+                                                       visual_by_split, views,
+                                                       params.encode.colormap), figures)
         numbers.metrics["explain_benchmark"] = believe_metrics(believe)
         if views:
             numbers.metrics["methods"] = method_metrics(views, numbers.layout)
@@ -112,13 +114,14 @@ def write_report(
 
 
 def _view(numbers: ReportNumbers, settings: TransitionParams,
-          visual_by_split: dict[str, np.ndarray], views: dict[str, MethodView]) -> ReportView:
+          visual_by_split: dict[str, np.ndarray], views: dict[str, MethodView],
+          colormap_name: str) -> ReportView:
     """The report as the side-by-side views of the explanation methods need it."""
     compared = numbers.compared
     visual = (visual_by_split[numbers.model_runs[compared[0]][0].spec.split]
               if compared else None)
     return ReportView(numbers.model_runs, numbers.layout, compared, numbers.transition,
-                      list(settings.offsets), visual, numbers.comparison, views)
+                      list(settings.offsets), visual, numbers.comparison, views, colormap_name)
 
 
 def _introduction(runs: list[RunResult], params: Params,
@@ -252,7 +255,8 @@ def _utilisation(numbers: ReportNumbers, threshold: float, figures: Path) -> lis
 
 
 def _transition(numbers: ReportNumbers, settings: TransitionParams,
-                visual_by_split: dict[str, np.ndarray], figures: Path) -> list[str]:
+                visual_by_split: dict[str, np.ndarray], figures: Path,
+                colormap_name: str) -> list[str]:
     compared = numbers.compared
     if not compared or numbers.transition is None:
         return []
@@ -262,7 +266,8 @@ def _transition(numbers: ReportNumbers, settings: TransitionParams,
     offsets = list(settings.offsets)
     plot_transition(transition_rows(first, visual_by_split[split], trial, block, offsets),
                     [f"b{o:+d}" if o else "b" for o in settings.offsets],
-                    figures / "transition.png", feature_names=numbers.layout.block_names)
+                    figures / "transition.png", feature_names=numbers.layout.block_names,
+                    colormap_name=colormap_name)
     return ["\n## Transition sequence (Fig. 4)\n",
             f"Test trial `{trial}`, label switch at relative block b = {block} (seed "
             f"{first[compared[0]].spec.seed} of each model). Each cell: the visual kinodynamic "

@@ -61,7 +61,8 @@ class ReportView:
     """What the side-by-side views need of the report: its runs (Grad-CAM maps), the compared
     models, the transition figure's (trial, block) and offsets, the test split's visual
     images ``(B, 3, L, M)``, its model comparison (Grad-CAM's; None with fewer than two
-    compared models) and each other method's :class:`~kinodyn.report.methods.MethodView`."""
+    compared models), each other method's :class:`~kinodyn.report.methods.MethodView` and the
+    images' colormap (for the transition figures' colour scale)."""
 
     paper_runs: dict[str, list[RunResult]]
     layout: FeatureLayout
@@ -71,6 +72,7 @@ class ReportView:
     visual: np.ndarray | None
     comparison: dict[str, Any] | None = None
     views: dict[str, MethodView] = field(default_factory=dict)
+    colormap_name: str | None = None
 
 
 def recommended(found: dict[str, Any], among: tuple[str, ...] | None = None) -> str | None:
@@ -160,7 +162,8 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None, view: R
     lines += _redrawn(inputs, view.paper_runs, view.layout, figures)
     if view.views:
         lines += methods_section(view.views, view.comparison, view.compared, view.layout,
-                                 view.transition, view.offsets, view.visual, TITLES, figures)
+                                 view.transition, view.offsets, view.visual, TITLES, figures,
+                                 view.colormap_name)
     return lines
 
 

@@ -17,11 +17,14 @@ import numpy as np
 import pandas as pd
 from matplotlib import patheffects
 from matplotlib.axes import Axes
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
 from kinodyn.evaluation import OUTCOMES, outcomes
+from kinodyn.names.colormaps import colormap
 from kinodyn.pipeline.artifacts import atomic_path
 
 #: Resolution of every PNG, dots per inch.
@@ -244,6 +247,7 @@ def plot_transition(
     path: str | os.PathLike[str],
     feature_names: Sequence[str],
     method: str = "Grad-CAM",
+    colormap_name: str | None = None,
 ) -> None:
     """Write a transition figure (paper Fig. 4): one row per model, one column per block.
 
@@ -251,6 +255,8 @@ def plot_transition(
     over it as contour lines at
     :data:`GRADCAM_LEVELS` and a box around its maximum cell, and is titled with its block
     label, prediction, true class and outcome. Row labels are the feature names, x is the timestep.
+    With ``colormap_name`` (the images' colormap, ``encode.colormap``) a colour scale beside
+    the cells reads a colour back as its place in the feature group's range.
     All rows must have K = ``len(block_labels)`` blocks of the same ``(L, M)`` shape. PNG of
     ``(3 K + 1.5) x (2.5 n_rows + 0.5)`` inches at :data:`DPI`.
     """
@@ -292,6 +298,12 @@ def plot_transition(
             if r == len(rows) - 1:
                 ax.set_xlabel("timestep")
         axes[r, 0].set_ylabel(row.model, fontsize=10, fontweight="bold")
+    if colormap_name is not None:
+        scale = ScalarMappable(norm=Normalize(0.0, 1.0), cmap=colormap(colormap_name))
+        bar = fig.colorbar(scale, ax=axes, shrink=0.9, pad=0.01, ticks=[0.0, 0.5, 1.0])
+        bar.set_label("value in its group's range\n(visual scaler: 0 = min, 1 = max)",
+                      fontsize=8)
+        bar.ax.tick_params(labelsize=8)
     fig.legend(
         handles=_saliency_legend_handles(method), loc="outside lower center", ncols=4,
         frameon=False,

@@ -141,13 +141,13 @@ def methods_section(views: dict[str, MethodView], paper_comparison: dict[str, An
                     compared: list[str], layout: FeatureLayout,
                     transition: tuple[Any, Any] | None, offsets: list[int],
                     visual: np.ndarray | None, titles: dict[str, str],
-                    figures: Path) -> list[str]:
+                    figures: Path, colormap_name: str | None = None) -> list[str]:
     """Markdown lines (and the figures ``transition_<method>.png``) of the side-by-side views.
 
     ``paper_comparison`` is the report's own model comparison of ``compared`` (Grad-CAM's
     maps; None with fewer than two models), ``transition`` its (trial, block) of Fig. 4 and
     ``visual`` ``(B, 3, L, M)`` the test split's visual images (by image index); None: no
-    transition figure.
+    transition figure; ``colormap_name`` their colormap (the figure's colour scale).
     """
     lines: list[str] = []
     for method, view in views.items():
@@ -167,7 +167,8 @@ def methods_section(views: dict[str, MethodView], paper_comparison: dict[str, An
             first = {m: view.runs[m][0] for m in shown}
             plot_transition(transition_rows(first, visual, trial, block, offsets),
                             [f"b{o:+d}" if o else "b" for o in offsets], path,
-                            feature_names=layout.block_names, method=title)
+                            feature_names=layout.block_names, method=title,
+                            colormap_name=colormap_name)
             lines += [f"\nFig. 4 with {title} (the same trial `{trial}` and blocks as the "
                       "transition figure above; contours and box from its maps):\n",
                       figure_link(f"figures/{path.name}", f"transition sequence, {title}")

@@ -39,6 +39,12 @@ logger = logging.getLogger(__name__)
 #: Size in inches of a timeline figure (1000 x 800 pixels at the figures' DPI).
 TIMELINE_SIZE: tuple[float, float] = (10.0, 8.0)
 NANOSECONDS = 1e9
+#: The y-axis label of each of the paper's feature groups, with its unit: the positions are
+#: drawn as their change from the trial's first row (the blocks' Δp sum to it), u is the
+#: admittance controller's reference force f_ref.
+GROUP_AXES: dict[str, str] = {"displacement": "position − start (m)", "force": "force (N)",
+                              "input": "u = f_ref (N)",
+                              "joint_velocity": "joint velocity (rad/s)"}
 
 
 @dataclass(frozen=True)
@@ -128,6 +134,8 @@ class Timeline:
     groups: tuple[tuple[int, ...], ...]
     names: tuple[str, ...]
     relative_rows: tuple[int, ...]
+    group_names: tuple[str, ...]
+    signal_names: tuple[str, ...]
     end_s: np.ndarray
     probability: np.ndarray
     label: np.ndarray
@@ -136,20 +144,28 @@ class Timeline:
     onset_s: float | None
 
 
+def axis_label(group: str) -> str:
+    """The y-axis label of a feature group's panel, with its unit where the group is one of
+    the paper's (:data:`GROUP_AXES`), else the group's name."""
+    return GROUP_AXES.get(group, group.replace("_", " "))
+
+
 def plot_timeline(timeline: Timeline, path: str | os.PathLike[str]) -> None:
-    """One trial's timeline (1000 x 800 px): a panel per feature group, P(C = 1) with the true
-    label shaded, and the main-feature strip; dashed: the switch, solid: the inhibition."""
+    """One trial's timeline (1000 x 800 px): a panel per feature group (a position as its
+    change from the trial's first row, named and labelled so), P(C = 1) with the true label
+    shaded, and the main-feature strip; dashed: the switch, solid: the inhibition."""
     t = timeline
     fig = Figure(figsize=TIMELINE_SIZE)
     axes = fig.subplots(len(t.groups) + 2, 1, sharex=True,
                         gridspec_kw={"height_ratios": [1.0] * len(t.groups) + [1.2, 1.0]})
-    for ax, group in zip(axes, t.groups, strict=False):
+    for ax, group, group_name in zip(axes, t.groups, t.group_names, strict=False):
         for row in group:
             values = t.features[:, row]
             if row in t.relative_rows:
                 values = values - values[0]
-            ax.plot(t.row_s, values, linewidth=0.8, label=feature_label(t.names[row]))
+            ax.plot(t.row_s, values, linewidth=0.8, label=feature_label(t.signal_names[row]))
         ax.legend(loc="upper right", fontsize=7, ncol=len(group))
+        ax.set_ylabel(axis_label(group_name), fontsize=8)
     ax = axes[-2]
     known = t.label >= 0
     ax.fill_between(t.end_s, 0, 1, where=known & (t.label == 1), step="post", alpha=0.2,
@@ -157,6 +173,7 @@ def plot_timeline(timeline: Timeline, path: str | os.PathLike[str]) -> None:
     ax.step(t.end_s, t.probability, where="post", color="black", label="P(C = 1)")
     ax.axhline(0.5, color="grey", linewidth=0.5)
     ax.set_ylim(0, 1)
+    ax.set_ylabel("P(C = 1)", fontsize=8)
     ax.legend(loc="upper left", fontsize=7)
     strip = np.zeros((len(t.names), len(t.main)))
     chosen = t.main >= 0
@@ -167,7 +184,8 @@ def plot_timeline(timeline: Timeline, path: str | os.PathLike[str]) -> None:
     axes[-1].set_yticks(np.arange(len(t.names)) + 0.5, [feature_label(n) for n in t.names],
                         fontsize=6)
     axes[-1].invert_yaxis()
-    axes[-1].set_xlabel("time (s)")
+    axes[-1].set_ylabel("main feature", fontsize=8)
+    axes[-1].set_xlabel("time from the trial's first row (s)")
     for ax in axes:
         if t.switch_s is not None:
             ax.axvline(t.switch_s, color="#1f77b4", linestyle="--", linewidth=1)
@@ -243,6 +261,8 @@ def trial_timeline(title: str, trial_rows: pd.DataFrame, block: np.ndarray,
         title=title, row_s=(stamps - start) / NANOSECONDS,
         features=trial_rows[list(layout.names)].to_numpy(np.float64), groups=layout.groups,
         names=layout.block_names, relative_rows=layout.relative_rows,
+        group_names=tuple(layout.features[rows[0]].group for rows in layout.groups),
+        signal_names=layout.names,
         end_s=(ends[block] - start) / NANOSECONDS, probability=probability, label=label,
         main=main, switch_s=seconds(lead.warned), onset_s=seconds(lead.onset))
 
