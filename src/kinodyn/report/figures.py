@@ -24,8 +24,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
 from kinodyn.evaluation import OUTCOMES, outcomes
-from kinodyn.names.colormaps import colormap
 from kinodyn.pipeline.artifacts import atomic_path
+from kinodyn.pipeline.rules import colormap
 
 #: Resolution of every PNG, dots per inch.
 DPI: int = 100
