@@ -443,6 +443,7 @@ stages:
       - src/kinodyn/data/encoding.py
       - src/kinodyn/data/splits.py
       - src/kinodyn/report/baselines.py
+      - src/kinodyn/report/summary.py
       - src/kinodyn/__init__.py
       - src/kinodyn/numerics/__init__.py
       - src/kinodyn/data/__init__.py
