@@ -22,6 +22,7 @@ from kinodyn.pipeline.artifacts import write_text
 from kinodyn.pipeline.params import Params, TransitionParams
 from kinodyn.report.baselines import baseline_section
 from kinodyn.report.believe import BelieveInputs, ReportView, believe_metrics, believe_section
+from kinodyn.report.believe_tables import TITLES
 from kinodyn.report.dvcplots import write_dvc_plots
 from kinodyn.report.figures import (
     plot_training_curves,
@@ -85,9 +86,10 @@ def write_report(
     lines += _scores(numbers, curves, figures)
     if numbers.baselines is not None:
         lines += baseline_section(numbers.baselines, numbers.resamples)
-    lines += _utilisation(numbers, settings.threshold, figures)
+    drawn = _drawn_title(believe)
+    lines += _utilisation(numbers, settings.threshold, figures, drawn)
     lines += _transition(numbers, settings.transition, visual_by_split, figures,
-                         params.encode.colormap)
+                         params.encode.colormap, drawn)
     lines += _comparison(numbers)
     lines += _heldout(numbers, figures)
     lines += sections or []
@@ -111,6 +113,15 @@ def write_report(
         lines += _provenance(provenance)
     write_text(out_dir / "report.md", "\n".join(lines))
     return numbers.metrics
+
+
+def _drawn_title(believe: BelieveInputs | None) -> tuple[str, str] | None:
+    """The method Fig. 4 and 5 are drawn with first (the benchmark's, of the gradcam stage's
+    other methods, :func:`kinodyn.report.believe.drawn_method`) and its title; None when the
+    report draws none (no such method, or no compared model)."""
+    if believe is None or believe.drawn is None or not believe.drawn_runs:
+        return None
+    return believe.drawn, TITLES.get(believe.drawn, believe.drawn)
 
 
 def _view(numbers: ReportNumbers, settings: TransitionParams,
@@ -217,11 +228,19 @@ def _scores(numbers: ReportNumbers, curves: dict[str, list[dict[str, Any]]],
     return lines
 
 
-def _utilisation(numbers: ReportNumbers, threshold: float, figures: Path) -> list[str]:
+def _utilisation(numbers: ReportNumbers, threshold: float, figures: Path,
+                 drawn: tuple[str, str] | None) -> list[str]:
     model_runs, layout, compared = numbers.model_runs, numbers.layout, numbers.compared
     lines: list[str] = []
     add = lines.append
     add("\n## Feature utilisation on the test set (Fig. 5)\n")
+    if drawn is not None and compared:
+        add(f"With {drawn[1]}, the first of the explanation methods computed here in the "
+            "ground-truth benchmark's tiers (\"Which explanation to believe\"), beside the "
+            "paper's Grad-CAM, per model (test set, seed mean):\n")
+        add(figure_link(f"figures/utilisation_test_{drawn[0]}.png",
+                        f"feature utilisation, {drawn[1]}") + "\n")
+        add("\n**As in the paper (Grad-CAM).**")
     add("Share of the samples of each outcome whose Grad-CAM maximum lies in each feature row "
         f"(seed mean). Maps: ReLU of the signed Grad-CAM, upsampled to {len(layout)} x M, "
         "averaged over the three frames for the ConvLSTM, min-max normalised per sample.\n")
@@ -256,7 +275,7 @@ def _utilisation(numbers: ReportNumbers, threshold: float, figures: Path) -> lis
 
 def _transition(numbers: ReportNumbers, settings: TransitionParams,
                 visual_by_split: dict[str, np.ndarray], figures: Path,
-                colormap_name: str) -> list[str]:
+                colormap_name: str, drawn: tuple[str, str] | None) -> list[str]:
     compared = numbers.compared
     if not compared or numbers.transition is None:
         return []
@@ -268,11 +287,16 @@ def _transition(numbers: ReportNumbers, settings: TransitionParams,
                     [f"b{o:+d}" if o else "b" for o in settings.offsets],
                     figures / "transition.png", feature_names=numbers.layout.block_names,
                     colormap_name=colormap_name)
-    return ["\n## Transition sequence (Fig. 4)\n",
-            f"Test trial `{trial}`, label switch at relative block b = {block} (seed "
-            f"{first[compared[0]].spec.seed} of each model). Each cell: the visual kinodynamic "
-            "image, Grad-CAM contours, and the box on the main feature.\n",
-            figure_link("figures/transition.png", "transition sequence") + "\n"]
+    lines = ["\n## Transition sequence (Fig. 4)\n",
+             f"Test trial `{trial}`, label switch at relative block b = {block} (seed "
+             f"{first[compared[0]].spec.seed} of each model). Each cell: the visual "
+             "kinodynamic image, the map's contours, and the box on the main feature.\n"]
+    if drawn is not None:
+        lines += [f"With {drawn[1]} (as Fig. 5 above):\n",
+                  figure_link(f"figures/transition_{drawn[0]}.png",
+                              f"transition sequence, {drawn[1]}") + "\n",
+                  "\n**As in the paper (Grad-CAM).**"]
+    return lines + [figure_link("figures/transition.png", "transition sequence") + "\n"]
 
 
 def _comparison(numbers: ReportNumbers) -> list[str]:
