@@ -295,7 +295,7 @@ def _transition(numbers: ReportNumbers, settings: TransitionParams,
         lines += [f"With {drawn[1]} (as Fig. 5 above):\n",
                   figure_link(f"figures/transition_{drawn[0]}.png",
                               f"transition sequence, {drawn[1]}") + "\n",
-                  "\n**As in the paper (Grad-CAM).**"]
+                  "\n**As in the paper (Grad-CAM).**\n"]
     return lines + [figure_link("figures/transition.png", "transition sequence") + "\n"]
 
 
