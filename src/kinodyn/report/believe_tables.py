@@ -155,7 +155,8 @@ def ground_truth_lines(benchmark: dict[str, Any]) -> list[str]:
              f"{n_seeds} seed{'s' if n_seeds > 1 else ''} of the normalised score): "
              f"{found['sentence']}"
              + (f" The first of the top tier, {TITLES.get(best, best)}, is the one the numbers "
-                "recommend; the paper's figures above stay drawn with Grad-CAM." if best
+                "recommend; Fig. 4 and 5 above open with the first of these tiers among the "
+                "methods the gradcam stage computed, the paper's Grad-CAM after it." if best
                 else "") + "\n"]
     accuracy = {n: [s["test_accuracy"] for s in tasks[n]["seeds"]]
                 for n in ("zigzag", "edge", "offset")}
