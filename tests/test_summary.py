@@ -21,6 +21,10 @@ def test_the_paper_values_inside_and_outside_the_intervals() -> None:
         "**Table I against the paper.** 3 of the paper's 4 test F1 values lie inside this "
         "report's trial-level 95 % intervals; not EventNetGen (zucchini out)'s C=0 (0.91; here "
         "0.93 [0.92, 0.94]).\n")
+    assert table_line(numbers, {"p": {"test": (0.97, 0.95)}}) == (
+        "**Table I against the paper.** 1 of the paper's 2 test F1 values lies inside this "
+        "report's trial-level 95 % intervals; not EventNetP's C=1 (0.95; here 0.61 [0.42, "
+        "0.69]).\n")
     assert table_line(numbers, {}) is None  # a dataset the paper has no numbers for
 
 

@@ -39,8 +39,8 @@ def table_line(numbers: ReportNumbers, paper_f1: dict[str, dict[str, Any]]) -> s
     total = inside + len(outside)
     if not total:
         return None
-    return (f"**Table I against the paper.** {inside} of the paper's {total} test F1 values lie "
-            "inside this report's trial-level 95 % intervals"
+    return (f"**Table I against the paper.** {inside} of the paper's {total} test F1 values "
+            f"{'lies' if inside == 1 else 'lie'} inside this report's trial-level 95 % intervals"
             + (": every one." if not outside else "; not " + ", ".join(outside) + ".") + "\n")
 
 
