@@ -183,28 +183,35 @@ def agreement_intervals(seeds: Sequence[dict[str, RunResult]],
     """Per pair of models, the intervals of the seed-mean prediction and main-feature
     agreement: ``seeds`` holds, per seed index, each model's run of that seed (seed i of one
     model against seed i of the other, on the test samples both have); trials and seeds are
-    resampled as Table I's (``resampling``), the seeds held fixed where the models have fewer
-    seeds than the split's resampling."""
-    resampling = seeds_resampling(resampling, len(seeds))
+    resampled as Table I's (``resampling``, :func:`share_intervals`)."""
     records = []
     for a, b in pairs:
-        agree, total = [], []
+        hits, totals = [], []
         for runs in seeds:
             rows = aligned({m: runs[m] for m in (a, b)})
             side_a, side_b = runs[a].sides["test"], runs[b].sides["test"]
-            trial = trial_index(side_a.trial[rows[a]], resampling.trials)
-            same_class = side_a.predicted[rows[a]] == side_b.predicted[rows[b]]
-            same_feature = (main_feature(side_a.maps[rows[a]])
-                            == main_feature(side_b.maps[rows[b]]))
-            agree.append(np.stack([np.bincount(trial, weights=v.astype(np.float64),
-                                               minlength=len(resampling.trials))
-                                   for v in (same_class, same_feature)], axis=1))
-            total.append(np.bincount(trial, minlength=len(resampling.trials))[:, None])
-        bounds = interval(ratio_resampled(np.stack(agree), np.stack(total), resampling), LEVEL)
+            found, total = trial_counts(
+                trial_index(side_a.trial[rows[a]], resampling.trials),
+                [side_a.predicted[rows[a]] == side_b.predicted[rows[b]],
+                 main_feature(side_a.maps[rows[a]]) == main_feature(side_b.maps[rows[b]])],
+                resampling)
+            hits.append(found)
+            totals.append(total)
+        prediction, feature = share_intervals(hits, totals, resampling)
         records.append({"models": f"{model_title(a)} vs {model_title(b)}",
-                        "prediction_agreement": [float(bounds[0, 0]), float(bounds[1, 0])],
-                        "main_feature_agreement": [float(bounds[0, 1]), float(bounds[1, 1])]})
+                        "prediction_agreement": prediction, "main_feature_agreement": feature})
     return records
+
+
+def trial_counts(trial: np.ndarray, hits: Sequence[np.ndarray],
+                 resampling: Resampling) -> tuple[np.ndarray, np.ndarray]:
+    """Per test trial of ``resampling``: the samples where each of the K conditions ``hits``
+    (each ``(N,)`` bool) holds, ``(T, K)``, and all samples, ``(T,)``; ``trial`` ``(N,)`` is
+    each sample's trial position (:func:`~kinodyn.report.uncertainty.trial_index`)."""
+    n_trials = len(resampling.trials)
+    return (np.stack([np.bincount(trial, weights=h.astype(np.float64), minlength=n_trials)
+                      for h in hits], axis=1),
+            np.bincount(trial, minlength=n_trials))
 
 
 def seeds_resampling(resampling: Resampling, n_seeds: int) -> Resampling:
@@ -217,15 +224,15 @@ def seeds_resampling(resampling: Resampling, n_seeds: int) -> Resampling:
                       resampling.level)
 
 
-def share_interval(hits: Sequence[np.ndarray], totals: Sequence[np.ndarray],
-                   resampling: Resampling) -> list[float]:
-    """The interval of a seed-mean share: per seed, ``hits`` ``(T,)`` and ``totals`` ``(T,)``
-    its counts per test trial of ``resampling`` (:func:`seeds_resampling` for their number)."""
+def share_intervals(hits: Sequence[np.ndarray], totals: Sequence[np.ndarray],
+                    resampling: Resampling) -> list[list[float]]:
+    """The intervals of K seed-mean shares: per seed, ``hits`` ``(T, K)`` and ``totals``
+    ``(T,)`` its counts per test trial of ``resampling`` (:func:`trial_counts`;
+    :func:`seeds_resampling` for their number of seeds); one ``[low, high]`` per share."""
     resampling = seeds_resampling(resampling, len(hits))
-    shares = ratio_resampled(np.stack(hits)[..., None].astype(np.float64),
-                             np.stack(totals)[..., None], resampling)
+    shares = ratio_resampled(np.stack(hits), np.stack(totals)[..., None], resampling)
     bounds = interval(shares, LEVEL)
-    return [float(bounds[0, 0]), float(bounds[1, 0])]
+    return [[float(bounds[0, k]), float(bounds[1, k])] for k in range(bounds.shape[1])]
 
 
 def aligned(runs: dict[str, RunResult], side: str = "test") -> dict[str, np.ndarray]:

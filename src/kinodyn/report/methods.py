@@ -20,10 +20,9 @@ from kinodyn.evaluation import OUTCOMES, main_feature
 from kinodyn.names.architectures import model_title
 from kinodyn.names.features import FeatureLayout
 from kinodyn.report.figures import plot_transition
-from kinodyn.report.intervals import format_interval, share_interval
+from kinodyn.report.intervals import aligned, format_interval, share_intervals, trial_counts
 from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.metrics import (
-    aligned,
     comparison,
     defined_records,
     transition_rows,
@@ -51,14 +50,15 @@ def paper_agreement(paper_runs: dict[str, list[RunResult]],
                     == main_feature(method.sides["test"].maps[rows["method"]]))
             per_seed.append(float(np.mean(same)))
             if samples is not None:
-                trials = samples[paper.spec.split].trials
-                index = trial_index(paper.sides["test"].trial[rows["paper"]], trials)
-                hits.append(np.bincount(index, weights=same.astype(np.float64),
-                                        minlength=len(trials)))
-                totals.append(np.bincount(index, minlength=len(trials)))
+                resampling = samples[paper.spec.split]
+                found, total = trial_counts(
+                    trial_index(paper.sides["test"].trial[rows["paper"]], resampling.trials),
+                    [same], resampling)
+                hits.append(found)
+                totals.append(total)
         entry: dict[str, Any] = {"mean": float(np.mean(per_seed)), "per_seed": per_seed}
         if samples is not None:
-            entry["ci95"] = share_interval(hits, totals, samples[runs[0].spec.split])
+            (entry["ci95"],) = share_intervals(hits, totals, samples[runs[0].spec.split])
         shares[model] = entry
     return shares
 

@@ -29,7 +29,7 @@ from kinodyn.pipeline.params import Params
 from kinodyn.report.baselines import BASELINE_TITLES
 from kinodyn.report.figures import _save, feature_label
 from kinodyn.report.markdown import figure_link, markdown_table
-from kinodyn.report.runs import RunResult, SideResult
+from kinodyn.report.runs import RunResult, SideResult, by_model
 
 if TYPE_CHECKING:
     from kinodyn.learn.baselines import BaselinePrediction, SplitBaselines
@@ -276,8 +276,8 @@ def timeline_section(runs: Sequence[RunResult], params: Params, rows: pd.DataFra
     timelines drawn are the first model's first seed), and for the ``baselines`` of
     the first compared model's split (its rows titled ``baseline: <name>``); ``rows`` is
     ingest's rows table (stamps and raw signals)."""
-    firsts = {run.spec.model: run for run in reversed(runs)}
-    seeds = {m: [r for r in runs if r.spec.model == m] for m in firsts}
+    seeds = by_model(list(runs))
+    firsts = {model: model_runs[0] for model, model_runs in seeds.items()}
     # as every section: the compared models that were trained (a model may be left out)
     compared = [m for m in (params.aggregate.compared if params.aggregate is not None else ())
                 if m in firsts]
