@@ -498,6 +498,7 @@ stages:
       - src/kinodyn/report/runs.py
       - src/kinodyn/report/timeline.py
       - src/kinodyn/report/trust.py
+      - src/kinodyn/report/trust_seeds.py
       - src/kinodyn/report/uncertainty.py
       - ${interim}/rows.parquet
       - ${interim}/splits.json

@@ -80,6 +80,19 @@ class Cluster:
             raise RuntimeError(f"{' '.join(command)} failed: {result.stderr.strip()}")
         return result.stdout
 
+    def wait_until_queue_empty(self, timeout_s: float = 60.0) -> None:
+        """Wait until ``squeue`` lists no job: the controller has handled every job's end.
+
+        A client such as submitit may return as soon as a job's output exists, while the
+        batch script is still finishing; only then does slurmctld log ``_job_complete``.
+        """
+        deadline = time.monotonic() + timeout_s
+        while self.run("squeue", "--noheader", "--format=%i").strip():
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"jobs still queued after {timeout_s:.0f} s:\n"
+                                   + self.run("squeue"))
+            time.sleep(0.5)
+
     def log(self, daemon: str) -> str:
         """The log of ``munged``, ``slurmctld`` or ``slurmd`` so far."""
         path = self.root / "log" / f"{daemon}.log"

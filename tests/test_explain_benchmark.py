@@ -341,10 +341,15 @@ def test_believe_section_reads_top_down_from_the_numbers(tmp_path) -> None:
     )
 
     benchmark = _benchmark(TOY, TOY, [0.3, 0.05, 0.3])
-    trust = {"models": {"c1": {
-        "method_agreement": [{"methods": "Grad-CAM vs Occlusion", "top_feature_agreement": 0.4},
-                             {"methods": "Grad-CAM vs HiResCAM", "top_feature_agreement": 0.5}],
-        "deletion": [{"method": "Grad-CAM", "top_row_drop": 0.15, "random_row_drop": 0.03}]}}}
+    # the trust metrics (kinodyn.report.trust_seeds); a reduced network's entry is no model's
+    trust = {"c1": {
+        "runs": ["c1-s0", "c1-s1"], "methods": ["Grad-CAM", "Occlusion"],
+        "grad-cam_vs_occlusion_top_feature_agreement": {"mean": 0.4, "ci95": [0.25, 0.55]},
+        "deletion_grad-cam_top_drop": {"mean": 0.15, "ci95": [0.1, 0.2]},
+        "deletion_grad-cam_random_drop": {"mean": 0.03, "ci95": [0.02, 0.04]},
+        "deletion_occlusion_top_drop": {"mean": 0.25, "ci95": [0.2, 0.3]},
+        "deletion_occlusion_random_drop": {"mean": 0.03, "ci95": [0.02, 0.04]}},
+        "reduced_net1": {"test_f1_0": 0.8, "test_f1_1": 0.7}}
     inputs = BelieveInputs(benchmark, ("paper",), None, None)
     view = ReportView({}, PAPER_FEATURES, [], None, [], None)
     text = "\n".join(believe_section(inputs, trust, view, tmp_path))
@@ -360,7 +365,10 @@ def test_believe_section_reads_top_down_from_the_numbers(tmp_path) -> None:
     assert "only 25% of the samples" in text
     assert "infidelity (lower is better): Occlusion (as a multiple of the random maps': " \
            "Grad-CAM 1.00x, HiResCAM 1.00x, Occlusion 0.25x)" in text
-    assert "| EventNetC1 | Grad-CAM | 0.150 | 0.030 | 0.400 |" in text
+    assert ("| EventNetC1 | Grad-CAM | 0.150 [0.100, 0.200] | 0.030 [0.020, 0.040] | "
+            "0.400 [0.250, 0.550] |") in text
+    assert "| EventNetC1 | Occlusion | 0.250 [0.200, 0.300] | 0.030 [0.020, 0.040] | n/a |" in text
+    assert "Reduced" not in text
     assert "Fig. 5 is not redrawn: `gradcam.methods` lists no method besides" in text
     metrics = believe_metrics(inputs)
     assert metrics["recommended"] == "hirescam"

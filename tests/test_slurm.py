@@ -74,6 +74,8 @@ def test_submitit_slurm_sweep_runs_each_job_under_slurm(smoke_copy, tmp_path):
              *launcher_overrides(cluster.partition, str(folder)),
              f"hydra.sweep.dir={tmp_path / 'multirun'}", SMOKE, sweep],
             cwd=project, env=cluster.env, capture_output=True, text=True, timeout=1500)
+        if result.returncode == 0:
+            cluster.wait_until_queue_empty()
         controller_log = cluster.log("slurmctld")
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     # submitit sends the sweep as one job array (`#SBATCH --array=0-1`): a folder per task

@@ -1,10 +1,13 @@
 """The trust stage's study of one dataset: can the Grad-CAM explanations be trusted?
 
-For each analysed model (its first seed's checkpoint): sanity checks (cascading parameter
+For each analysed model, at every seed it is trained with: sanity checks (cascading parameter
 randomisation, a label-randomised retrain), a second opinion (Integrated Gradients and row
-occlusion via captum, per feature row), the deletion test for every method, and the model
-reduction study (ReducedNet1-3 trained on the same split, scored and explained beside it).
-All numbers go to one JSON document that the aggregate stage turns into report sections.
+occlusion via captum, per feature row), and the deletion test for every method, with each
+explained sample's trial, block, top row per method and deletion drops, so that the report can
+give every statement as a seed mean with a trial-level interval. The model reduction study
+(ReducedNet1-3 trained on the same split as the reference's first seed) is scored and explained
+beside it. All numbers go to one JSON document that the aggregate stage turns into report
+sections.
 """
 
 from __future__ import annotations
@@ -87,7 +90,10 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
     """Sanity checks, second opinion and deletion test of one trained CNN run.
 
     ``encoded`` holds the split's ``train_images`` / ``test_images`` ``(B, 3, L, M)``. The
-    explained samples are at most ``settings.max_samples`` test samples (seeded choice).
+    explained samples are at most ``settings.max_samples`` test samples (a choice seeded by the
+    run's seed); ``samples`` lists each one's ``trial`` and ``block``, and each ``deletion``
+    entry its per-sample ``top_rows`` (argmax of the method's row scores, ties to the lowest
+    row), ``top_drops`` and ``random_drops``, in that order.
     """
     torch.set_num_threads(1)
     model, _ = load_model(checkpoint, expected_identity(
@@ -117,7 +123,10 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
     for name, ranked in rows.items():
         result = deletion_test(model, images, ranked, neutral, seed=spec.seed)
         deletion.append({"method": name, "top_row_drop": result.top_drop,
-                         "random_row_drop": result.random_drop, "n": result.n})
+                         "random_row_drop": result.random_drop, "n": result.n,
+                         "top_rows": result.top_rows.tolist(),
+                         "top_drops": result.top_drops.tolist(),
+                         "random_drops": result.random_drops.tolist()})
     # a sample whose scores are all zero (an empty Grad-CAM map) has no top row
     top_shares = {name: top_feature_shares(np.where(r.max(1) > 0, r.argmax(1), NO_FEATURE),
                                            len(feature_names)) for name, r in rows.items()}
@@ -134,7 +143,9 @@ def analyse_model(spec: RunSpec, checkpoint: Any, encoded: dict[str, np.ndarray]
         max_rank_correlation=settings.max_rank_correlation)
     comparison = label_check.comparison
     return {
-        "run": spec.run_id, "n_explained": int(len(chosen)),
+        "run": spec.run_id, "seed": spec.seed, "n_explained": int(len(chosen)),
+        "samples": {"trial": test.trial[chosen].tolist(),
+                    "block": test.block[chosen].tolist()},
         "method_agreement": agreement,
         "top_feature_shares": {name: dict(zip(feature_names, map(float, s), strict=True))
                                for name, s in top_shares.items()},
@@ -223,24 +234,26 @@ def _call(function: Any, arguments: tuple[Any, ...]) -> dict[str, Any]:
 
 
 def trust_study(params: Params, images: Path, labels: Path, models: Path) -> dict[str, Any]:
-    """The trust stage's study: each model of ``trust.models`` analysed at its first seed, and
-    the reduced networks trained as ``trust.reduction_reference`` (when it is analysed), in
+    """The trust stage's study: each model of ``trust.models`` analysed at every seed
+    (``models.<key>``: one study per seed, in the params' seed order), and the reduced networks
+    trained as ``trust.reduction_reference``'s first seed (when it is analysed), in
     ``train.workers`` processes. The reduced networks train for as long as their reference:
     they are scheduled first."""
     settings, train = params.trust, params.train
     assert settings is not None and train is not None  # the stage's params (dvc.yaml)
     feature_names = params.dataset.layout.block_names
-    first_seed: dict[str, RunSpec] = {}
+    every_seed: dict[str, list[RunSpec]] = {}
     for spec in run_specs(params):
-        first_seed.setdefault(spec.model, spec)
+        every_seed.setdefault(spec.model, []).append(spec)
     analysed = list(settings.models)
     reference = settings.reduction_reference
     reduced = list(settings.reduced) if reference in analysed else []
-    jobs = [(_reduce_one, (first_seed[reference], images, labels, name, feature_names))
+    jobs = [(_reduce_one, (every_seed[reference][0], images, labels, name, feature_names))
             for name in reduced]
-    jobs += [(_analyse_one, (first_seed[key], images, labels, models, settings, feature_names))
-             for key in analysed]
+    jobs += [(_analyse_one, (spec, images, labels, models, settings, feature_names))
+             for key in analysed for spec in every_seed[key]]
     results = parallel_map(_call, jobs, train.workers)
-    networks, studies = results[: len(reduced)], results[len(reduced):]
-    return {"settings": asdict(settings), "models": dict(zip(analysed, studies, strict=True)),
+    networks, studies = results[: len(reduced)], iter(results[len(reduced):])
+    by_model = {key: [next(studies) for _ in every_seed[key]] for key in analysed}
+    return {"settings": asdict(settings), "models": by_model,
             "reduction": {"reference": reference, "networks": networks} if reduced else {}}

@@ -94,13 +94,14 @@ def write_report(
     lines += _heldout(numbers, figures)
     lines += sections or []
     if trust is not None and trust.get("models"):
-        lines.extend(trust_sections(trust, numbers.model_runs, figures, numbers.layout))
+        lines.extend(trust_sections(trust, numbers.metrics["trust"], numbers.model_runs,
+                                    figures, numbers.layout))
     if believe is not None:
         views = method_views(numbers.model_runs, believe.method_runs or {}, numbers.compared,
                              numbers.layout, numbers.samples)
-        lines += believe_section(believe, trust, _view(numbers, settings.transition,
-                                                       visual_by_split, views,
-                                                       params.encode.colormap), figures)
+        view = _view(numbers, settings.transition, visual_by_split, views,
+                     params.encode.colormap)
+        lines += believe_section(believe, numbers.metrics.get("trust"), view, figures)
         numbers.metrics["explain_benchmark"] = believe_metrics(believe)
         if views:
             numbers.metrics["methods"] = method_metrics(views, numbers.layout)

@@ -34,6 +34,7 @@ from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.methods import MethodView, methods_section
 from kinodyn.report.metrics import utilisation_of
 from kinodyn.report.runs import RunResult, SideResult
+from kinodyn.report.trust_seeds import method_key, stated
 
 
 @dataclass(frozen=True)
@@ -125,22 +126,24 @@ def believe_metrics(inputs: BelieveInputs) -> dict[str, Any]:
 
 
 def _real_models_table(trust: dict[str, Any] | None) -> pd.DataFrame | None:
-    """Per trust-study model and method: deletion drops and top-row agreement with occlusion."""
-    if not trust or not trust.get("models"):
+    """Per trust-study model and method (``trust`` of metrics.json,
+    :func:`kinodyn.report.trust_seeds.trust_metrics`): the seed-mean deletion drops and top-row
+    agreement with occlusion, each with its interval over trials and seeds."""
+    models = {key: entry for key, entry in (trust or {}).items() if "runs" in entry}
+    if not models:
         return None
     rows = []
-    for key, study in trust["models"].items():
-        agreement = {}
-        for row in study["method_agreement"]:
-            first, second = row["methods"].split(" vs ")
-            if "Occlusion" in (first, second):
-                agreement[second if first == "Occlusion" else first] = \
-                    row["top_feature_agreement"]
-        for row in study["deletion"]:
-            rows.append({"model": model_title(key), "method": row["method"],
-                         "top-row drop": row["top_row_drop"],
-                         "random-row drop": row["random_row_drop"],
-                         "top row = occlusion's": agreement.get(row["method"], np.nan)})
+    occlusion = method_key("Occlusion")
+    for key, entry in models.items():
+        for method in entry["methods"]:
+            name = method_key(method)
+            pair = next((entry[k] for k in (f"{name}_vs_{occlusion}_top_feature_agreement",
+                                            f"{occlusion}_vs_{name}_top_feature_agreement")
+                         if k in entry), None)
+            rows.append({"model": model_title(key), "method": method,
+                         "top-row drop": stated(entry[f"deletion_{name}_top_drop"]),
+                         "random-row drop": stated(entry[f"deletion_{name}_random_drop"]),
+                         "top row = occlusion's": "n/a" if pair is None else stated(pair)})
     return pd.DataFrame(rows)
 
 
@@ -155,10 +158,12 @@ def believe_section(inputs: BelieveInputs, trust: dict[str, Any] | None, view: R
              *ground_truth_lines(inputs.benchmark)]
     real = _real_models_table(trust)
     if real is not None:
-        lines += ["\n**On this dataset's models** (trust study, first seed): the drop of the "
+        lines += ["\n**On this dataset's models** (trust study, every seed: the mean over "
+                  "the seeds and the 95% interval over test trials and seeds): the drop of the "
                   "predicted class's probability when each method's top row is deleted "
-                  "(higher: the row mattered more), and how often its top row is occlusion's:\n",
-                  markdown_table(real, float_format="{:.3f}".format)]
+                  "(higher: the row mattered more), and how often its top row is occlusion's, "
+                  "the exact per-row contribution to the logit for EventNetC:\n",
+                  markdown_table(real)]
     lines += _redrawn(inputs, view.paper_runs, view.layout, figures)
     if view.views:
         lines += methods_section(view.views, view.comparison, view.compared, view.layout,

@@ -46,6 +46,7 @@ from kinodyn.report.intervals import (
     utilisation_intervals,
 )
 from kinodyn.report.runs import SIDES, RunResult, by_model
+from kinodyn.report.trust_seeds import trust_metrics
 from kinodyn.report.uncertainty import Resampling
 
 if TYPE_CHECKING:
@@ -275,29 +276,6 @@ def transition_rows(runs: dict[str, RunResult], visual: np.ndarray, trial: str, 
     return rows
 
 
-def trust_metrics(trust: dict[str, Any]) -> dict[str, Any]:
-    """The trust study's headline numbers, for ``dvc metrics diff``."""
-    out: dict[str, Any] = {}
-    for key, study in trust["models"].items():
-        entry: dict[str, Any] = {
-            "cascade_final_spearman": study["cascading_randomisation"][-1]["judged_spearman"],
-            "cascade_passes": study["cascade_passes"],
-            "label_randomisation_spearman": study["label_randomisation"]["judged_spearman"],
-            "label_randomisation_passes": study["label_randomisation"]["passes"]}
-        for row in study["method_agreement"]:
-            name = row["methods"].lower().replace(" vs ", "_vs_").replace(" ", "_")
-            entry[f"{name}_top_feature_agreement"] = row["top_feature_agreement"]
-            entry[f"{name}_spearman"] = row["mean_spearman"]
-        for row in study["deletion"]:
-            name = row["method"].lower().replace(" ", "_")
-            entry[f"deletion_{name}_top_drop"] = row["top_row_drop"]
-            entry[f"deletion_{name}_random_drop"] = row["random_row_drop"]
-        out[key] = entry
-    for net in (trust.get("reduction") or {}).get("networks", []):
-        out[net["model"]] = {"test_f1_0": net["test_f1_0"], "test_f1_1": net["test_f1_1"]}
-    return out
-
-
 def _with_f1_intervals(table: pd.DataFrame, score_metrics: dict[str, Any],
                        model_runs: dict[str, list[RunResult]],
                        samples: dict[str, Any]) -> pd.DataFrame:
@@ -393,7 +371,7 @@ def report_metrics(
             "seed_baseline": result["seed_baseline"].to_dict(orient="records"),
             "distance": defined_records(result["distance"])}
     if trust is not None and trust.get("models"):
-        metrics["trust"] = trust_metrics(trust)
+        metrics["trust"] = trust_metrics(trust, model_runs, samples)
     if provenance is not None:
         metrics["provenance"] = compact_provenance(provenance)
     heldout = [m for m in settings.heldout if m in model_runs]

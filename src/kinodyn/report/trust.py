@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from kinodyn.evaluation import f1_per_class, feature_utilisation
@@ -14,70 +15,108 @@ from kinodyn.names.features import FeatureLayout
 from kinodyn.report.markdown import markdown_table
 from kinodyn.report.metrics import main_features_table
 from kinodyn.report.runs import RunResult
+from kinodyn.report.trust_seeds import method_key, stated
 
 
-def trust_sections(trust: dict[str, Any], model_runs: dict[str, list[RunResult]],
-                   figures: Path, layout: FeatureLayout) -> list[str]:
-    """Report sections of the trust study: sanity checks, second opinion, deletion, reduction."""
-    lines = ["\n## Can the explanations be trusted?\n"]
-    for key, study in trust["models"].items():
-        lines += _trust_model_section(key, study, trust["settings"], layout)
+def trust_sections(trust: dict[str, Any], numbers: dict[str, Any],
+                   model_runs: dict[str, list[RunResult]], figures: Path,
+                   layout: FeatureLayout) -> list[str]:
+    """Report sections of the trust study: sanity checks, second opinion, deletion, reduction;
+    ``numbers`` its seed statistics (``trust`` of metrics.json,
+    :func:`kinodyn.report.trust_seeds.trust_metrics`)."""
+    lines = ["\n## Can the explanations be trusted?\n",
+             "Each analysed model at every seed it was trained with: a number is the mean over "
+             "the seeds, with the per-seed values or the 95% interval over test trials and "
+             "seeds (as Table I's) beside it.\n"]
+    for key, studies in trust["models"].items():
+        lines += _trust_model_section(key, studies, numbers[key], trust["settings"], layout)
     reduction = trust.get("reduction") or {}
     if reduction.get("networks"):
         lines += _reduction_section(reduction, model_runs, layout)
     return lines
 
 
-def _trust_model_section(key: str, study: dict[str, Any], settings: dict[str, Any],
-                         layout: FeatureLayout) -> list[str]:
-    """One analysed model: sanity checks, second opinion, deletion test."""
+def _seeds(values: list[Any], digits: int = 2) -> str:
+    """Per-seed values as the report lists them, e.g. ``0.09, 0.12, 0.10``."""
+    return ", ".join("n/a" if v is None else f"{v:.{digits}f}" for v in values)
+
+
+def _passes(flags: list[bool]) -> str:
+    """``passes at every seed (3)``, or how many of the seeds it passes at, in bold."""
+    if all(flags):
+        return f"passes at every seed ({len(flags)})"
+    return f"**passes at {sum(flags)} of {len(flags)} seeds**"
+
+
+def _trust_model_section(key: str, studies: list[dict[str, Any]], numbers: dict[str, Any],
+                         settings: dict[str, Any], layout: FeatureLayout) -> list[str]:
+    """One analysed model over its seeds: sanity checks, second opinion, deletion test."""
     symbols = layout.symbol_of
     limit = settings["max_rank_correlation"]
-    lines: list[str] = []
-    lines.append(f"\n### {model_title(key)} (run `{study['run']}`, "
-                 f"{study['n_explained']} test samples)\n")
+    counts = sorted(set(numbers["n_explained"]))
+    explained = (f"{counts[0]} test samples each" if len(counts) == 1 else
+                 f"{', '.join(map(str, numbers['n_explained']))} test samples")
+    lines = [f"\n### {model_title(key)} (runs {', '.join(f'`{r}`' for r in numbers['runs'])}; "
+             f"{explained})\n"]
     lines.append("**Sanity checks** (Adebayo et al. 2018). Cascading randomisation "
                  "re-initialises the layers from the top down; an explanation that does not "
                  f"move (rank correlation of the row scores with the original >= {limit}) "
                  "fails. `judged_spearman` counts a map emptied by the randomisation as "
-                 "correlation 0.\n")
-    cascade = pd.DataFrame(study["cascading_randomisation"])[
-        ["randomised", "judged_spearman", "top_feature_agreement", "share_distance",
-         "prediction_agreement", "passes"]]
-    lines.append(markdown_table(cascade))
-    verdict = "passes" if study["cascade_passes"] else "**fails**"
-    label = study["label_randomisation"]
-    label_verdict = "passes" if label["passes"] else "**fails**"
-    lines.append(f"\nThe cascading check {verdict}. Label randomisation (a copy retrained "
-                 f"on permuted labels for {settings['label_randomisation_epochs']} epochs, "
-                 f"train accuracy {label['permuted_label_train_accuracy']:.2f} against "
-                 f"{label['true_label_train_accuracy']:.2f} on true labels): rank "
-                 f"correlation {label['judged_spearman']:.2f}, top-feature agreement "
-                 f"{label['top_feature_agreement']:.2f}; the check {label_verdict}.\n")
+                 "correlation 0. Seed means, and at how many seeds each step passes:\n")
+    cascade = pd.concat([pd.DataFrame(s["cascading_randomisation"]) for s in studies])
+    columns = ["judged_spearman", "top_feature_agreement", "share_distance",
+               "prediction_agreement"]
+    table = cascade.groupby("randomised", sort=False)[columns].mean().reset_index()
+    passing = cascade.groupby("randomised", sort=False)["passes"].sum().to_numpy()
+    table["passes"] = [f"{int(n)} of {len(studies)}" for n in passing]
+    lines.append(markdown_table(table))
+    label = [s["label_randomisation"] for s in studies]
+    lines.append(f"\nThe cascading check {_passes(numbers['cascade_passes'])}. Label "
+                 "randomisation (a copy retrained on permuted labels for "
+                 f"{settings['label_randomisation_epochs']} epochs, train accuracy "
+                 f"{_seeds([r['permuted_label_train_accuracy'] for r in label])} against "
+                 f"{_seeds([r['true_label_train_accuracy'] for r in label])} on true labels, "
+                 "per seed): rank correlation "
+                 f"{_seeds([r['judged_spearman'] for r in label])}, top-feature agreement "
+                 f"{_seeds([r['top_feature_agreement'] for r in label])}; the check "
+                 f"{_passes(numbers['label_randomisation_passes'])}.\n")
     lines.append("**Second opinion.** Integrated Gradients (captum, baseline: the mean "
                  "training image, positive attributions summed per row) and row occlusion "
                  "(captum FeatureAblation, each row replaced by its mean training value; the "
-                 "drop of the target logit) against Grad-CAM's row maxima:\n")
-    agreement = pd.DataFrame(study["method_agreement"])[
-        ["methods", "top_feature_agreement", "mean_spearman", "n_undefined"]]
-    agreement["n_undefined"] = agreement["n_undefined"].astype(int).astype(str)
-    lines.append(markdown_table(agreement))
-    shares = pd.DataFrame(study["top_feature_shares"]).T[list(layout.block_names)]
+                 "drop of the target logit) against Grad-CAM's row maxima; how often two "
+                 "methods name the same top row, and their mean rank correlation:\n")
+    rows = []
+    for i, row in enumerate(studies[0]["method_agreement"]):
+        name = method_key(row["methods"])
+        agreement = numbers[f"{name}_top_feature_agreement"]
+        spearman = numbers[f"{name}_spearman"]["mean"]
+        rows.append({"methods": row["methods"],
+                     "top_feature_agreement": stated(agreement, 2),
+                     "mean_spearman": np.nan if spearman is None else spearman,
+                     "n_undefined": str(int(sum(s["method_agreement"][i]["n_undefined"]
+                                                for s in studies)))})
+    lines.append(markdown_table(pd.DataFrame(rows)))
+    shares = pd.DataFrame({name: pd.DataFrame([s["top_feature_shares"][name] for s in studies])
+                           .mean() for name in studies[0]["top_feature_shares"]}).T
+    shares = shares[list(layout.block_names)]
+    favourite = {name: symbols[str(values.idxmax())] for name, values in shares.iterrows()}
     shares.columns = [symbols[c] for c in shares.columns]
     shares = (shares * 100).round(0).reset_index(names="top row (%)")
-    lines.append("\nShare of samples whose top row is each feature, per method:\n")
+    lines.append("\nShare of samples whose top row is each feature, per method (seed means):\n")
     lines.append(markdown_table(shares, float_format="{:.0f}".format))
-    favourite = {name: symbols[max(s, key=s.get)]
-                 for name, s in study["top_feature_shares"].items()}
     lines.append("\nMost frequent top row: " + "; ".join(
         f"{name} {feature}" for name, feature in favourite.items()) + ".\n")
     lines.append("\n**Faithfulness** (deletion test): the mean drop of the predicted "
                  "class's probability when each sample's top-ranked row is replaced by its "
                  "neutral value, against a uniformly random row.\n")
-    deletion = pd.DataFrame(study["deletion"])[["method", "top_row_drop", "random_row_drop",
-                                                 "n"]]
-    deletion["n"] = deletion["n"].astype(str)
-    lines.append(markdown_table(deletion, float_format="{:.3f}".format))
+    deletion = []
+    for row in studies[0]["deletion"]:
+        name = method_key(row["method"])
+        deletion.append({"method": row["method"],
+                         "top_row_drop": stated(numbers[f"deletion_{name}_top_drop"]),
+                         "random_row_drop": stated(
+                             numbers[f"deletion_{name}_random_drop"])})
+    lines.append(markdown_table(pd.DataFrame(deletion)))
     return lines
 
 
