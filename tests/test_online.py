@@ -21,7 +21,7 @@ from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.ingest import Trial, read_trial
 from kinodyn.errors import ArtifactError, ConfigError, RawDataError
 from kinodyn.evaluation import main_feature
-from kinodyn.explain.attributions import gradcam_maps
+from kinodyn.explain.attributions import gradcam_maps, neutral_image, occlusion_rows
 from kinodyn.explain.gradcam import grad_cam, hires_cam
 from kinodyn.learn.experiment import side_inputs, side_labels
 from kinodyn.online.cli import main as predict_main
@@ -226,6 +226,17 @@ def test_onnx_logits_equal_pytorchs_on_every_real_test_image(
         bias = model_.classifier.bias.detach().numpy()[predicted]
         np.testing.assert_allclose(hires.sum(axis=(1, 2)),
                                    logits[np.arange(len(x)), predicted] - bias, atol=1e-4)
+        # row occlusion in closed form is captum's, with the mean of the run's training images
+        train = side_inputs(read_npz(processed / "images" / "random.npz")["train_images"],
+                            side_labels(pd.read_parquet(processed / "labels.parquet"), "random",
+                                        "train"), MODELS[model]).x
+        neutral = predictor.trained.neutral
+        assert neutral is not None and neutral.shape == (3, 9, 10)
+        np.testing.assert_array_equal(neutral.numpy(), neutral_image(torch.from_numpy(train)))
+        (occluded,) = session.run(["occlusion"], {"images": x})
+        np.testing.assert_allclose(occluded, occlusion_rows(model_, torch.from_numpy(x), None,
+                                                            neutral), rtol=0, atol=1e-4)
+        assert sidecar["outputs"] == ["logits", "gradcam", "hirescam", "occlusion"]
 
 
 def test_sidecar_rebuilds_the_predictors_images_from_rows(
@@ -264,6 +275,31 @@ def test_predict_offers_hirescam_beside_the_papers_grad_cam(checkout: Path,
                    predictor.layout).features, 10, predictor.layout.relative_rows)[:1]))
     first = main_feature(gradcam_maps(predictor.trained.model, x, method="hirescam"))[0]
     assert table["hirescam_row"].iloc[0] == first
+
+
+def test_predict_offers_row_occlusion_with_the_runs_neutral_image(checkout: Path,
+                                                                   real_data: Path) -> None:
+    predictor = Predictor.from_run("cutting", "c1", 0, checkout, ("hirescam", "occlusion"))
+    _, table = predictor.predict_trial(trial_folder(real_data, "06_05/01"), "06_05/01")
+    assert list(table.columns)[6:] == ["hirescam_row", "hirescam", "occlusion_row", "occlusion",
+                                       "label"]
+    x = torch.from_numpy(predictor.images(relative_blocks(
+        read_trial(trial_folder(real_data, "06_05/01"), "06_05/01",
+                   predictor.layout).features, 10, predictor.layout.relative_rows)))
+    # one block at a time, as the predictor evaluates them (a batch rounds differently)
+    drops = np.concatenate([occlusion_rows(predictor.trained.model, x[i : i + 1], None,
+                                           predictor.trained.neutral) for i in range(len(x))])
+    expected = np.where(drops.max(axis=1) > 0, drops.argmax(axis=1), -1)
+    np.testing.assert_array_equal(table["occlusion_row"].to_numpy(), expected)
+    # without the pipeline's images a run has no neutral image, and occlusion says so
+    files = run_files(checkout, "cutting", "c1", 0)
+    bare = load_trained(dataclasses.replace(files, images=None, labels=None))
+    assert bare.neutral is None
+    with pytest.raises(ConfigError, match=(
+            r"^occlusion needs run c1-s0's neutral image, the mean of its training images: "
+            r"name the run by --dataset, --model and --seed in the pipeline checkout whose "
+            r"encode and label outputs it was trained on$")):
+        Predictor(bare, ("paper", "occlusion"))
 
 
 def test_cli_writes_the_table_and_the_timeline(checkout: Path, real_data: Path,

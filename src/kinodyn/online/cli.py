@@ -71,7 +71,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="a ROS 1 or ROS 2 bag of one trial (repeatable; docs/own-data.md)")
     parser.add_argument("--topics", type=Path, help="a YAML file of dataset.bag's keys "
                         "(topics, max_age_s, typestore) for --bag; default: the run's")
-    parser.add_argument("--methods", nargs="+", default=["paper"], choices=list(METHODS))
+    parser.add_argument("--methods", nargs="+", default=["paper"], choices=list(METHODS),
+                        help="the explanations whose main feature each block gets (occlusion "
+                        "needs the run named in its pipeline checkout)")
     parser.add_argument("--out", type=Path, help="folder of the tables and figures")
     parser.add_argument("--onnx", type=Path, help="also export the model as ONNX here")
     args = parser.parse_args(argv)

@@ -3,7 +3,9 @@
 ``<out>.onnx`` takes one float32 input ``images``: ``(B, 3, L, M)`` for EventNetC, ``(B, 3, 3,
 L, M)`` for EventNetCLSTM (blocks k-2, k-1, k, oldest first) and returns ``logits`` ``(B, 2)``;
 EventNetC's graph also returns ``gradcam`` and ``hirescam`` ``(B, L, M - 6)``, the signed
-Grad-CAM and HiResCAM maps of the predicted class. Beside it, ``<out>.json`` holds what turns
+Grad-CAM and HiResCAM maps of the predicted class, and, where the run was loaded with its
+training images, ``occlusion`` ``(B, L)``: the drop of the predicted class's logit when each row
+is replaced by the run's neutral image (row occlusion). Beside it, ``<out>.json`` holds what turns
 rows into that input: the feature rows, the relative rows, the block size, the training scaler
 (``scale``, ``offset``: x * scale + offset) and the colour table (``rgb`` ``(N + 3, 3)``: N
 colours, then under, over, bad) with matplotlib's index arithmetic
@@ -14,10 +16,13 @@ activations ``A`` ``(K, L, w)``, so d logit_c / d A_k is the classifier's row c 
 Grad-CAM's weight ``w_ck`` its mean over (L, w): a fixed ``(C, K)`` matrix. The map
 ``sum_k w_ck A_k`` is then one product, which ONNX can hold (it has no autograd); HiResCAM's
 ``sum_k (d logit_c / d A_k) * A_k`` is the classifier's row c times ``A``, summed over the
-channels, so its cells add up to the logit less the bias. ``tests/test_online.py`` checks
-both against :func:`kinodyn.explain.gradcam.grad_cam` and
-:func:`~kinodyn.explain.gradcam.hires_cam`. The ConvLSTM's maps run through time and are not
-exported.
+channels, so its cells add up to the logit less the bias. Every kernel is one row high, so
+row r of ``A`` depends on row r of the image alone, and replacing that row by the neutral
+image's changes the logit by row r of ``sum_k (d logit_c / d A_k) * (A_k - A_k(neutral))``:
+row occlusion in closed form, exact. ``tests/test_online.py`` checks the three against
+:func:`kinodyn.explain.gradcam.grad_cam`, :func:`~kinodyn.explain.gradcam.hires_cam` and
+:func:`~kinodyn.explain.attributions.occlusion_rows`. The ConvLSTM's maps run through time
+and are not exported.
 """
 
 from __future__ import annotations
@@ -70,24 +75,36 @@ def quiet_exporter() -> Iterator[None]:
 
 class GradCamHead(nn.Module):
     """EventNetC with its closed-form Grad-CAM and HiResCAM: ``images`` ``(B, 3, L, M)`` ->
-    ``(logits (B, C), Grad-CAM and HiResCAM signed maps of the argmax class (B, L, M - 6))``."""
+    ``(logits (B, C), Grad-CAM and HiResCAM signed maps of the argmax class (B, L, M - 6))``,
+    and with a ``neutral`` image ``(3, L, M)`` also row occlusion ``(B, L)`` (module doc)."""
 
-    def __init__(self, model: EventNetC) -> None:
+    def __init__(self, model: EventNetC, neutral: torch.Tensor | None = None) -> None:
         super().__init__()
         self.model = model
         rows = model.classifier.weight.detach()  # (C, K * L * w)
         k = model.conv3.out_channels
         self.register_buffer("gradients", rows.reshape(rows.shape[0], k, -1))  # (C, K, L * w)
         self.register_buffer("weights", self.gradients.mean(dim=2))  # (C, K)
+        self.occludes = neutral is not None
+        if neutral is not None:
+            self.register_buffer("neutral", neutral.detach().to(torch.float32)[None].clone())
 
-    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def activation(self, images: torch.Tensor) -> torch.Tensor:
+        """The last conv's activations ``A`` ``(B, K, L, M - 6)``."""
         model = self.model
-        activation = model.conv3(model.activation(model.conv2(model.conv1(images))))
-        logits = model.classifier(activation.flatten(1))
+        return model.conv3(model.activation(model.conv2(model.conv1(images))))
+
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        activation = self.activation(images)
+        logits = self.model.classifier(activation.flatten(1))
         predicted = logits.argmax(dim=1)
         gradcam = torch.einsum("bk,bkhw->bhw", self.weights[predicted], activation)
         gradients = self.gradients[predicted].reshape(activation.shape)  # d logit / d A
-        return logits, gradcam, (gradients * activation).sum(dim=1)
+        hirescam = (gradients * activation).sum(dim=1)
+        if not self.occludes:
+            return logits, gradcam, hirescam
+        change = activation - self.activation(self.neutral)
+        return logits, gradcam, hirescam, (gradients * change).sum(dim=(1, 3))
 
 
 def input_shape(trained: TrainedRun) -> tuple[int, ...]:
@@ -99,7 +116,10 @@ def input_shape(trained: TrainedRun) -> tuple[int, ...]:
 def export_graph(trained: TrainedRun) -> tuple[nn.Module, list[str]]:
     """The module exported and its output names."""
     if isinstance(trained.model, EventNetC):
-        return GradCamHead(trained.model).eval(), ["logits", "gradcam", "hirescam"]
+        outputs = ["logits", "gradcam", "hirescam"]
+        if trained.neutral is not None:
+            outputs.append("occlusion")
+        return GradCamHead(trained.model, trained.neutral).eval(), outputs
     return trained.model, ["logits"]
 
 

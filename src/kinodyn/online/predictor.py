@@ -27,7 +27,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import torch
-from torch import nn
 
 from kinodyn.data.bags import read_bag_trial, topic_layout
 from kinodyn.data.blocks import relative_blocks
@@ -46,6 +45,7 @@ from kinodyn.explain.attributions import (
     gradcam_maps,
     gradcam_result,
     integrated_gradients_rows,
+    occlusion_rows,
 )
 from kinodyn.explain.maps import display_maps
 from kinodyn.learn.experiment import SEQUENCE_LENGTH
@@ -57,14 +57,20 @@ from kinodyn.online.stream import CompletedBlock, Row, RowStream
 
 logger = logging.getLogger(__name__)
 
-#: ``(model, inputs (1, ...)) -> maps (1, L, M')`` whose row of the maximum is the main feature,
+#: ``(run, inputs (1, ...)) -> maps (1, L, M')`` whose row of the maximum is the main feature,
 #: by the method's name in :mod:`kinodyn.names.methods` (``paper``: the paper's Grad-CAM).
-Method = Callable[[nn.Module, torch.Tensor], np.ndarray]
+#: ``occlusion`` is the drop of the predicted class's logit when a row is replaced by the run's
+#: neutral image (:attr:`TrainedRun.neutral`), exact for EventNetC (every kernel is one row
+#: high, the classifier linear: :func:`kinodyn.explain.groundtruth.row_occlusion`).
+Method = Callable[[TrainedRun, torch.Tensor], np.ndarray]
 METHODS: dict[str, Method] = {
-    "paper": lambda model, x: gradcam_maps(model, x),
-    "hirescam": lambda model, x: gradcam_maps(model, x, method="hirescam"),
-    "integrated_gradients": lambda model, x: integrated_gradients_rows(model, x)[:, :, None],
+    "paper": lambda run, x: gradcam_maps(run.model, x),
+    "hirescam": lambda run, x: gradcam_maps(run.model, x, method="hirescam"),
+    "integrated_gradients": lambda run, x: integrated_gradients_rows(run.model, x)[:, :, None],
+    "occlusion": lambda run, x: occlusion_rows(run.model, x, None, run.neutral)[:, :, None],
 }
+#: The methods that need the run's neutral image.
+NEEDS_NEUTRAL: tuple[str, ...] = ("occlusion",)
 
 
 @dataclass(frozen=True)
@@ -93,6 +99,12 @@ class Predictor:
         if unknown or not methods:
             raise ConfigError(f"unknown explanation method(s) {unknown}: choose from "
                               f"{', '.join(METHODS)}")
+        needing = [m for m in methods if m in NEEDS_NEUTRAL]
+        if needing and trained.neutral is None:
+            raise ConfigError(
+                f"{', '.join(needing)} needs run {trained.run}'s neutral image, the mean of its "
+                "training images: name the run by --dataset, --model and --seed in the "
+                "pipeline checkout whose encode and label outputs it was trained on")
         self.trained = trained
         self.methods = tuple(methods)
         self.layout = trained.params.dataset.layout
@@ -131,7 +143,7 @@ class Predictor:
             logits = predict_logits(model, x)
         for name in self.methods:
             if name != "paper":
-                mains[name] = int(main_feature(METHODS[name](model, x))[0])
+                mains[name] = int(main_feature(METHODS[name](self.trained, x))[0])
         probability = float(torch.softmax(logits, dim=1)[0, 1])
         return probability, int(logits.argmax(dim=1)[0]), {m: mains[m] for m in self.methods}
 

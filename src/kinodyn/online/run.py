@@ -18,11 +18,12 @@ import yaml
 from kinodyn.data.encoding import ColorTable, color_table
 from kinodyn.data.scaling import MinMaxScaler, scalers_from_json
 from kinodyn.errors import ArtifactError, ConfigError
+from kinodyn.explain.attributions import neutral_image
 from kinodyn.explain.maps import expected_identity, load_model
 from kinodyn.learn.checkpoints import checkpoint_metadata
-from kinodyn.learn.experiment import Run, run_specs
+from kinodyn.learn.experiment import Run, run_specs, side_inputs, side_labels
 from kinodyn.learn.identity import read_identity
-from kinodyn.pipeline.artifacts import read_json, read_parquet
+from kinodyn.pipeline.artifacts import read_json, read_npz, read_parquet
 from kinodyn.pipeline.params import Params, load_params, read_params
 
 logger = logging.getLogger(__name__)
@@ -46,7 +47,10 @@ class RunFiles:
 @dataclass(frozen=True)
 class TrainedRun:
     """What prediction needs: the model (eval mode), its split's training scaler, the colour
-    table and the params (layout, block size M, label settings) it was trained with."""
+    table and the params (layout, block size M, label settings) it was trained with; ``neutral``
+    ``(3, L, M)`` the mean of its training images per row and channel (the trust study's
+    neutral image, :func:`~kinodyn.explain.attributions.neutral_image`), which row occlusion
+    puts in place of a row: None where the run was loaded without its pipeline's images."""
 
     model: torch.nn.Module
     architecture: str
@@ -56,6 +60,7 @@ class TrainedRun:
     table: ColorTable
     params: Params
     files: RunFiles | None = None  # None: built in memory (the latency benchmark)
+    neutral: torch.Tensor | None = None
 
     @property
     def block_size(self) -> int:
@@ -102,7 +107,8 @@ def load_trained(files: RunFiles) -> TrainedRun:
     params' run its metadata names) with the params' architecture, features, block size and
     training settings, trained on ``files.images`` and ``files.labels`` where they are there
     (:func:`~kinodyn.learn.identity.check_identity`); the scaler's features must be the
-    layout's. An :class:`ArtifactError` or :class:`ConfigError` line otherwise."""
+    layout's. An :class:`ArtifactError` or :class:`ConfigError` line otherwise. Where the
+    images and labels are there, the run's neutral image is computed from its training side."""
     params = read_params(load_params(files.params, validate=False))
     # the run the file names, from its header (load_model reads the tensors once)
     recorded = read_identity(files.checkpoint, checkpoint_metadata(files.checkpoint)).run
@@ -125,7 +131,13 @@ def load_trained(files: RunFiles) -> TrainedRun:
     if scaler.features != layout.block_names:
         raise ArtifactError(f"{files.scalers}: scaler features {', '.join(scaler.features)} "
                             f"are not {files.params}'s {', '.join(layout.block_names)}")
+    neutral = None
+    if labels is not None and files.images is not None:
+        encoded = read_npz(files.images / f"{spec.split}.npz")
+        train = side_inputs(encoded["train_images"], side_labels(labels, spec.split, "train"),
+                            spec.architecture)
+        neutral = neutral_image(torch.from_numpy(train.x))
     logger.info("loaded run %s (%s, split %s)", name, spec.architecture, spec.split)
     return TrainedRun(model=model, architecture=spec.architecture, split=spec.split, run=name,
                       scaler=scaler, table=color_table(params.encode.colormap),
-                      params=params, files=files)
+                      params=params, files=files, neutral=neutral)
