@@ -1,9 +1,15 @@
 """``kinodyn calibrate [RAW_DIR] [DESCRIPTIONS]``: fit the real robot's
 controller gain Kp, its command-to-velocity delay and its sensor's noise and clock from the
-authors' cutting trials (:mod:`kinodyn.data.calibration`), and print them with the fits' R².
+authors' cutting trials (:mod:`kinodyn.data.calibration`), and print them with the fits' R²;
+then the robot's per-axis, per-trial distributions (:mod:`kinodyn.data.robot_fit`: sensor noise
+at rest, force spectrum in motion, row spacing, the windowed delay and gain under load) and the
+trials whose described Ka their motion contradicts.
 
-The numbers it prints are the ones recorded in ``conf/config.yaml`` (``simulation.calibration``)
-and used by the pushing simulator; ``--trials`` also prints the per-trial fits.
+The first numbers are the ones recorded in ``conf/config.yaml`` (``simulation.calibration``)
+and used by the pushing simulator; ``--trials`` also prints the per-trial fits; ``--against
+DATASET`` runs the same per-axis estimators on that dataset's raw files (``dataset.raw_dir``,
+``descriptions`` and ``objects`` of ``conf/dataset/<DATASET>.yaml``, e.g. ``pushing`` once
+``dvc repro simulate`` has written them) and prints both side by side.
 """
 
 from __future__ import annotations
@@ -11,14 +17,29 @@ from __future__ import annotations
 import logging
 import sys
 from pathlib import Path
+from typing import Any
+
+import yaml
 
 from kinodyn.data.calibration import GAIN_TOLERANCE, MIN_R2, calibrate, real_trials
+from kinodyn.data.robot_fit import (
+    AXES,
+    KA_FACTOR,
+    REST_SPEED_M_S,
+    SPECTRUM_BAND_HZ,
+    robot_fits,
+    robot_summary,
+    robot_trials,
+)
+from kinodyn.errors import ConfigError
 from kinodyn.failures import ArgumentParser
 from kinodyn.pipeline.stage import setup_logging
 
 logger = logging.getLogger("kinodyn.calibrate")
 DEFAULT_RAW = Path("../shared/data/cutting_datasets")
 DEFAULT_DESCRIPTIONS = Path("../shared/data/dataset_descriptions.csv")
+DATASETS = Path("conf/dataset")
+REAL_OBJECTS = ("zucchini", "potato", "carrot")
 
 
 def summary_lines(summary: dict[str, float]) -> list[str]:
@@ -37,17 +58,89 @@ def summary_lines(summary: dict[str, float]) -> list[str]:
     ]
 
 
+def _spread(entry: dict[str, Any], scale: float, digits: int) -> str:
+    """A distribution as ``median [p25, p75]`` (scaled), or n/a where it has no value."""
+    if not entry["n"]:
+        return "n/a"
+    return (f"{entry['median'] * scale:.{digits}f} [{entry['p25'] * scale:.{digits}f}, "
+            f"{entry['p75'] * scale:.{digits}f}]")
+
+
+def robot_lines(summaries: dict[str, dict[str, Any]]) -> list[str]:
+    """The per-axis distributions of each named summary (:func:`robot_summary`), one quantity
+    a line, the summaries side by side (``name: value``), then their flagged trials."""
+    def line(label: str, value: Any) -> str:
+        return f"{label}: " + "; ".join(f"{name} {value(s)}" for name, s in summaries.items())
+
+    def per_axis(key: str, scale: float, digits: int) -> Any:
+        return lambda s: " / ".join(_spread(s[key][axis], scale, digits) for axis in AXES) + \
+            f" ({s[key]['x']['n']} trials)"
+
+    band = f"{SPECTRUM_BAND_HZ[0]:.0f}-{SPECTRUM_BAND_HZ[1]:.0f} Hz"
+    lines = [
+        "per trial, median [25 %, 75 %] over trials; x / y / z:",
+        line(f"force std in a 10-row block at rest (N; below {1000 * REST_SPEED_M_S:.1f} mm/s)",
+             per_axis("force_rest", 1.0, 4)),
+        line("position std in a 10-row block at rest (µm)", per_axis("position_rest", 1e6, 2)),
+        line(f"force spectrum slope in motion ({band})", per_axis("slope", 1.0, 2)),
+        line("row spacing (ms, each trial's median)",
+             lambda s: f"{_spread(s['spacing_s'], 1000, 2)}, {1000 * s['spacing_s']['min']:.2f}"
+                       f"-{1000 * s['spacing_s']['max']:.2f} ({s['spacing_s']['n']} trials)"),
+        line("command-to-motion delay (ms; windowed cross-correlation of u_y and dp_y/dt)",
+             lambda s: f"{_spread(s['delay_s'], 1000, 0)} ({s['delay_s']['n']} windows of "
+                       f"{s['delay_s']['trials']} trials)"),
+        line("motion / command gain in those windows",
+             lambda s: f"{_spread(s['gain'], 1, 2)} ({s['gain']['n']} windows of "
+                       f"{s['gain']['trials']} trials)"),
+    ]
+    for name, s in summaries.items():
+        if not s["flagged"]:
+            lines.append(f"{name}: every trial's motion agrees with its described Ka (within "
+                         f"a factor {KA_FACTOR:.0f})")
+        for flag in s["flagged"]:
+            lines.append(f"{name}: {flag['trial']}: Ka {flag['ka']:g} described, "
+                         f"{flag['ka_motion']:.4f} in its motion ({flag['gain']:.1f}x); its "
+                         "gains are left out above")
+    return lines
+
+
+def dataset_files(name: str, datasets: Path = DATASETS) -> tuple[Path, Path, tuple[str, ...]]:
+    """``(raw_dir, descriptions, objects)`` of ``datasets/<name>.yaml``'s ``dataset`` section."""
+    path = datasets / f"{name}.yaml"
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in datasets.glob("*.yaml")))
+        raise ConfigError(f"{path}: no such dataset file (known: {known})")
+    section = (yaml.safe_load(path.read_text(encoding="utf-8")) or {}).get("dataset") or {}
+    missing = [key for key in ("raw_dir", "descriptions", "objects") if key not in section]
+    if missing:
+        raise ConfigError(f"{path}: dataset has no {', '.join(missing)}")
+    return Path(section["raw_dir"]), Path(section["descriptions"]), tuple(section["objects"])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="kinodyn calibrate",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("raw_dir", nargs="?", type=Path, default=DEFAULT_RAW)
     parser.add_argument("descriptions", nargs="?", type=Path, default=DEFAULT_DESCRIPTIONS)
     parser.add_argument("--trials", action="store_true", help="print the per-trial fits too")
+    parser.add_argument("--against", metavar="DATASET",
+                        help="also measure this dataset's raw files (conf/dataset/<DATASET>.yaml)")
     args = parser.parse_args(argv)
     setup_logging()
     table, summary = calibrate(real_trials(args.raw_dir, args.descriptions))
     if args.trials:
         sys.stdout.write(table.to_string(index=False, float_format="%.4g") + "\n")
     sys.stdout.write("\n".join(summary_lines(summary)) + "\n")
+    sources = {"real": (args.raw_dir, args.descriptions, REAL_OBJECTS)}
+    if args.against:
+        sources[args.against] = dataset_files(args.against)
+    summaries = {}
+    for name, (raw_dir, descriptions, objects) in sources.items():
+        per_trial, windows = robot_fits(robot_trials(raw_dir, descriptions, objects))
+        if args.trials:
+            sys.stdout.write(f"{name}:\n" + per_trial.to_string(index=False, float_format="%.4g")
+                             + "\n")
+        summaries[name] = robot_summary(per_trial, windows)
+    sys.stdout.write("\n".join(robot_lines(summaries)) + "\n")
     return 0
 

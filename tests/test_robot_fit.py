@@ -1,0 +1,139 @@
+"""The robot's per-axis, per-trial measurements (kinodyn.data.robot_fit) on synthetic trials
+whose answers are known, on the authors' real trials, and as `kinodyn calibrate` prints them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import PROJECT_ROOT
+
+from kinodyn.data.robot_fit import (
+    RobotTrial,
+    block_speeds,
+    delay_windows,
+    rest_noise,
+    robot_fits,
+    robot_summary,
+    robot_trials,
+    spectrum_slopes,
+)
+from kinodyn.errors import ConfigError
+from kinodyn.tools.calibrate import REAL_OBJECTS, dataset_files, robot_lines
+
+DT = 0.005
+
+
+def _trial(p: np.ndarray, f_s: np.ndarray, ka: float = 0.005) -> RobotTrial:
+    stamps = np.arange(len(p)) * DT
+    return RobotTrial("x/01", ka, stamps, p, f_s, np.zeros_like(f_s))
+
+
+def test_block_speeds_are_the_slope_over_the_block_and_its_neighbours() -> None:
+    # 10 blocks at 1 mm/s on y, then 10 at rest: interior blocks have exactly those speeds
+    y = np.concatenate([np.arange(100) * DT * 1e-3, np.full(100, 99 * DT * 1e-3)])
+    p = np.column_stack([np.zeros(200), y, np.zeros(200)])
+    speeds = block_speeds(_trial(p, np.zeros((200, 3))))
+    assert speeds.shape == (20, 3)
+    np.testing.assert_allclose(speeds[:9, 1], 1e-3, rtol=1e-9)
+    np.testing.assert_allclose(speeds[11:, 1], 0.0, atol=1e-15)
+    assert 0 < speeds[9, 1] < 1e-3 and 0 < speeds[10, 1] < 1e-3  # windows across the stop
+    n_rest, _, _ = rest_noise(_trial(p, np.zeros((200, 3))))
+    assert n_rest == 9  # blocks 11-19: block 10's window holds block 9's motion
+
+
+def test_rest_noise_is_the_within_block_residual_spread_per_axis() -> None:
+    rng = np.random.default_rng(0)
+    rows = 40000
+    p = 0.3 + rng.normal(0, [0.5e-6, 1e-6, 2e-6], (rows, 3))
+    f = np.linspace(0, 1, rows)[:, None] + rng.normal(0, [0.01, 0.05, 0.02], (rows, 3))
+    n_rest, force, position = rest_noise(_trial(p, f))
+    assert n_rest == 4000  # noise of a few µm moves no block's speed near 0.2 mm/s
+    # a block's residual std from its line has 8 degrees of freedom: its median is sigma times
+    # sqrt(median of chi2(8) / 8) = 0.958; the force's slow ramp (1 N over 200 s) is a line,
+    # removed within each block
+    np.testing.assert_allclose(force / [0.01, 0.05, 0.02], 0.958, atol=0.01)
+    np.testing.assert_allclose(position / [0.5e-6, 1e-6, 2e-6], 0.958, atol=0.01)
+
+
+def _power_law(rows: int, exponent: float, seed: int) -> np.ndarray:
+    """Noise whose power falls as f^exponent (white noise shaped in frequency)."""
+    spectrum = np.fft.rfft(np.random.default_rng(seed).normal(size=rows))
+    frequency = np.fft.rfftfreq(rows, DT)
+    frequency[0] = frequency[1]
+    return np.fft.irfft(spectrum * frequency ** (exponent / 2), n=rows)
+
+
+@pytest.mark.parametrize("exponent", [0.0, -1.0, -1.5])
+def test_the_spectrum_slope_recovers_a_power_law(exponent: float) -> None:
+    rows = 8192
+    values = np.column_stack([_power_law(rows, exponent, seed) for seed in range(3)])
+    moving = np.ones(rows, dtype=bool)
+    moving[4000:4100] = False  # two runs, both long enough
+    slopes = spectrum_slopes(np.arange(rows) * DT, values, moving)
+    np.testing.assert_allclose(slopes, exponent, atol=0.15)
+    assert np.isnan(spectrum_slopes(np.arange(rows) * DT, values, moving & False)).all()
+
+
+def test_the_windowed_delay_and_gain_of_a_known_robot() -> None:
+    # the robot makes 80 % of the commanded motion, 70 ms late; the command is smooth
+    rng = np.random.default_rng(1)
+    stamps = np.arange(4000) * DT
+    command = np.convolve(rng.normal(0, 0.01, 4000), np.ones(40) / 40, mode="same")
+    integral = np.concatenate([[0.0], np.cumsum((command[1:] + command[:-1]) / 2 * DT)])
+    position = 0.8 * np.interp(stamps - 0.070, stamps, integral)
+    windows = delay_windows(stamps, position, command)
+    # 1 s windows every 0.5 s from 0.3 s (the largest lag) while one fits in the 20 s
+    assert len(windows) == 38
+    np.testing.assert_allclose(windows["delay_s"], 0.070, atol=1e-9)
+    np.testing.assert_allclose(windows["gain"], 0.8, rtol=0.03)
+    assert (windows["correlation"] > 0.95).all()
+
+
+@pytest.fixture(scope="module")
+def real_fits(real_data: Path):
+    trials = robot_trials(real_data / "cutting_datasets",
+                          real_data / "dataset_descriptions.csv", REAL_OBJECTS)
+    return robot_fits(trials)
+
+
+def test_the_real_robot_per_axis_and_the_trial_its_description_contradicts(real_fits) -> None:
+    per_trial, windows = real_fits
+    summary = robot_summary(per_trial, windows)
+    assert summary["trials"] == 43  # 44 trials, 12_05/25 undescribed
+    # one trial's motion contradicts its description: Ka 0.0001 described, 0.005 moved
+    (flag,) = summary["flagged"]
+    assert flag["trial"] == "06_05/02" and flag["ka"] == 0.0001
+    assert flag["ka_motion"] == pytest.approx(0.0048, abs=1e-4)
+    assert summary["delay_s"]["median"] == pytest.approx(0.080, abs=1e-9)  # a 2 ms grid
+    assert (summary["delay_s"]["n"], summary["delay_s"]["trials"]) == (517, 41)
+    assert summary["gain"]["trials"] == 40  # 06_05/02's gains left out
+    assert 0.80 < summary["gain"]["median"] < 0.88
+    # y, the sawing axis, is the noisy one at rest; x and z are alike
+    force = {axis: summary["force_rest"][axis]["median"] for axis in "xyz"}
+    assert force["y"] > 4 * force["x"] and force["y"] > 4 * force["z"]
+    assert summary["force_rest"]["x"]["n"] == 21
+    assert all(summary["position_rest"][axis]["median"] < 1e-6 for axis in "xyz")
+    assert summary["spacing_s"]["min"] < 0.0031 and summary["spacing_s"]["max"] > 0.0059
+
+
+def test_calibrate_prints_each_quantity_side_by_side(real_fits) -> None:
+    summary = robot_summary(*real_fits)
+    lines = robot_lines({"real": summary, "again": summary})
+    assert lines[0] == "per trial, median [25 %, 75 %] over trials; x / y / z:"
+    assert lines[5].startswith("command-to-motion delay (ms; windowed cross-correlation of "
+                               "u_y and dp_y/dt): real 80 [70, 120] (517 windows of 41 trials)"
+                               "; again 80 [70, 120]")
+    assert lines[-1] == ("again: 06_05/02: Ka 0.0001 described, 0.0048 in its motion (48.1x); "
+                         "its gains are left out above")
+
+
+def test_against_names_a_datasets_files_or_says_which_exist() -> None:
+    raw, descriptions, objects = dataset_files("pushing", PROJECT_ROOT / "conf" / "dataset")
+    assert (raw, descriptions) == (Path("data/raw/pushing_datasets"),
+                                   Path("data/raw/pushing_descriptions.csv"))
+    assert objects == ("cork", "sandpaper", "felt", "gouache_paper", "crafting_paper")
+    with pytest.raises(ConfigError, match=r"pushng\.yaml: no such dataset file \(known: .*"
+                                          r"cutting, .*pushing, "):
+        dataset_files("pushng", PROJECT_ROOT / "conf" / "dataset")
