@@ -59,8 +59,8 @@ train: {}
 models: {}
 gradcam: {}
 explain_benchmark: {}
-# Can the explanations be trusted? (stage trust) Models analysed (their first seed; [] for no
-# study), the model whose training the reduced networks repeat, the reduced networks
+# Can the explanations be trusted? (stage trust) Models analysed (at every seed; [] for no
+# study), the model whose first seed's training the reduced networks repeat, the reduced networks
 # (reduced_net1..3, the paper's; [] for none), and the study's sizes.
 trust:
   models: ???

@@ -203,7 +203,7 @@ class ExplainBenchmarkParams:
 
 @dataclass(frozen=True, kw_only=True)
 class TrustParams:
-    """``trust``: the models analysed (at their first seed) and the reduced networks."""
+    """``trust``: the models analysed (at every seed) and the reduced networks."""
 
     models: tuple[str, ...] = setting(strings)  # keys of ``models`` (checked with them)
     reduction_reference: str = setting(as_is)
