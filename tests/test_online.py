@@ -261,6 +261,13 @@ def test_sidecar_rebuilds_the_predictors_images_from_rows(
     np.testing.assert_array_equal(image, expected)
 
 
+def trial_images(predictor: Predictor, real_data: Path, trial: str) -> torch.Tensor:
+    """The network images of every block of a real trial, as the predictor draws them."""
+    rows = read_trial(trial_folder(real_data, trial), trial, predictor.layout).features
+    return torch.from_numpy(predictor.images(relative_blocks(
+        rows, predictor.trained.block_size, predictor.layout.relative_rows)))
+
+
 def test_predict_offers_hirescam_beside_the_papers_grad_cam(checkout: Path,
                                                             real_data: Path) -> None:
     predictor = Predictor.from_run("cutting", "c1", 0, checkout, ("paper", "hirescam"))
@@ -270,9 +277,7 @@ def test_predict_offers_hirescam_beside_the_papers_grad_cam(checkout: Path,
     names = predictor.layout.block_names
     assert set(table["hirescam"]) <= {*names, "none"}
     # each block's HiResCAM row is its own map's (the first block, by the library's function)
-    x = torch.from_numpy(predictor.images(relative_blocks(
-        read_trial(trial_folder(real_data, "06_05/01"), "06_05/01",
-                   predictor.layout).features, 10, predictor.layout.relative_rows)[:1]))
+    x = trial_images(predictor, real_data, "06_05/01")[:1]
     first = main_feature(gradcam_maps(predictor.trained.model, x, method="hirescam"))[0]
     assert table["hirescam_row"].iloc[0] == first
 
@@ -283,9 +288,7 @@ def test_predict_offers_row_occlusion_with_the_runs_neutral_image(checkout: Path
     _, table = predictor.predict_trial(trial_folder(real_data, "06_05/01"), "06_05/01")
     assert list(table.columns)[6:] == ["hirescam_row", "hirescam", "occlusion_row", "occlusion",
                                        "label"]
-    x = torch.from_numpy(predictor.images(relative_blocks(
-        read_trial(trial_folder(real_data, "06_05/01"), "06_05/01",
-                   predictor.layout).features, 10, predictor.layout.relative_rows)))
+    x = trial_images(predictor, real_data, "06_05/01")
     # one block at a time, as the predictor evaluates them (a batch rounds differently)
     drops = np.concatenate([occlusion_rows(predictor.trained.model, x[i : i + 1], None,
                                            predictor.trained.neutral) for i in range(len(x))])
