@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from kinodyn.report.summary import lead_line, table_line
+from kinodyn.report.summary import lead_line, reference_line, table_line
 
 
 def test_the_paper_values_inside_and_outside_the_intervals() -> None:
@@ -37,3 +37,21 @@ def test_the_lead_of_every_row_that_warned() -> None:
                                     "onsets, every seed): EventNetC1 2.0 blocks (0.081 s; 6.67 "
                                     "of 9 onsets warned).\n")
     assert lead_line({}) is None
+
+
+def test_the_agreement_with_the_exact_reference_per_method_and_model() -> None:
+    trust = {
+        "c1": {"runs": ["c1-s0", "c1-s1"], "methods": ["Grad-CAM", "HiResCAM", "Occlusion"],
+               "grad-cam_vs_occlusion_top_feature_agreement": {"mean": 0.354,
+                                                               "ci95": [0.25, 0.455]},
+               "hirescam_vs_occlusion_top_feature_agreement": {"mean": 0.52}},
+        "c2": {"runs": ["c2-s0"], "methods": ["Grad-CAM", "HiResCAM", "Occlusion"],
+               "grad-cam_vs_occlusion_top_feature_agreement": {"mean": None}},
+        "reduced_net1": {"test_f1_0": 0.8, "test_f1_1": 0.7}}
+    assert reference_line(trust) == (
+        "**Against the exact reference on this dataset's models** (the trust study, every "
+        "seed): how often a method's top row is row occlusion's, the exact per-row contribution "
+        "to the logit for EventNetC (seed mean [95 % interval over test trials and seeds]): "
+        "Grad-CAM EventNetC1 35% [25%, 46%]; HiResCAM EventNetC1 52%.\n")
+    assert reference_line({"reduced_net1": {"test_f1_0": 0.8}}) is None
+    assert reference_line(None) is None

@@ -14,6 +14,7 @@ from kinodyn.names.architectures import model_title
 from kinodyn.names.methods import method_title
 from kinodyn.report.baselines import verdict_lines
 from kinodyn.report.metrics import main_feature_of, utilisation_of
+from kinodyn.report.trust_seeds import method_key
 
 if TYPE_CHECKING:
     from kinodyn.report.believe import BelieveInputs
@@ -75,6 +76,41 @@ def explanation_lines(believe: BelieveInputs, numbers: ReportNumbers) -> list[st
     return lines
 
 
+def _share(entry: dict[str, Any]) -> str:
+    """A seed-mean share with its interval, as ``52% [45%, 60%]``."""
+    text = f"{entry['mean']:.0%}"
+    if "ci95" in entry:
+        text += f" [{entry['ci95'][0]:.0%}, {entry['ci95'][1]:.0%}]"
+    return text
+
+
+def reference_line(trust: dict[str, Any] | None) -> str | None:
+    """How often each method's top row is row occlusion's on the trust study's models (the
+    ``trust`` metrics, :mod:`kinodyn.report.trust_seeds`: seed mean and interval over trials
+    and seeds); None without a trust study."""
+    models = {key: entry for key, entry in (trust or {}).items() if "runs" in entry}
+    if not models:
+        return None
+    occlusion = method_key("Occlusion")
+    parts = []
+    for method in next(iter(models.values()))["methods"]:
+        name = method_key(method)
+        shares = []
+        for key, entry in models.items():
+            pair = (entry.get(f"{name}_vs_{occlusion}_top_feature_agreement")
+                    or entry.get(f"{occlusion}_vs_{name}_top_feature_agreement"))
+            if pair is not None and pair["mean"] is not None:
+                shares.append(f"{model_title(key)} {_share(pair)}")
+        if shares:
+            parts.append(f"{method} " + ", ".join(shares))
+    if not parts:
+        return None
+    return ("**Against the exact reference on this dataset's models** (the trust study, every "
+            "seed): how often a method's top row is row occlusion's, the exact per-row "
+            "contribution to the logit for EventNetC (seed mean [95 % interval over test trials "
+            "and seeds]): " + "; ".join(parts) + ".\n")
+
+
 def lead_line(lead_time: dict[str, Any]) -> str | None:
     """The median lead of each row of the lead-time table (models and baselines)."""
     parts = [f"{title} {entry['lead_blocks_median']:.1f} blocks "
@@ -100,6 +136,9 @@ def summary_section(numbers: ReportNumbers, paper_f1: dict[str, dict[str, Any]],
         lines += verdict_lines(numbers.baselines, {m: model_title(m) for m in numbers.model_runs})
     if believe is not None:
         lines += explanation_lines(believe, numbers)
+    reference = reference_line(numbers.metrics.get("trust"))
+    if reference:
+        lines.append(reference)
     lead = lead_line(lead_time or {})
     if lead:
         lines.append(lead)
