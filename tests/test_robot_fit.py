@@ -13,6 +13,8 @@ from kinodyn.data.robot_fit import (
     RobotTrial,
     block_speeds,
     delay_windows,
+    inhibited_runs,
+    inhibition_summary,
     rest_noise,
     robot_fits,
     robot_summary,
@@ -20,7 +22,7 @@ from kinodyn.data.robot_fit import (
     spectrum_slopes,
 )
 from kinodyn.errors import ConfigError
-from kinodyn.tools.calibrate import REAL_OBJECTS, dataset_files, robot_lines
+from kinodyn.tools.calibrate import dataset_files, inhibition_line, robot_lines
 
 DT = 0.005
 
@@ -91,11 +93,44 @@ def test_the_windowed_delay_and_gain_of_a_known_robot() -> None:
     assert (windows["correlation"] > 0.95).all()
 
 
+DATASETS = PROJECT_ROOT / "conf" / "dataset"
+
+
+def test_inhibited_runs_follow_the_label_rule_block_by_block() -> None:
+    # y steps per 10-row block (relative to the block before): 6 of 8 within 0.08 mm
+    steps = np.array([1e-3, 0, 0, 2e-3, 5e-5, 1e-3, 0, 0, 0]) * 1.0
+    y = np.repeat(np.cumsum(steps), 10)
+    p = np.column_stack([np.zeros(90), y, np.zeros(90)])
+    share, lengths = inhibited_runs(_trial(p, np.zeros((90, 3))), 1, 8e-5)
+    # relative block k is raw block k + 1: steps 0, 0, 2e-3, 5e-5, 1e-3, 0, 0, 0
+    assert share == 6 / 8 and lengths.tolist() == [2, 1, 3]
+    summary = inhibition_summary([_trial(p, np.zeros((90, 3)))] * 2, 1, 8e-5)
+    assert (summary["share"], summary["runs"], summary["median"]) == (6 / 8, 6, 2.0)
+    assert summary["single"] == pytest.approx(1 / 3)
+
+
 @pytest.fixture(scope="module")
-def real_fits(real_data: Path):
-    trials = robot_trials(real_data / "cutting_datasets",
-                          real_data / "dataset_descriptions.csv", REAL_OBJECTS)
-    return robot_fits(trials)
+def real_trials(real_data: Path) -> list[RobotTrial]:
+    return robot_trials(real_data / "cutting_datasets", real_data / "dataset_descriptions.csv",
+                        dataset_files("cutting", DATASETS).objects)
+
+
+@pytest.fixture(scope="module")
+def real_fits(real_trials: list[RobotTrial]):
+    return robot_fits(real_trials)
+
+
+def test_the_real_stalls_last_under_the_cutting_label_rule(real_trials) -> None:
+    cutting = dataset_files("cutting", DATASETS)
+    assert (cutting.label_axis, cutting.threshold) == (2, 5e-5)
+    found = inhibition_summary(real_trials, cutting.label_axis, cutting.threshold)
+    assert found["runs"] == 687 and (found["median"], found["p90"]) == (3.0, 21.0)
+    assert found["share"] == pytest.approx(0.4429, abs=1e-4)
+    assert found["single"] == pytest.approx(197 / 687)
+    assert inhibition_line({"real": found, "other": None}) == (
+        "inhibited blocks, under each dataset's label rule: real 44.3% of the blocks (per trial "
+        "35 [16, 52] %), runs 3 / 21 blocks (median / 90 %), 29% of 687 runs one block long; "
+        "other n/a")
 
 
 def test_the_real_robot_per_axis_and_the_trial_its_description_contradicts(real_fits) -> None:
@@ -130,10 +165,11 @@ def test_calibrate_prints_each_quantity_side_by_side(real_fits) -> None:
 
 
 def test_against_names_a_datasets_files_or_says_which_exist() -> None:
-    raw, descriptions, objects = dataset_files("pushing", PROJECT_ROOT / "conf" / "dataset")
-    assert (raw, descriptions) == (Path("data/raw/pushing_datasets"),
-                                   Path("data/raw/pushing_descriptions.csv"))
-    assert objects == ("cork", "sandpaper", "felt", "gouache_paper", "crafting_paper")
+    pushing = dataset_files("pushing", DATASETS)
+    assert (pushing.raw_dir, pushing.descriptions) == (Path("data/raw/pushing_datasets"),
+                                                       Path("data/raw/pushing_descriptions.csv"))
+    assert pushing.objects == ("cork", "sandpaper", "felt", "gouache_paper", "crafting_paper")
+    assert (pushing.label_axis, pushing.threshold) == (1, 8e-5)
     with pytest.raises(ConfigError, match=r"pushng\.yaml: no such dataset file \(known: .*"
                                           r"cutting, .*pushing, "):
-        dataset_files("pushng", PROJECT_ROOT / "conf" / "dataset")
+        dataset_files("pushng", DATASETS)

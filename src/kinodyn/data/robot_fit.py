@@ -28,6 +28,11 @@ quartiles), never pooled into one number:
   correlation is at least :data:`MIN_CORRELATION` and the lag is not at an end of the range (a
   maximum at an end is no peak). Its gain is the least-squares slope of velocity on the lagged
   command: the share of the commanded motion the robot makes, under load below 1.
+- **Inhibition**: the relative blocks inhibited as the labels have them (a block whose label
+  position, relative to the block before, is within the threshold at its last row;
+  :func:`kinodyn.data.labels.inhibited_blocks`), their share of the trial's blocks, and the
+  lengths of their runs: how long a stall lasts, and how many last one block (a flicker no model
+  can foresee H blocks ahead).
 - **Descriptions against motion**: a trial's Ka in its motion is its described Ka times its
   median window gain; a trial whose two differ by more than a factor :data:`KA_FACTOR` (4) is
   flagged, and its gains are left out of the gain's distribution (its delay, scale-free, stays).
@@ -45,9 +50,11 @@ import numpy as np
 import pandas as pd
 from scipy.signal import welch
 
+from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.calibration import VECTOR, WRENCH, Y
 from kinodyn.data.descriptions import read_descriptions
 from kinodyn.data.ingest import read_topic
+from kinodyn.data.labels import inhibited_blocks
 
 logger = logging.getLogger(__name__)
 
@@ -214,6 +221,34 @@ def delay_windows(stamp_s: np.ndarray, position: np.ndarray, command: np.ndarray
         rows.append({"start_s": float(grid[start]), "delay_s": best * GRID_S,
                      "correlation": float(correlation[best]), "gain": gain})
     return pd.DataFrame(rows, columns=["start_s", "delay_s", "correlation", "gain"])
+
+
+def inhibited_runs(trial: RobotTrial, axis: int, threshold: float) -> tuple[float, np.ndarray]:
+    """``(share of inhibited blocks, run lengths in blocks)`` of one trial under the label rule
+    ``|Δp_axis| <= threshold`` (module doc)."""
+    relative = relative_blocks(trial.p[:, [axis]], BLOCK_ROWS, (0,))
+    inhibited = inhibited_blocks(relative, 0, threshold)
+    lengths = np.array([end - start for start, end in _runs(inhibited, 1)], dtype=np.int64)
+    return float(inhibited.mean()), lengths
+
+
+def inhibition_summary(trials: Sequence[RobotTrial], axis: int,
+                       threshold: float) -> dict[str, float]:
+    """Over every trial's blocks and runs: ``share`` of inhibited blocks, ``trial_share`` (the
+    distribution of the trials' shares), the runs' ``median`` and ``p90`` length (blocks), and
+    the share of ``single`` -block runs among ``runs``."""
+    shares, lengths, blocks = [], [], 0
+    for trial in trials:
+        share, runs = inhibited_runs(trial, axis, threshold)
+        n_blocks = len(trial.p) // BLOCK_ROWS - 1
+        shares.append(share)
+        lengths.append(runs)
+        blocks += n_blocks
+    runs = np.concatenate(lengths)
+    inhibited = float(runs.sum())
+    return {"share": inhibited / blocks, "trial_share": distribution(np.asarray(shares)),
+            "runs": int(len(runs)), "median": float(np.median(runs)),
+            "p90": float(np.percentile(runs, 90)), "single": float(np.mean(runs == 1))}
 
 
 def robot_fits(trials: Sequence[RobotTrial]) -> tuple[pd.DataFrame, pd.DataFrame]:

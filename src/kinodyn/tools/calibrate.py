@@ -2,8 +2,9 @@
 controller gain Kp, its command-to-velocity delay and its sensor's noise and clock from the
 authors' cutting trials (:mod:`kinodyn.data.calibration`), and print them with the fits' R²;
 then the robot's per-axis, per-trial distributions (:mod:`kinodyn.data.robot_fit`: sensor noise
-at rest, force spectrum in motion, row spacing, the windowed delay and gain under load) and the
-trials whose described Ka their motion contradicts.
+at rest, force spectrum in motion, row spacing, the windowed delay and gain under load), the
+trials whose described Ka their motion contradicts, and how long the stalls last under the
+dataset's label rule (``conf/dataset/cutting.yaml``'s for the real trials).
 
 The first numbers are the ones recorded in ``conf/config.yaml`` (``simulation.calibration``)
 and used by the pushing simulator; ``--trials`` also prints the per-trial fits; ``--against
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +29,7 @@ from kinodyn.data.robot_fit import (
     KA_FACTOR,
     REST_SPEED_M_S,
     SPECTRUM_BAND_HZ,
+    inhibition_summary,
     robot_fits,
     robot_summary,
     robot_trials,
@@ -39,7 +42,10 @@ logger = logging.getLogger("kinodyn.calibrate")
 DEFAULT_RAW = Path("../shared/data/cutting_datasets")
 DEFAULT_DESCRIPTIONS = Path("../shared/data/dataset_descriptions.csv")
 DATASETS = Path("conf/dataset")
-REAL_OBJECTS = ("zucchini", "potato", "carrot")
+#: the dataset whose label rule and objects the real trials take
+REAL_DATASET = "cutting"
+#: label features that are a position axis, and the axis
+POSITION_AXES = {"p_x": 0, "p_y": 1, "p_z": 2}
 
 
 def summary_lines(summary: dict[str, float]) -> list[str]:
@@ -104,22 +110,56 @@ def robot_lines(summaries: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
-def dataset_files(name: str, datasets: Path = DATASETS) -> tuple[Path, Path, tuple[str, ...]]:
-    """``(raw_dir, descriptions, objects)`` of ``datasets/<name>.yaml``'s ``dataset`` section."""
+@dataclass(frozen=True)
+class DatasetFiles:
+    """A dataset's raw files and label rule, as ``conf/dataset/<name>.yaml`` names them:
+    ``label_axis`` the position axis of ``label.feature`` (None where it is no position)."""
+
+    raw_dir: Path
+    descriptions: Path
+    objects: tuple[str, ...]
+    label_axis: int | None
+    threshold: float
+
+
+def dataset_files(name: str, datasets: Path = DATASETS) -> DatasetFiles:
+    """The raw files and label rule of ``datasets/<name>.yaml`` (its ``dataset`` and
+    ``label`` sections)."""
     path = datasets / f"{name}.yaml"
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in datasets.glob("*.yaml")))
         raise ConfigError(f"{path}: no such dataset file (known: {known})")
-    section = (yaml.safe_load(path.read_text(encoding="utf-8")) or {}).get("dataset") or {}
-    missing = [key for key in ("raw_dir", "descriptions", "objects") if key not in section]
+    document = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    section, label = document.get("dataset") or {}, document.get("label") or {}
+    missing = [f"dataset.{key}" for key in ("raw_dir", "descriptions", "objects")
+               if key not in section] + [f"label.{key}" for key in ("feature", "threshold")
+                                         if key not in label]
     if missing:
-        raise ConfigError(f"{path}: dataset has no {', '.join(missing)}")
-    return Path(section["raw_dir"]), Path(section["descriptions"]), tuple(section["objects"])
+        raise ConfigError(f"{path}: no {', '.join(missing)}")
+    return DatasetFiles(Path(section["raw_dir"]), Path(section["descriptions"]),
+                        tuple(section["objects"]), POSITION_AXES.get(label["feature"]),
+                        float(label["threshold"]))
+
+
+def inhibition_line(summaries: dict[str, dict[str, float] | None]) -> str:
+    """The inhibited share and run lengths of each source (n/a where its label is no
+    position)."""
+    parts = []
+    for name, found in summaries.items():
+        if found is None:
+            parts.append(f"{name} n/a")
+            continue
+        trials = found["trial_share"]
+        parts.append(f"{name} {found['share']:.1%} of the blocks (per trial "
+                     f"{_spread(trials, 100, 0)} %), runs {found['median']:.0f} / "
+                     f"{found['p90']:.0f} blocks (median / 90 %), {found['single']:.0%} of "
+                     f"{found['runs']} runs one block long")
+    return "inhibited blocks, under each dataset's label rule: " + "; ".join(parts)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="kinodyn calibrate",
-                                     description=__doc__.split("\n\n")[0])
+                            description=__doc__.split("\n\n")[0])
     parser.add_argument("raw_dir", nargs="?", type=Path, default=DEFAULT_RAW)
     parser.add_argument("descriptions", nargs="?", type=Path, default=DEFAULT_DESCRIPTIONS)
     parser.add_argument("--trials", action="store_true", help="print the per-trial fits too")
@@ -131,16 +171,20 @@ def main(argv: list[str] | None = None) -> int:
     if args.trials:
         sys.stdout.write(table.to_string(index=False, float_format="%.4g") + "\n")
     sys.stdout.write("\n".join(summary_lines(summary)) + "\n")
-    sources = {"real": (args.raw_dir, args.descriptions, REAL_OBJECTS)}
+    real = dataset_files(REAL_DATASET)
+    sources = {"real": DatasetFiles(args.raw_dir, args.descriptions, real.objects,
+                                    real.label_axis, real.threshold)}
     if args.against:
         sources[args.against] = dataset_files(args.against)
-    summaries = {}
-    for name, (raw_dir, descriptions, objects) in sources.items():
-        per_trial, windows = robot_fits(robot_trials(raw_dir, descriptions, objects))
+    summaries, inhibition = {}, {}
+    for name, files in sources.items():
+        trials = robot_trials(files.raw_dir, files.descriptions, files.objects)
+        per_trial, windows = robot_fits(trials)
         if args.trials:
             sys.stdout.write(f"{name}:\n" + per_trial.to_string(index=False, float_format="%.4g")
                              + "\n")
         summaries[name] = robot_summary(per_trial, windows)
-    sys.stdout.write("\n".join(robot_lines(summaries)) + "\n")
+        inhibition[name] = (None if files.label_axis is None else
+                            inhibition_summary(trials, files.label_axis, files.threshold))
+    sys.stdout.write("\n".join([*robot_lines(summaries), inhibition_line(inhibition)]) + "\n")
     return 0
-
