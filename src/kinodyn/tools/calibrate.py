@@ -167,15 +167,15 @@ def main(argv: list[str] | None = None) -> int:
                         help="also measure this dataset's raw files (conf/dataset/<DATASET>.yaml)")
     args = parser.parse_args(argv)
     setup_logging()
+    real = dataset_files(REAL_DATASET)
+    sources = {"real": DatasetFiles(args.raw_dir, args.descriptions, real.objects,
+                                    real.label_axis, real.threshold)}
+    if args.against:  # a misnamed dataset fails before the fits, not after
+        sources[args.against] = dataset_files(args.against)
     table, summary = calibrate(real_trials(args.raw_dir, args.descriptions))
     if args.trials:
         sys.stdout.write(table.to_string(index=False, float_format="%.4g") + "\n")
     sys.stdout.write("\n".join(summary_lines(summary)) + "\n")
-    real = dataset_files(REAL_DATASET)
-    sources = {"real": DatasetFiles(args.raw_dir, args.descriptions, real.objects,
-                                    real.label_axis, real.threshold)}
-    if args.against:
-        sources[args.against] = dataset_files(args.against)
     summaries, inhibition = {}, {}
     for name, files in sources.items():
         trials = robot_trials(files.raw_dir, files.descriptions, files.objects)
