@@ -129,8 +129,9 @@ def block_speeds(trial: RobotTrial) -> np.ndarray:
     over the two blocks they have)."""
     positions, stamps = _blocks(trial.p), _blocks(trial.stamp_s[:, None])[..., 0]
     speeds = np.empty((len(positions), 3))
+    half = SPEED_BLOCKS // 2
     for b in range(len(positions)):
-        window = slice(max(b - 1, 0), min(b + 2, len(positions)))
+        window = slice(max(b - half, 0), min(b + half + 1, len(positions)))
         speeds[b] = _slopes(stamps[window].reshape(1, -1),
                             positions[window].reshape(1, -1, 3))[0]
     return speeds

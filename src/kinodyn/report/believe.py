@@ -34,7 +34,12 @@ from kinodyn.report.markdown import figure_link, markdown_table
 from kinodyn.report.methods import MethodView, methods_section
 from kinodyn.report.metrics import utilisation_of
 from kinodyn.report.runs import RunResult, SideResult
-from kinodyn.report.trust_seeds import method_key, stated
+from kinodyn.report.trust_seeds import (
+    agreement_with_occlusion,
+    analysed_models,
+    method_key,
+    stated,
+)
 
 
 @dataclass(frozen=True)
@@ -129,17 +134,14 @@ def _real_models_table(trust: dict[str, Any] | None) -> pd.DataFrame | None:
     """Per trust-study model and method (``trust`` of metrics.json,
     :func:`kinodyn.report.trust_seeds.trust_metrics`): the seed-mean deletion drops and top-row
     agreement with occlusion, each with its interval over trials and seeds."""
-    models = {key: entry for key, entry in (trust or {}).items() if "runs" in entry}
+    models = analysed_models(trust)
     if not models:
         return None
     rows = []
-    occlusion = method_key("Occlusion")
     for key, entry in models.items():
         for method in entry["methods"]:
             name = method_key(method)
-            pair = next((entry[k] for k in (f"{name}_vs_{occlusion}_top_feature_agreement",
-                                            f"{occlusion}_vs_{name}_top_feature_agreement")
-                         if k in entry), None)
+            pair = agreement_with_occlusion(entry, method)
             rows.append({"model": model_title(key), "method": method,
                          "top-row drop": stated(entry[f"deletion_{name}_top_drop"]),
                          "random-row drop": stated(entry[f"deletion_{name}_random_drop"]),

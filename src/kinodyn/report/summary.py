@@ -14,7 +14,7 @@ from kinodyn.names.architectures import model_title
 from kinodyn.names.methods import method_title
 from kinodyn.report.baselines import verdict_lines
 from kinodyn.report.metrics import main_feature_of, utilisation_of
-from kinodyn.report.trust_seeds import method_key
+from kinodyn.report.trust_seeds import agreement_with_occlusion, analysed_models
 
 if TYPE_CHECKING:
     from kinodyn.report.believe import BelieveInputs
@@ -88,17 +88,14 @@ def reference_line(trust: dict[str, Any] | None) -> str | None:
     """How often each method's top row is row occlusion's on the trust study's models (the
     ``trust`` metrics, :mod:`kinodyn.report.trust_seeds`: seed mean and interval over trials
     and seeds); None without a trust study."""
-    models = {key: entry for key, entry in (trust or {}).items() if "runs" in entry}
+    models = analysed_models(trust)
     if not models:
         return None
-    occlusion = method_key("Occlusion")
     parts = []
     for method in next(iter(models.values()))["methods"]:
-        name = method_key(method)
         shares = []
         for key, entry in models.items():
-            pair = (entry.get(f"{name}_vs_{occlusion}_top_feature_agreement")
-                    or entry.get(f"{occlusion}_vs_{name}_top_feature_agreement"))
+            pair = agreement_with_occlusion(entry, method)
             if pair is not None and pair["mean"] is not None:
                 shares.append(f"{model_title(key)} {_share(pair)}")
         if shares:

@@ -25,6 +25,23 @@ def method_key(name: str) -> str:
     return name.lower().replace(" vs ", "_vs_").replace(" ", "_")
 
 
+def analysed_models(trust: dict[str, Any] | None) -> dict[str, dict[str, Any]]:
+    """The analysed models' entries of the ``trust`` metrics (:func:`trust_metrics`), without
+    the reduced networks' (which hold test F1 only)."""
+    return {key: entry for key, entry in (trust or {}).items() if "runs" in entry}
+
+
+def agreement_with_occlusion(entry: dict[str, Any], method: str) -> dict[str, Any] | None:
+    """How often ``method``'s top row is row occlusion's in one model's entry (a
+    :func:`seed_statistic`); None for occlusion itself."""
+    name, occlusion = method_key(method), method_key("Occlusion")
+    for key in (f"{name}_vs_{occlusion}_top_feature_agreement",
+                f"{occlusion}_vs_{name}_top_feature_agreement"):
+        if key in entry:
+            return entry[key]
+    return None
+
+
 def seed_statistic(values: Sequence[float | None]) -> dict[str, Any]:
     """``mean`` over the seeds whose value is defined (None where none is) and ``per_seed``."""
     defined = [float(v) for v in values if v is not None]
