@@ -26,18 +26,27 @@ simulation:
   n_trials: 48
   held_out: felt
   # The robot, fitted on the authors' real cutting trials (../shared/data, 43 described trials)
-  # by `python -m kinodyn.tools.calibrate` (kinodyn.data.calibration; docs/pipeline.md item 22).
+  # so that `kinodyn calibrate --against pushing` measures on the simulated files what it
+  # measures on the real ones (kinodyn.data.robot_fit; docs/pipeline.md item 22).
   # Kp (1/s): Ka f_ref = Kp (p - p_d) - dp_d/dt on y, median of the 42 trials fitting with
   # R² >= 0.99 (median R² 0.99996).
   kp: 1.0
-  # Pure delay of the command (s, whole 5 ms ticks); with the pusher's 20 ms lag the simulated
-  # command-to-velocity delay is 62 ms, the real one 62 ms (median of the 6 trials where the
-  # delay model fits with R² >= 0.99 and unit gain; median R² 0.99936).
-  command_delay_s: 0.04
-  # Force sensor: residual noise sigma (N) and its lag-1 autocorrelation (medians over the
-  # trials), per-trial bias sigma (N, spread of the first 20 rows' mean across trials).
-  force_noise_n: 0.038
-  force_noise_rho: 0.36
+  # The command's pure delay (s, whole 5 ms ticks) and the end effector's velocity lag (s):
+  # together the windowed command-to-motion delay of the real trials, 80 ms.
+  command_delay_s: 0.05
+  velocity_lag_s: 0.06
+  # Under a load F the end effector settles at u - F / b (b, N s/m), and the sliding box's
+  # friction grows by c_v v (c_v, N s/m): the real trials' motion / command gain under load.
+  tracking_damping: 400.0
+  viscous_friction: 60.0
+  # Force sensor noise per axis (x, y, z): its expected std within a 10-row block about its
+  # line (N; 12 % above the real medians 0.0106 / 0.0516 / 0.0106, which a block's median std
+  # falls short of its expectation by), its spectrum's log-log slope above 5 Hz (set so that
+  # the force in motion has the real slopes -1.90 / -1.94 / -2.55 at 5-50 Hz); the position
+  # noise per axis (m); the per-trial force bias (N, spread of the first 20 rows' mean).
+  force_noise_n: [0.0119, 0.0578, 0.0119]
+  force_noise_slope: [-1.7, -1.75, -2.35]
+  position_noise_m: [2.5e-07, 3.0e-07, 4.5e-07]
   force_bias_n: 0.45
 # `python -m kinodyn.diff` (and CI) fail when a metric moves by more than `tolerance`; when
 # the two runs' numerics differ (kinodyn.numerics.record: another CPU kind, torch or NumPy),

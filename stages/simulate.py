@@ -22,9 +22,12 @@ from kinodyn.pipeline.stage import run_stage
 def push_params(settings: SimulationParams) -> PushParams:
     """The simulator's parameters: its defaults with the calibrated ``simulation.*`` values."""
     return replace(DEFAULT_PUSH, kp=settings.kp, command_delay_s=settings.command_delay_s,
+                   velocity_lag_s=settings.velocity_lag_s,
+                   tracking_damping=settings.tracking_damping,
+                   viscous_friction=settings.viscous_friction,
                    force_noise_n=settings.force_noise_n,
-                   force_noise_rho=settings.force_noise_rho,
-                   force_bias_n=settings.force_bias_n)
+                   force_noise_slope=settings.force_noise_slope,
+                   position_noise_m=settings.position_noise_m, force_bias_n=settings.force_bias_n)
 
 
 def main(params: Params, root: Path, contact: Path) -> None:

@@ -71,21 +71,18 @@ def test_the_real_robot_has_kp_one_and_a_62_ms_delay(summary: dict[str, float]) 
 
 def test_the_config_records_the_calibration(summary: dict[str, float]) -> None:
     assert SIMULATION["kp"] == round(summary["kp"], 2)
-    assert SIMULATION["force_noise_n"] == round(summary["force_noise_n"], 3)
-    assert SIMULATION["force_noise_rho"] == round(summary["force_noise_rho"], 2)
     assert SIMULATION["force_bias_n"] == round(summary["force_bias_n"], 2)
-    # the library's defaults are the recorded values
+    # the library's defaults are the recorded values (the per-axis ones as lists in YAML)
     defaults = sim.PushParams()
-    for key in ("kp", "command_delay_s", "force_noise_n", "force_noise_rho", "force_bias_n"):
-        assert getattr(defaults, key) == SIMULATION[key], key
+    for key in ("kp", "command_delay_s", "velocity_lag_s", "tracking_damping",
+                "viscous_friction", "force_noise_n", "force_noise_slope", "position_noise_m",
+                "force_bias_n"):
+        value = getattr(defaults, key)
+        assert (list(value) if isinstance(value, tuple) else value) == SIMULATION[key], key
+    # the explanation benchmark's robot is the first simulator's, whatever the dataset's
+    first = sim.SHORT_REST_ROBOT
+    assert (first.command_delay_s, first.velocity_lag_s, first.tracking_damping) == (
+        0.04, 0.02, 0.0)
+    assert first.force_noise_slope is None and first.force_noise_n == (0.038,) * 3
 
 
-def test_the_simulated_delay_is_the_real_one(summary: dict[str, float]) -> None:
-    # the same fit on simulated trials (frictionless: the robot moves as commanded)
-    specs = [sim.frictionless(sim.draw_trial(sim.BOX_MASS_KG, "felt", [0, i])) for i in range(3)]
-    result = sim.simulate_specs(specs)
-    for row in range(3):
-        delay, gain, r2 = fit_delay(result["time"], result["p"][row, :, 1],
-                                    result["u_v"][row, :, 1])
-        assert abs(delay - summary["delay_s"]) <= 0.010, delay
-        assert gain == pytest.approx(1.0, abs=0.01) and r2 > 0.999

@@ -21,6 +21,8 @@ from kinodyn.data.robot_fit import (
     robot_trials,
     spectrum_slopes,
 )
+from kinodyn.data.simulated_files import DESCRIPTIONS_FILE, write_pushing_dataset
+from kinodyn.data.simulator import SURFACE_NAMES
 from kinodyn.errors import ConfigError
 from kinodyn.tools.calibrate import dataset_files, inhibition_line, robot_lines
 
@@ -173,3 +175,30 @@ def test_against_names_a_datasets_files_or_says_which_exist() -> None:
     with pytest.raises(ConfigError, match=r"pushng\.yaml: no such dataset file \(known: .*"
                                           r"cutting, .*pushing, "):
         dataset_files("pushng", DATASETS)
+
+
+@pytest.fixture(scope="module")
+def simulated_trials(tmp_path_factory: pytest.TempPathFactory) -> list[RobotTrial]:
+    """The default pushing dataset's first 16 trials, as files, read like the real ones."""
+    root = tmp_path_factory.mktemp("pushing")
+    raw = write_pushing_dataset(root, seed=0, n_trials=16)
+    return robot_trials(raw, root / DESCRIPTIONS_FILE, SURFACE_NAMES)
+
+
+def test_the_simulated_robot_measures_like_the_real_one(real_fits, simulated_trials) -> None:
+    # what the pushing dataset must show (the simulator's calibration, conf/config.yaml)
+    real, ours = robot_summary(*real_fits), robot_summary(*robot_fits(simulated_trials))
+    for axis in "xyz":
+        real_force, our_force = (s["force_rest"][axis]["median"] for s in (real, ours))
+        assert abs(our_force / real_force - 1) <= 0.25, (axis, our_force, real_force)
+        real_slope, our_slope = (s["slope"][axis]["median"] for s in (real, ours))
+        assert abs(our_slope - real_slope) <= 0.3, (axis, our_slope, real_slope)
+        real_position, our_position = (s["position_rest"][axis]["median"] for s in (real, ours))
+        assert 0.5 <= our_position / real_position <= 2, (axis, our_position, real_position)
+    assert abs(ours["delay_s"]["median"] - real["delay_s"]["median"]) <= 0.008
+    assert 0.65 <= ours["gain"]["median"] <= 0.85
+    assert ours["flagged"] == []  # every simulated trial moves as its Ka says
+    # long stalls under the pushing label rule (|Δp_y| <= 0.08 mm), few one-block flickers
+    stalls = inhibition_summary(simulated_trials, 1, 8e-5)
+    assert 0.30 <= stalls["share"] <= 0.45 and stalls["median"] >= 10
+    assert stalls["single"] <= 0.30

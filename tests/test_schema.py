@@ -83,7 +83,10 @@ def test_committed_params_are_valid():
     ("simulation.command_delay_s", 0.003, "simulation.command_delay_s must be a multiple of "
      "0.005 s (one controller tick) >= 0, got 0.003"),
     ("simulation.kp", 0, "simulation.kp must be a number > 0, got 0"),
-    ("simulation.force_noise_rho", 1.0, "simulation.force_noise_rho must be in [0, 1), got 1.0"),
+    ("simulation.force_noise_n", [0.01, 0.05], "simulation.force_noise_n must be a list of "
+     "three numbers (x, y, z), each >= 0, got [0.01, 0.05]"),
+    ("simulation.force_noise_slope", [-1.7, 0.5, -2.0], "simulation.force_noise_slope must be "
+     "a list of three numbers (x, y, z), each <= 0, got [-1.7, 0.5, -2.0]"),
 ])
 def test_bad_value_is_one_clear_line(key, value, message):
     with pytest.raises(ConfigError) as caught:

@@ -1,7 +1,8 @@
 """The pushing simulator: its physics, its trajectory and the dataset it writes.
 
 Numbers in the assertions come from the module's parameters (kinodyn.data.simulator docstring):
-Ka = 0.005 m/(s N), Kp = 1 1/s (fitted on the real trials), contact stiffness 2500 N/m,
+Ka = 0.005 m/(s N), Kp = 1 1/s (fitted on the real trials), contact stiffness 2500 N/m, the end
+effector's yielding to a load b = 400 N s/m, the box's viscous friction c_v = 60 N s/m,
 g = 9.81 m/s^2.
 """
 
@@ -88,18 +89,19 @@ def test_surface_table_is_ordered_and_static_exceeds_kinetic() -> None:
 
 
 def test_a_push_below_static_friction_never_moves_the_box() -> None:
-    # Push 6 mm and hold: at rest the controller's spring Kp/Ka = 200 N/m and the contact
-    # spring 2500 N/m share D = 6 mm, so F = k_c Kp D / (Kp + Ka k_c) = 2500 * 0.006 / 13.5
-    # = 1.111 N, far below mu_s m g = 0.8 * 0.835 * 9.81 = 6.553 N. No bias: it would move
-    # the rest force by Ka b / (Kp + Ka k_c) k_c.
+    # Push 6 mm and hold. At rest the end effector's velocity u - F / b is 0, with
+    # u = -Kp (p - p_d) - Ka F and F = k_c delta (delta the contact's compression, p - p_d =
+    # delta - D): Kp D = F (Kp / k_c + Ka + 1 / b), so F = 0.006 / (0.0004 + 0.005 + 0.0025)
+    # = 0.7595 N, far below mu_s m g = 0.8 * 0.835 * 9.81 = 6.553 N. No bias: it would move
+    # the rest force.
     desired = hold(0.006)
     result = sim.simulate_specs([sim.draw_trial(HEAVY_KG, "sandpaper", 0, EXACT)], desired,
                                 EXACT)
     assert np.all(result["box"][0] == result["box"][0, 0])  # exactly, not approximately
     assert result["stuck"][0].all() and np.all(result["box_velocity"][0] == 0.0)
-    # the last 10 s; the sensor noise (0.038 N, correlated) leaves a few mN on the mean
-    assert result["contact_force"][0, -2000:].mean() == pytest.approx(2500 * 0.006 / 13.5,
-                                                                      rel=5e-3)
+    # the last 10 s; the sensor noise (no power below 5 Hz to speak of) leaves < 1 mN on the mean
+    assert result["contact_force"][0, -2000:].mean() == pytest.approx(0.006 / 0.0079,
+                                                                      rel=1e-3)
 
 
 def test_the_first_breakaway_is_at_static_friction() -> None:
@@ -116,27 +118,32 @@ def test_the_first_breakaway_is_at_static_friction() -> None:
 
 def test_steady_sliding_force_and_lag_with_equal_coefficients() -> None:
     # mu_s = mu_k = 0.55: after the break-away the box slides at the commanded 5 mm/s, the
-    # contact force is mu_k m g = 0.55 * 0.835 * 9.81 = 4.5052 N and the pusher lags p_d by
-    # Ka mu_k m g / Kp = 0.005 * 4.5052 / 1.0 = 22.53 mm (u = v_d - Kp e + Ka f_s = v_d).
+    # contact force is mu_k m g + c_v v = 0.55 * 0.835 * 9.81 + 60 * 0.005 = 4.8052 N, and the
+    # end effector, moving at v_d = u - F / b with u = v_d - Kp e - Ka F, lags p_d by
+    # e = F (Ka + 1 / b) / Kp = 4.8052 * 0.0075 = 36.04 mm.
     result = sim.simulate_specs([sim.draw_trial(HEAVY_KG, (0.55, 0.55), 0, EXACT)],
                                 steady(0.005), EXACT)
     later = slice(2000, None)  # the last 10 s (the lag settles with 1 / Kp = 1 s)
-    force = 0.55 * HEAVY_KG * 9.81
+    force = 0.55 * HEAVY_KG * 9.81 + 60.0 * 0.005
     assert result["contact_force"][0, later].mean() == pytest.approx(force, rel=0.01)
     lag = result["p_d"][0, later] - result["p_true"][0, later, Y]
-    assert lag.mean() == pytest.approx(0.005 * force / 1.0, rel=0.01)
+    assert lag.mean() == pytest.approx(force * (0.005 + 1 / 400) / 1.0, rel=0.01)
     assert not result["stuck"][0, later].any()
 
 
 def test_stick_slip_emerges_only_when_static_exceeds_kinetic_friction() -> None:
     specs = [sim.draw_trial(HEAVY_KG, (0.80, 0.55), 0, EXACT),
              sim.draw_trial(HEAVY_KG, (0.55, 0.55), 0, EXACT)]
-    result = sim.simulate_specs(specs, steady(0.005), EXACT)
+    undamped = replace(EXACT, viscous_friction=0.0)
+    result = sim.simulate_specs(specs, steady(0.005), undamped)
     stuck = result["stuck"]
     toggles = np.count_nonzero(np.diff(stuck.astype(np.int8), axis=1), axis=1)
     assert toggles[0] >= 3  # mu_s > mu_k: the box stops dead and moves again
     assert toggles[1] == 1  # mu_s == mu_k: one break-away, then it slides on
     assert np.all(result["box"][:, -1] - result["box"][:, 0] > 0.05)
+    # the dataset's viscous friction (60 N s/m) damps the slips out: one break-away each
+    damped = sim.simulate_specs(specs, steady(0.005), EXACT)["stuck"]
+    assert np.count_nonzero(np.diff(damped.astype(np.int8), axis=1), axis=1).tolist() == [1, 1]
 
 
 def test_labels_converge_between_5_and_20_substeps() -> None:
@@ -160,18 +167,25 @@ def test_the_contact_causes_the_inhibition() -> None:
     result = sim.simulate_specs([spec, sim.frictionless(spec)])
     real, free = (inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
                   for i in range(2))
-    assert free <= 0.05 * N_BLOCKS, free  # the short rests and ramp ends only
-    assert real >= 5 * free, (real, free)
+    # without friction the box stops in the rests only: their rows, in blocks of 10
+    phases = spec.phases
+    pauses = sum(b.first - a.last for a, b in zip(phases, phases[1:], strict=False))
+    rest_rows = phases[0].first + pauses + sim.N_ROWS - 1 - phases[-1].last
+    assert abs(free - rest_rows / 10) <= 10, (free, rest_rows)
+    assert real >= 3 * free, (real, free)  # with it, it stalls at every phase's start too
 
 
 def test_heavier_boxes_stall_longer_and_surfaces_matter_for_them() -> None:
     specs = [sim.draw_trial(sim.BOX_MASS_KG + grams / 1000, surface, 0)
              for grams in (0, 645) for surface in ROUGHNESS]
-    result = sim.simulate_specs(specs)
-    counts = np.array([inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
-                       for i in range(len(specs))]).reshape(2, 5)  # mass x roughness
-    assert np.all(counts[1] >= counts[0]), counts
-    assert counts[1, -1] >= 3 * counts[1, 0], counts  # sandpaper against crafting paper
+    with_friction = sim.simulate_specs(specs)
+    without = sim.simulate_specs([sim.frictionless(spec) for spec in specs])
+    counts = [np.array([inhibited_count(r["p"][i], r["f_s"][i], r["f_r"][i])
+                        for i in range(len(specs))]).reshape(2, 5)  # mass x roughness
+              for r in (with_friction, without)]
+    caused = counts[0] - counts[1]  # the stalls the contact adds to the rests
+    assert np.all(counts[0] >= counts[1]) and np.all(caused[1] >= caused[0]), counts
+    assert caused[1, -1] >= 3 * caused[1, 0], caused  # sandpaper against crafting paper
 
 
 def test_the_drawn_trajectory_has_three_phases_from_rest_to_rest() -> None:
@@ -181,7 +195,7 @@ def test_the_drawn_trajectory_has_three_phases_from_rest_to_rest() -> None:
     p_d, v_d = sim.desired_trajectory(phases, start_m=-0.2)
     assert p_d.shape == v_d.shape == (4000,)  # 20 s at 200 Hz
     moving = np.zeros(4000, dtype=bool)
-    assert 0.05 * 200 <= phases[0].first <= 0.12 * 200 + 1
+    assert 0.5 * 200 <= phases[0].first <= 1.0 * 200 + 1
     for phase in phases:
         assert v_d[phase.first] == 0.0 and v_d[phase.last] == 0.0  # exactly at rest
         assert np.all(v_d[phase.first + 1 : phase.last] > 0.0)
@@ -192,11 +206,16 @@ def test_the_drawn_trajectory_has_three_phases_from_rest_to_rest() -> None:
         moving[phase.first + 1 : phase.last] = True
     assert np.all(v_d[~moving] == 0.0)
     for before, after in zip(phases, phases[1:], strict=False):
-        assert 0 <= after.first - before.last <= 0.15 * 200 + 1  # short pauses
+        assert 1.5 * 200 - 1 <= after.first - before.last <= 3.0 * 200 + 1  # the pauses
     assert p_d[-1] == pytest.approx(-0.2 + sum(p.length_m for p in phases), abs=1e-15)
     # p_d is the integral of v_d (trapezoid rule, 5 ms steps)
     # to the rule's error h^3 max|v_d"| / 12 = 0.005^3 * 0.01 (pi / 0.15)^2 / 2 / 12 < 5e-8 m
     np.testing.assert_allclose(np.diff(p_d), (v_d[1:] + v_d[:-1]) / 2 / 200, atol=5e-8)
+    # the explanation benchmark's plan keeps the first simulator's short rests
+    short = traj.draw_phases(np.random.default_rng(0), traj.SHORT_REST_PLAN)
+    assert 0.05 * 200 <= short[0].first <= 0.12 * 200 + 1
+    assert all(0 <= b.first - a.last <= 0.15 * 200 + 1
+               for a, b in zip(short, short[1:], strict=False))
 
 
 def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> None:
@@ -336,3 +355,9 @@ def test_the_stage_writes_the_trials_and_their_frictionless_replay(tmp_path: Pat
                          ("field.vector.x", "field.vector.y", "field.vector.z"))
     np.testing.assert_allclose(written.values[:, Y], table["p_y"][1], rtol=1e-11)
     assert not np.array_equal(table["p_y"], table["p_y_frictionless"])
+    # what only the simulator knows: a commanded row lies in a phase, a stuck box is at rest
+    assert table["stuck"].dtype == bool and table["phase"].shape == (6, 4000)
+    assert np.all(table["phase"][table["v_d"] > 0] >= 0)
+    assert np.all(table["box_velocity"][table["stuck"]] == 0.0)
+    assert np.all(table["ramp_end"] <= (table["phase"] >= 0))  # a ramp end is in a phase
+    assert np.all(table["static_limit"][:, 1:] > 0)  # mu_s phi m g once the first step ran

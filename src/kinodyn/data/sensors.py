@@ -1,25 +1,37 @@
-"""What the simulated robot's sensors add to the truth: force bias, drift and low-pass noise,
-position noise, and the jitter of the files' timestamps.
+"""What the simulated robot's sensors add to the truth: force bias, drift and noise, position
+noise, and the jitter of the files' timestamps.
 
-The numbers come from the authors' real cutting trials, as fitted by ``python -m
-kinodyn.tools.calibrate`` (:mod:`kinodyn.data.calibration`), except where marked chosen::
+The pushing dataset's sensors (:func:`power_law_force_error`) are fitted on the authors' real
+cutting trials so that ``kinodyn calibrate --against pushing`` (:mod:`kinodyn.data.robot_fit`)
+measures on the simulated files what it measures on the real ones, per axis (x, y, z)::
 
-    f_s = f_true + b + d t + n_k          per trial and axis
+    f_s = f_true + b + d t + n            per trial and axis
     b   ~ N(0, 0.45^2) N                  bias: spread across real trials of the first rows' mean
     d   ~ N(0, (0.05 N / 20 s)^2)         slow drift, chosen (a strain-gauge sensor warming up)
-    n_k = rho n_(k-1) + sqrt(1 - rho^2) sigma w_k,  w_k ~ N(0, 1)
-          sigma = 0.038 N, rho = 0.36     the real residual noise around an 11-row moving
-                                          average, and its lag-1 autocorrelation: white noise
-                                          through a first-order low-pass (corner
-                                          -ln(rho) / (2 pi dt) = 28 Hz at the real
-                                          5.8 ms, 33 Hz at the simulated 5 ms)
-    p_measured = p + N(0, (5e-6 m)^2)     chosen (below the real residual, which the arm's
-                                          motion dominates)
+    n   power-law noise                   its spectrum falls as f^slope above 5 Hz and rises as
+                                          f^2 below; slope -1.7 / -1.75 / -2.35 and a std within a
+                                          10-row block of 0.0119 / 0.0578 / 0.0119 N, so that the
+                                          force in motion has the real slopes at 5-50 Hz
+                                          (-1.90 / -1.94 / -2.55) and at rest the real block std
+                                          (0.0106 / 0.0516 / 0.0106 N, medians)
+    p_measured = p + N(0, sigma_p^2)      sigma_p = 0.25 / 0.30 / 0.45 um: with the arm's own
+                                          motion at rest, the real 0.29 / 0.62 / 0.53 um
+
+Below 5 Hz the noise is small on purpose: the sensor's slow error is its bias and drift, and a
+noise that wandered there would move the admittance-controlled arm at rest far more than the
+real one moves (the changes of a rest block's mean force to the next, 0.012 / 0.065 / 0.019 N
+on the real trials, are what the simulated ones show).
+
+The explanation benchmark's robot keeps the first simulator's sensor (:func:`force_noise`): the
+same AR(1) noise on every axis, ``n_k = rho n_(k-1) + sqrt(1 - rho^2) sigma w_k`` with sigma =
+0.038 N and rho = 0.36 (the real residual around an 11-row moving average and its lag-1
+autocorrelation, pooled), and white position noise of 5 um.
 
 Timestamps: the controller ticks every 5 ms; each row's ``field.header.stamp`` is its tick plus
 a jitter ``U(-1, 1) ms`` (the same on the trial's files), so the spacing runs from 3 to 7 ms
-around 5 ms like the real data's 5-95 % range (2.9-7.0 ms, median 5.8 ms pooled; per trial the
-median is about 3 or 6 ms).
+around 5 ms like the real data's 5-95 % range (2.9-7.0 ms, median 5.8 ms pooled). The real
+trials' own spacing differs from trial to trial (medians about 3 or 6 ms); the simulated ones
+all tick at 5 ms.
 """
 
 from __future__ import annotations
@@ -28,24 +40,68 @@ import numpy as np
 from scipy.signal import lfilter
 
 DRIFT_N_PER_S = 0.05 / 20.0
+#: The rows of a block over which the power-law noise's size is defined (the calibrate tool's).
+BLOCK_ROWS = 10
 
 
-def force_noise(rng: np.random.Generator, n_rows: int, sigma: float, rho: float,
+def force_noise(rng: np.random.Generator, n_rows: int, sigma: np.ndarray, rho: float,
                 bias: float, drift_per_s: float, rate_hz: float) -> np.ndarray:
-    """``(n_rows, 3)`` additive force error (N): bias + drift + AR(1) noise (module docstring).
+    """``(n_rows, 3)`` additive force error (N): bias + drift + AR(1) noise of ``sigma`` ``(3,)``
+    per axis (module docstring).
 
     Draws, in order: the bias ``(3,)``, the drift ``(3,)``, the white noise ``(n_rows, 3)``, the
     noise's state before row 0 ``(1, 3)``.
     """
+    sigma = np.asarray(sigma, dtype=np.float64)
     offset = bias * rng.standard_normal(3)
     slope = drift_per_s * rng.standard_normal(3)
     white = rng.standard_normal((n_rows, 3))
     # the AR(1) recursion as a filter (scipy), started in its stationary state
     scale = sigma * np.sqrt(1.0 - rho * rho)
     before = sigma * rng.standard_normal((1, 3))  # the noise one row before row 0
-    noise, _ = lfilter([scale], [1.0, -rho], white, axis=0, zi=rho * before)
+    noise, _ = lfilter([1.0], [1.0, -rho], white * scale, axis=0, zi=rho * before)
     time = np.arange(n_rows)[:, None] / rate_hz
     return offset + slope * time + noise
+
+
+def power_law_noise(rng: np.random.Generator, n_rows: int, sigma: np.ndarray, slope: np.ndarray,
+                    corner_hz: float, rate_hz: float) -> np.ndarray:
+    """``(n_rows, 3)`` noise whose power spectrum falls as ``f^slope`` per axis above
+    ``corner_hz`` and rises as ``f^2`` below it (the sensor's slow error is its bias and drift),
+    scaled so that its expected standard deviation, within a block of :data:`BLOCK_ROWS` rows
+    about its own straight line in time, is ``sigma`` ``(3,)``: the statistic ``kinodyn
+    calibrate`` measures at rest (:mod:`kinodyn.data.robot_fit`).
+
+    White noise ``(n_rows, 3)`` drawn from ``rng`` is shaped in the frequency domain (numpy's
+    FFT) by the amplitude ``(f / corner)^(slope / 2)`` above the corner, ``f / corner`` below.
+    The scale is exact, not fitted: the shaped noise's autocovariance is the inverse FFT of the
+    squared amplitude, and the residual's expected variance is ``trace(R C) / (M - 2)`` with
+    ``C`` its ``M x M`` covariance and ``R`` the projection off a line.
+    """
+    sigma, slope = np.asarray(sigma, dtype=np.float64), np.asarray(slope, dtype=np.float64)
+    white = rng.standard_normal((n_rows, 3))
+    frequency = np.fft.rfftfreq(n_rows, 1.0 / rate_hz)
+    ratio = (frequency / corner_hz)[:, None]
+    amplitude = np.where(ratio >= 1.0, np.maximum(ratio, 1.0) ** (slope[None, :] / 2), ratio)
+    shaped = np.fft.irfft(np.fft.rfft(white, axis=0) * amplitude, n=n_rows, axis=0)
+    covariance = np.fft.irfft(amplitude**2, n=n_rows, axis=0)[:BLOCK_ROWS]  # lags 0..M-1
+    lags = np.abs(np.subtract.outer(np.arange(BLOCK_ROWS), np.arange(BLOCK_ROWS)))
+    line = np.column_stack([np.ones(BLOCK_ROWS), np.arange(BLOCK_ROWS, dtype=np.float64)])
+    off_line = np.eye(BLOCK_ROWS) - line @ np.linalg.pinv(line)
+    residual = np.array([np.trace(off_line @ covariance[lags, axis]) for axis in range(3)])
+    return shaped * (sigma / np.sqrt(residual / (BLOCK_ROWS - 2)))
+
+
+def power_law_force_error(rng: np.random.Generator, n_rows: int, sigma: np.ndarray,
+                          slope: np.ndarray, corner_hz: float, bias: float, drift_per_s: float,
+                          rate_hz: float) -> np.ndarray:
+    """``(n_rows, 3)`` additive force error (N): bias + drift + :func:`power_law_noise`.
+
+    Draws, in order: the bias ``(3,)``, the drift ``(3,)``, the noise's white noise."""
+    offset = bias * rng.standard_normal(3)
+    drift = drift_per_s * rng.standard_normal(3)
+    noise = power_law_noise(rng, n_rows, sigma, slope, corner_hz, rate_hz)
+    return offset + drift * (np.arange(n_rows)[:, None] / rate_hz) + noise
 
 
 def stamp_jitter_ns(rng: np.random.Generator, n_rows: int, jitter_s: float) -> np.ndarray:

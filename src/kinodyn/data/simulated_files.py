@@ -32,6 +32,7 @@ from kinodyn.data.simulator import (
     SURFACE_NAMES,
     SURFACES,
     PushParams,
+    TrialSpec,
     draw_trial,
     frictionless,
     simulate_specs,
@@ -251,18 +252,40 @@ def write_pushing_dataset(
     (root / DESCRIPTIONS_FILE).write_bytes(descriptions_text(layout, params.ka))
     if replay:
         replayed = simulate_specs([frictionless(spec) for spec in specs], params=params)
-        write_npz(root / CONTACT_FILE, contact_table(layout, result, replayed))
+        write_npz(root / CONTACT_FILE, contact_table(layout, specs, result, replayed))
     logger.info("wrote %d simulated pushing trials to %s", n_trials, raw_dir)
     return raw_dir
 
 
-def contact_table(layout: Sequence[DatasetTrial], result: dict[str, np.ndarray],
+def phase_rows(specs: Sequence[TrialSpec]) -> dict[str, np.ndarray]:
+    """Where each trial's rows lie in its plan: ``phase`` ``(N, R)`` int8 (the phase commanding
+    the row, -1 in a rest) and ``ramp_end`` ``(N, R)`` bool (the row is in a phase's final ramp,
+    the command slowing to 0)."""
+    phase = np.full((len(specs), N_ROWS), -1, dtype=np.int8)
+    ramp_end = np.zeros((len(specs), N_ROWS), dtype=bool)
+    for index, spec in enumerate(specs):
+        for number, item in enumerate(spec.phases):
+            phase[index, item.first:item.last + 1] = number
+            ramp_start = item.last - round(item.ramp_s * CONTROL_RATE_HZ)
+            ramp_end[index, ramp_start:item.last + 1] = True
+    return {"phase": phase, "ramp_end": ramp_end}
+
+
+def contact_table(layout: Sequence[DatasetTrial], specs: Sequence[TrialSpec],
+                  result: dict[str, np.ndarray],
                   replayed: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The trials and their frictionless replay, for the report's contact share
-    (:mod:`kinodyn.report.contact`): ``trial``, ``surface`` ``(N,)`` str, ``added_mass_g``
-    ``(N,)`` int64, ``p_y`` and ``p_y_frictionless`` ``(N, R)`` float64, the measured y (m)
-    the label reads, with friction (as written to positions.txt) and without."""
+    """The trials' hidden state and their frictionless replay, for the report's causes of
+    inhibition and its hidden-state oracle (:mod:`kinodyn.report.contact`,
+    :func:`kinodyn.learn.baselines.hidden_state_oracle`): ``trial``, ``surface`` ``(N,)`` str,
+    ``added_mass_g`` ``(N,)`` int64; ``(N, R)`` at the controller's rows: ``p_y`` and
+    ``p_y_frictionless`` float64, the measured y (m) the label reads, with friction (as written
+    to positions.txt) and without; what only the simulator knows: ``stuck`` bool, the box's
+    ``box_velocity`` (m/s), the ``contact_force`` (N) and the ``static_limit`` that breaks the
+    box away (N), the commanded ``v_d`` (m/s), and :func:`phase_rows`."""
     return {"trial": np.array([t.trial_id for t in layout]),
             "surface": np.array([t.surface for t in layout]),
             "added_mass_g": np.array([t.added_mass_g for t in layout], dtype=np.int64),
-            "p_y": result["p"][:, :, 1], "p_y_frictionless": replayed["p"][:, :, 1]}
+            "p_y": result["p"][:, :, 1], "p_y_frictionless": replayed["p"][:, :, 1],
+            "stuck": result["stuck"], "box_velocity": result["box_velocity"],
+            "contact_force": result["contact_force"], "static_limit": result["static_limit"],
+            "v_d": result["v_d"], **phase_rows(specs)}

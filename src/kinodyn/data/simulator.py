@@ -86,19 +86,22 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kinodyn.data.friction import FrictionField, draw_field, stack_fields, stribeck
-from kinodyn.data.sensors import DRIFT_N_PER_S, force_noise
+from kinodyn.data.sensors import DRIFT_N_PER_S, force_noise, power_law_force_error
 from kinodyn.data.trajectories import (
     CONTROL_RATE_HZ,
     DURATION_S,
     N_ROWS,
+    PAPER_PLAN,
+    SHORT_REST_PLAN,
     Phase,
+    PhasePlan,
     desired_trajectory,
     draw_phases,
 )
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["CONTROL_RATE_HZ", "DURATION_S", "N_ROWS", "Phase", "desired_trajectory"]
+__all__ = ["CONTROL_RATE_HZ", "DURATION_S", "N_ROWS", "Phase", "PhasePlan", "desired_trajectory"]
 
 GRAVITY = 9.81  # m/s^2
 BOX_MASS_KG = 0.190
@@ -131,25 +134,35 @@ START_JITTER_M = 0.005
 
 @dataclass(frozen=True)
 class PushParams:
-    """Controller, contact, friction, sensor and integration parameters (SI units).
+    """Trajectory plan, controller, robot, contact, friction, sensor and integration parameters
+    (SI units); per-axis values are ``(x, y, z)``.
 
-    The defaults are the calibrated ones recorded in conf/config.yaml (``simulation``)."""
+    The defaults are the pushing dataset's, recorded in conf/config.yaml (``simulation``);
+    :data:`SHORT_REST_ROBOT` is the first simulator's, which the explanation benchmark keeps."""
 
+    plan: PhasePlan = PAPER_PLAN  #: the ranges the phases are drawn from
     ka: float = 0.005  #: compliance gain Ka, m/(s N) (the paper's)
     kp: float = 1.0  #: stiffness gain Kp, 1/s (fitted on the real trials)
-    command_delay_s: float = 0.04  #: pure delay of the command, s (a multiple of 5 ms)
-    velocity_lag_s: float = 0.02  #: tau of the end effector's velocity tracking, s
+    command_delay_s: float = 0.05  #: pure delay of the command, s (a multiple of 5 ms)
+    velocity_lag_s: float = 0.06  #: tau of the end effector's velocity tracking, s
+    #: b, N s/m: under a load F the end effector's velocity settles at ``u - F / b`` (0: stiff)
+    tracking_damping: float = 400.0
     contact_stiffness: float = 2500.0  #: k_c, N/m
     contact_damping: float = 40.0  #: c_c, N s/m
-    stribeck_speed: float = 0.002  #: v_s, m/s (0: no Stribeck curve)
-    friction_spatial: float = 0.12  #: sigma_x of the friction field along the track
+    stribeck_speed: float = 0.0005  #: v_s, m/s (0: no Stribeck curve)
+    viscous_friction: float = 60.0  #: c_v, N s/m: the sliding box's friction grows by c_v v
+    friction_spatial: float = 0.04  #: sigma_x of the friction field along the track
     friction_repetition: float = 0.08  #: sigma_r of the factor per trial
     substeps: int = 5  #: physics steps per controller tick (5 -> 1 kHz)
-    force_noise_n: float = 0.038  #: sigma of the F/T noise, N (all axes)
-    force_noise_rho: float = 0.36  #: its lag-1 autocorrelation (per 5 ms row)
+    #: the F/T noise's std within a 10-row block about its line, N, per axis
+    force_noise_n: tuple[float, float, float] = (0.0119, 0.0578, 0.0119)
+    #: its power spectrum's log-log slope above the corner, per axis (None: AR(1) of rho)
+    force_noise_slope: tuple[float, float, float] | None = (-1.7, -1.75, -2.35)
+    force_noise_corner_hz: float = 5.0  #: below it the noise's spectrum rises as f^2, Hz
+    force_noise_rho: float = 0.36  #: the AR(1) noise's lag-1 autocorrelation (per 5 ms row)
     force_bias_n: float = 0.45  #: sigma of the per-trial bias, N
     force_drift_n_per_s: float = DRIFT_N_PER_S  #: sigma of the per-trial drift, N/s
-    position_noise_m: float = 5e-6  #: sigma_p, m (all axes)
+    position_noise_m: tuple[float, float, float] = (0.25e-6, 0.3e-6, 0.45e-6)  #: sigma_p, m
     lateral_coupling: float = 0.03  #: kappa_x, kappa_z ~ U(-c, c)
     gravity: float = GRAVITY
 
@@ -160,6 +173,15 @@ class PushParams:
             raise ValueError(f"command_delay_s must be a multiple of 5 ms >= 0, got "
                              f"{self.command_delay_s}")
         return round(ticks)
+
+
+#: The first simulator's robot: short rests, a stiff end effector, Stribeck speed 2 mm/s, a
+#: 12 % friction field and the same AR(1) force noise and white position noise on every axis.
+SHORT_REST_ROBOT = PushParams(
+    plan=SHORT_REST_PLAN, command_delay_s=0.04, velocity_lag_s=0.02, tracking_damping=0.0,
+    stribeck_speed=0.002, viscous_friction=0.0, friction_spatial=0.12,
+    force_noise_n=(0.038, 0.038, 0.038), force_noise_slope=None,
+    position_noise_m=(5e-6, 5e-6, 5e-6))
 
 
 @dataclass(frozen=True)
@@ -188,13 +210,19 @@ def draw_trial(mass_kg: float, surface: str | tuple[float, float], seed: int | S
     """
     mu_s, mu_k = SURFACES[surface] if isinstance(surface, str) else surface
     rng = np.random.default_rng(seed)
-    phases = draw_phases(rng)
+    phases = draw_phases(rng, params.plan)
     start = np.asarray(START_POSITION_M) + rng.uniform(-START_JITTER_M, START_JITTER_M, 3)
     coupling = rng.uniform(-params.lateral_coupling, params.lateral_coupling, 2)
     field = draw_field(rng, params.friction_spatial, params.friction_repetition)
-    position_noise = rng.normal(0.0, params.position_noise_m, (N_ROWS, 3))
-    forces = force_noise(rng, N_ROWS, params.force_noise_n, params.force_noise_rho,
-                         params.force_bias_n, params.force_drift_n_per_s, CONTROL_RATE_HZ)
+    position_noise = rng.normal(0.0, np.asarray(params.position_noise_m), (N_ROWS, 3))
+    sigma = np.asarray(params.force_noise_n)
+    if params.force_noise_slope is None:
+        forces = force_noise(rng, N_ROWS, sigma, params.force_noise_rho, params.force_bias_n,
+                             params.force_drift_n_per_s, CONTROL_RATE_HZ)
+    else:
+        forces = power_law_force_error(rng, N_ROWS, sigma, np.asarray(params.force_noise_slope),
+                                       params.force_noise_corner_hz, params.force_bias_n,
+                                       params.force_drift_n_per_s, CONTROL_RATE_HZ)
     return TrialSpec(
         mass_kg=float(mass_kg), mu_static=float(mu_s), mu_kinetic=float(mu_k), phases=phases,
         start_m=(float(start[0]), float(start[1]), float(start[2])),
@@ -220,13 +248,18 @@ class _Box:
     y: np.ndarray
     v: np.ndarray
     stuck: np.ndarray
+    static_limit: np.ndarray  #: mu_s phi m g at the box's place (N): the force that breaks it away
 
-    def step(self, contact: np.ndarray, dt: float, stribeck_speed: float) -> None:
+    def step(self, contact: np.ndarray, dt: float, stribeck_speed: float,
+             viscous: float) -> None:
         """One semi-implicit Euler step of the box under the contact force ``(N,)`` (N)."""
         factor = self.field.factor(self.y - self.origin) * self.weight
         static_limit = self.mu_s * factor
+        self.static_limit = static_limit
         sliding = ~self.stuck | (contact > static_limit)
         friction = stribeck(self.v, self.mu_s, self.mu_k, stribeck_speed) * factor
+        if viscous > 0.0:
+            friction = friction + viscous * self.v
         new_v = np.where(sliding, self.v + dt * (contact - friction) / self.mass, 0.0)
         restick = sliding & (new_v <= 0.0) & (contact <= static_limit)
         self.v = np.where(restick, 0.0, new_v)
@@ -235,7 +268,7 @@ class _Box:
 
 
 _VECTORS = ("p", "f_s", "f_r", "p_true", "u_v")
-_SCALARS = ("box", "box_velocity", "contact_force")
+_SCALARS = ("box", "box_velocity", "contact_force", "static_limit")
 
 
 def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
@@ -246,7 +279,8 @@ def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
     arrays at the controller's rows (row k = state at time k / 200 s, before that tick's
     command is computed): ``p``, ``f_s``, ``f_r``, ``p_true``, ``u_v`` ``(N, R, 3)`` (measured
     position m, sensed force N, reference force N, true position m, commanded velocity m/s);
-    ``box``, ``box_velocity``, ``contact_force`` ``(N, R)`` (m, m/s, N); ``stuck`` ``(N, R)``.
+    ``box``, ``box_velocity``, ``contact_force``, ``static_limit`` ``(N, R)`` (m, m/s, N, N: the
+    force that breaks the box away where it is, 0 before the first step); ``stuck`` ``(N, R)``.
     """
     n_trials, n_rows = p_d.shape
     if any(s.mu_static < s.mu_kinetic for s in specs):
@@ -261,7 +295,8 @@ def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
                mu_s=np.array([s.mu_static for s in specs]),
                mu_k=np.array([s.mu_kinetic for s in specs]),
                field=stack_fields(np.stack([s.field for s in specs])), origin=start[:, 1].copy(),
-               y=start[:, 1].copy(), v=np.zeros(n_trials), stuck=np.ones(n_trials, dtype=bool))
+               y=start[:, 1].copy(), v=np.zeros(n_trials), stuck=np.ones(n_trials, dtype=bool),
+               static_limit=np.zeros(n_trials))
     dt = 1.0 / (CONTROL_RATE_HZ * params.substeps)
     decay = math.exp(-dt / params.velocity_lag_s)
     ka, kp, k_c, c_c = params.ka, params.kp, params.contact_stiffness, params.contact_damping
@@ -279,18 +314,23 @@ def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
         command = ka * (sensed - reference)
         for name, value in zip(_VECTORS, (measured, sensed, reference, p, command), strict=True):
             out[name][:, row] = value
-        for name, value in zip(_SCALARS, (box.y, box.v, contact), strict=True):
+        for name, value in zip(_SCALARS, (box.y, box.v, contact, box.static_limit),
+                               strict=True):
             out[name][:, row] = value
         out["stuck"][:, row] = box.stuck
         pending.append(command)
         acting = pending.pop(0)
         for _ in range(params.substeps):
-            v_p = acting + (v_p - acting) * decay
+            settling = acting
+            if params.tracking_damping > 0.0:  # the load slows the end effector down
+                settling = acting.copy()
+                settling[:, 1] -= contact / params.tracking_damping
+            v_p = settling + (v_p - settling) * decay
             p = p + v_p * dt
             compression = p[:, 1] - box.y
             contact = np.where(compression > 0.0, np.maximum(
                 k_c * compression + c_c * (v_p[:, 1] - box.v), 0.0), 0.0)
-            box.step(contact, dt, params.stribeck_speed)
+            box.step(contact, dt, params.stribeck_speed, params.viscous_friction)
     return out
 
 

@@ -1,15 +1,23 @@
 """The commanded pushing trajectories of the simulator, drawn per trial.
 
 The paper says only that a pushing trial is three phases that start and end at zero velocity,
-20 s in all. Here every trial draws its own (from its generator, in this order):
+20 s in all. Here every trial draws its own from a :class:`PhasePlan` (from its generator, in
+this order):
 
-- the rests: before the first phase ``U(0.05, 0.12) s``, between phases ``U(0, 0.15) s`` each,
-  after the last ``U(0.05, 0.12) s`` -- short, so that a frictionless box is inhibited in about
-  4 % of its blocks (its rests and ramp ends) and the labels come from the contact;
-- the phase lengths: the rest of the 20 s split in proportion to three ``U(0.6, 1.4)`` weights;
-- per phase a cruise speed ``V ~ U(4, 10) mm/s`` and a ramp time ``T ~ U(0.15, 0.35) s``
-  (slow enough that the controller's feed-forward force ``V / Ka`` = 0.8-2 N does not break
-  every box away at once: heavier boxes on rougher surfaces stall for longer).
+- the rests: before the first phase and after the last ``U(edge_rest_s)`` each, between phases
+  ``U(pause_s)`` each;
+- the phase lengths: the rest of the 20 s split in proportion to three ``U(weight_range)``
+  weights;
+- per phase a cruise speed ``V ~ U(speed_range_m_s)`` and a ramp time ``T ~ U(ramp_range_s)``.
+
+:data:`PAPER_PLAN` is the pushing dataset's: rests of 0.5-1 s at the ends and pauses of 1.5-3 s
+between the phases, like an operator's pushes with a stop between them, so that the long,
+foreseeable stops the paper's labels find come from the phase ends and the break-away after
+them; speeds of 4-10 mm/s (the controller's feed-forward force ``V / Ka`` = 0.8-2 N does not
+break every box away at once: heavier boxes on rougher surfaces stall for longer).
+:data:`SHORT_REST_PLAN` has rests of 0.05-0.12 s and pauses of 0-0.15 s (a frictionless box is
+inhibited in about 4 % of its blocks); the explanation benchmark keeps it
+(:mod:`kinodyn.explain.groundtruth_tasks`).
 
 A phase of ``D`` rows is a smooth trapezoid: the velocity rises from 0 along a raised cosine
 ``V (1 - cos(pi t / T)) / 2`` for ``T``, cruises at ``V`` and falls back symmetrically; its
@@ -28,11 +36,26 @@ CONTROL_RATE_HZ = 200
 DURATION_S = 20.0
 N_ROWS = int(DURATION_S * CONTROL_RATE_HZ)  # 4000
 N_PHASES = 3
-EDGE_REST_S: tuple[float, float] = (0.05, 0.12)
-PAUSE_S: tuple[float, float] = (0.0, 0.15)
-WEIGHT_RANGE: tuple[float, float] = (0.6, 1.4)
-SPEED_RANGE_M_S: tuple[float, float] = (0.004, 0.010)
-RAMP_RANGE_S: tuple[float, float] = (0.15, 0.35)
+
+
+@dataclass(frozen=True)
+class PhasePlan:
+    """The ranges a trial's phases are drawn from, each ``(low, high)`` of a uniform draw."""
+
+    edge_rest_s: tuple[float, float]  #: rest before the first and after the last phase (s)
+    pause_s: tuple[float, float]  #: rest between two phases (s)
+    weight_range: tuple[float, float]  #: a phase's share of the moving time, before normalising
+    speed_range_m_s: tuple[float, float]  #: cruise speed V (m/s)
+    ramp_range_s: tuple[float, float]  #: ramp time T (s)
+
+
+#: The pushing dataset's plan (module docstring).
+PAPER_PLAN = PhasePlan(edge_rest_s=(0.5, 1.0), pause_s=(1.5, 3.0), weight_range=(0.6, 1.4),
+                       speed_range_m_s=(0.004, 0.010), ramp_range_s=(0.15, 0.35))
+#: Short rests and pauses (module docstring).
+SHORT_REST_PLAN = PhasePlan(edge_rest_s=(0.05, 0.12), pause_s=(0.0, 0.15),
+                            weight_range=(0.6, 1.4), speed_range_m_s=(0.004, 0.010),
+                            ramp_range_s=(0.15, 0.35))
 
 
 @dataclass(frozen=True)
@@ -51,13 +74,15 @@ class Phase:
         return self.speed * ((self.last - self.first) / CONTROL_RATE_HZ - self.ramp_s)
 
 
-def draw_phases(rng: np.random.Generator) -> tuple[Phase, ...]:
-    """Draw one trial's three phases (module docstring), in a fixed order of draws."""
-    rests = np.concatenate([[rng.uniform(*EDGE_REST_S)], rng.uniform(*PAUSE_S, N_PHASES - 1),
-                            [rng.uniform(*EDGE_REST_S)]])
-    weights = rng.uniform(*WEIGHT_RANGE, N_PHASES)
-    speeds = rng.uniform(*SPEED_RANGE_M_S, N_PHASES)
-    ramps = rng.uniform(*RAMP_RANGE_S, N_PHASES)
+def draw_phases(rng: np.random.Generator, plan: PhasePlan = PAPER_PLAN) -> tuple[Phase, ...]:
+    """Draw one trial's three phases from ``plan`` (module docstring), in a fixed order of
+    draws whatever the plan."""
+    rests = np.concatenate([[rng.uniform(*plan.edge_rest_s)],
+                            rng.uniform(*plan.pause_s, N_PHASES - 1),
+                            [rng.uniform(*plan.edge_rest_s)]])
+    weights = rng.uniform(*plan.weight_range, N_PHASES)
+    speeds = rng.uniform(*plan.speed_range_m_s, N_PHASES)
+    ramps = rng.uniform(*plan.ramp_range_s, N_PHASES)
     moving_s = (N_ROWS - 1) / CONTROL_RATE_HZ - rests.sum()
     durations = moving_s * weights / weights.sum()
     phases, time_s = [], 0.0

@@ -36,6 +36,7 @@ from kinodyn.data.scaling import fit_minmax
 from kinodyn.data.simulator import (
     ADDED_MASSES_G,
     BOX_MASS_KG,
+    SHORT_REST_ROBOT,
     SURFACE_NAMES,
     draw_trial,
     simulate_specs,
@@ -97,10 +98,12 @@ def planted_tasks(settings: ExplainBenchmarkParams) -> tuple[PlantedTask, ...]:
 def simulated_blocks(settings: ExplainBenchmarkParams, block_size: int, seed: int) -> Blocks:
     """Simulate ``n_trials`` pushing trials (trial i: combination i, seed ``[seed, i]``), cut
     them into relative blocks of ``block_size`` and label them with the pushing rule; the last
-    ``test_trials`` trials test."""
+    ``test_trials`` trials test. The robot is :data:`kinodyn.data.simulator.SHORT_REST_ROBOT`,
+    whatever the pushing dataset's: the benchmark's tasks, and so its numbers, stay put when
+    the dataset is recalibrated."""
     specs = [draw_trial(BOX_MASS_KG + ADDED_MASSES_G[i % 4] / 1000.0, SURFACE_NAMES[i % 5],
-                        [seed, i]) for i in range(settings.n_trials)]
-    result = simulate_specs(specs)
+                        [seed, i], SHORT_REST_ROBOT) for i in range(settings.n_trials)]
+    result = simulate_specs(specs, params=SHORT_REST_ROBOT)
     layout = PAPER_FEATURES
     label_row = layout.row(settings.label_feature)
     values, labels, train = [], [], []

@@ -41,6 +41,7 @@ from kinodyn.pipeline.rules import (
     objects,
     one_of,
     optional,
+    per_axis,
     seeds,
     strings,
     text,
@@ -252,9 +253,12 @@ class AggregateParams:
 
 @dataclass(frozen=True, kw_only=True)
 class SimulationParams:
-    """``simulation``: the dataset (seed, trials, held-out surface) and the robot calibrated on
-    the real trials (kinodyn.data.calibration): Kp (1/s), the command's pure delay (s), the
-    force sensor's noise (N), its lag-1 autocorrelation and the per-trial bias (N)."""
+    """``simulation``: the dataset (seed, trials, held-out surface) and the robot fitted on the
+    real trials (``kinodyn calibrate``; :class:`kinodyn.data.simulator.PushParams` says what
+    each is): Kp (1/s), the command's pure delay and the end effector's velocity lag (s), its
+    yielding to a load (N s/m) and the box's viscous friction (N s/m), the force sensor's noise
+    per axis (N) and its spectrum's slope, the position noise per axis (m) and the force bias
+    across trials (N)."""
 
     seed: int = setting(integer(0))
     n_trials: int = setting(integer(3))
@@ -263,8 +267,12 @@ class SimulationParams:
     command_delay_s: float = setting(number(lambda v: v >= 0 and abs(v * 200 - round(v * 200))
                                             < 1e-9, "a multiple of 0.005 s (one controller "
                                             "tick) >= 0"))
-    force_noise_n: float = setting(number(lambda v: v >= 0, "a number >= 0"))
-    force_noise_rho: float = setting(number(lambda v: 0 <= v < 1, "in [0, 1)"))
+    velocity_lag_s: float = setting(number(lambda v: v > 0, "a number > 0"))
+    tracking_damping: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+    viscous_friction: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+    force_noise_n: tuple[float, float, float] = setting(per_axis(lambda v: v >= 0, ">= 0"))
+    force_noise_slope: tuple[float, float, float] = setting(per_axis(lambda v: v <= 0, "<= 0"))
+    position_noise_m: tuple[float, float, float] = setting(per_axis(lambda v: v >= 0, ">= 0"))
     force_bias_n: float = setting(number(lambda v: v >= 0, "a number >= 0"))
 
 

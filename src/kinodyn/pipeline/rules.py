@@ -64,6 +64,18 @@ def number(test: Callable[[float], bool], rule: str) -> Rule:
     return check
 
 
+def per_axis(test: Callable[[float], bool], rule: str) -> Rule:
+    """Three numbers (x, y, z), each one for which ``test`` holds, as a tuple of floats."""
+    def check(key: str, value: Any) -> tuple[float, float, float]:
+        if not isinstance(value, list) or len(value) != 3 or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and test(v)
+                for v in value):
+            raise ConfigError(f"{key} must be a list of three numbers (x, y, z), each {rule}, "
+                              f"got {value!r}")
+        return (float(value[0]), float(value[1]), float(value[2]))
+    return check
+
+
 def one_of(allowed: tuple[str, ...]) -> Rule:
     def check(key: str, value: Any) -> str:
         if value not in allowed:
