@@ -11,9 +11,9 @@ from kinodyn.pipeline.provenance import run_provenance, stable_provenance
 from kinodyn.pipeline.stage import DEVICE, REPORTED_STAGES, run_stage
 from kinodyn.pipeline.staging import staged_folder
 from kinodyn.report.aggregate import write_report
-from kinodyn.report.baselines import report_baselines
+from kinodyn.report.baselines import lateral_f1, report_baselines
 from kinodyn.report.believe import BelieveInputs, drawn_method, load_method_runs
-from kinodyn.report.contact import report_section
+from kinodyn.report.contact import report_section, simulated_state
 from kinodyn.report.runs import load_inputs
 from kinodyn.report.timeline import timeline_section
 
@@ -24,14 +24,18 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, benchmar
     """Write the report folder, the metrics and the provenance (with the git revision and the
     SHA-256 of every file of the folder), as a whole or not at all (:func:`staged_folder`);
     ``splits``, ``scalers`` and ``labels`` are what the baselines need (ingest's, scale's and
-    label's outputs); ``contact`` is the simulate stage's frictionless replay (read for
-    simulated data only; None: no contact section)."""
+    label's outputs); ``contact`` is the simulate stage's hidden-state table and frictionless
+    replay (read for simulated data only; None: no contact section, no oracle)."""
     raw = params.raw  # the provenance records the composition as such (its text, its digest)
     runs, visual, histories = load_inputs(params, images, explanations, curves)
     lock, upstream = Path("dvc.lock"), list(REPORTED_STAGES)
-    table = read_parquet(rows)
-    baselines = report_baselines(params, table, read_json(splits), read_json(scalers),
-                                 read_parquet(labels), sorted({r.spec.split for r in runs}))
+    table, split_table, scaler_table = read_parquet(rows), read_json(splits), read_json(scalers)
+    label_table = read_parquet(labels)
+    state = None if contact is None else simulated_state(params, contact)
+    baselines = report_baselines(params, table, split_table, scaler_table, label_table,
+                                 sorted({r.spec.split for r in runs}), state)
+    lateral = None if state is None else lateral_f1(params, table, split_table, scaler_table,
+                                                    label_table, runs[0].spec.split)
     with staged_folder(report, "aggregate") as staged:
         timeline, lead_time = timeline_section(runs, params, table, explanations,
                                                staged.path / "figures", baselines)
@@ -41,8 +45,7 @@ def main(params: Params, images: Path, explanations: Path, trust: Path, benchmar
                                believe=believe_inputs(params, read_json(benchmark),
                                                       explanations),
                                timeline=timeline,
-                               sections=[] if contact is None else report_section(params,
-                                                                                  contact),
+                               sections=report_section(params, state, lateral),
                                baselines=baselines, lead_time=lead_time["lead_time"])
         write_json(staged.inside(metrics), {**written, **lead_time})
         staged.set_record(provenance, run_provenance(raw, lock, DEVICE, Path.cwd(), upstream))

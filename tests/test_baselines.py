@@ -12,9 +12,18 @@ from conftest import BuiltProject
 from sklearn.metrics import f1_score
 
 from kinodyn.data.blocks import BlockSet
-from kinodyn.data.scaling import scalers_from_json
+from kinodyn.data.scaling import MinMaxScaler, scalers_from_json
 from kinodyn.data.splits import side_blocks
-from kinodyn.learn.baselines import block_summaries, persistence, shifted_labels, summary_model
+from kinodyn.learn.baselines import (
+    HIDDEN_STATE,
+    block_summaries,
+    hidden_state_features,
+    hidden_state_oracle,
+    persistence,
+    rows_summary_f1,
+    shifted_labels,
+    summary_model,
+)
 from kinodyn.pipeline.artifacts import read_json, read_parquet
 from kinodyn.pipeline.params import load_params, read_params
 
@@ -31,6 +40,65 @@ def toy() -> tuple[BlockSet, pd.DataFrame]:
     samples = pd.DataFrame({"horizon": 2, "trial": "t", "block": np.arange(4),
                             "image_index": np.arange(4), "label": [1, 1, 0, 0]})
     return blocks, samples
+
+
+def toy_state(n_trials: int) -> dict[str, np.ndarray]:
+    """A hidden state of ``n_trials`` trials of 100 rows (M = 10): trial i's box is stuck at
+    rows 0-39, slides at 0.004 m/s from row 40; contact force 1 N against a static limit of
+    2 N; a phase commands 0.005 m/s at rows 40-79 (its final ramp 75-79), rest elsewhere."""
+    rows = np.arange(100)
+    one = {"stuck": rows < 40, "box_velocity": np.where(rows < 40, 0.0, 0.004),
+           "contact_force": np.ones(100), "static_limit": np.full(100, 2.0),
+           "v_d": np.where((rows >= 40) & (rows < 80), 0.005, 0.0),
+           "phase": np.where((rows >= 40) & (rows < 80), 0, -1).astype(np.int8),
+           "ramp_end": (rows >= 75) & (rows < 80)}
+    state = {name: np.stack([value] * n_trials) for name, value in one.items()}
+    state["trial"] = np.array([f"t{i}" for i in range(n_trials)])
+    return state
+
+
+def test_the_hidden_state_features_of_a_sample() -> None:
+    # sample k = 2, H = 2: block k ends at row 39 (rows 30-39: all stuck), the label reads
+    # row 59 (in the phase, not in its ramp); k = 4 ends at row 59 (sliding) and reads row 79
+    # (the phase's last row, in its final ramp)
+    features = hidden_state_features(toy_state(1), 0, np.array([2, 4]), 10, 2)
+    assert len(HIDDEN_STATE) == features.shape[1] == 8
+    assert features.tolist() == [[1.0, 1.0, 0.0, 0.5, 0.0, 0.005, 1.0, 0.0],
+                                 [0.0, 0.0, 0.004, 0.5, 0.005, 0.005, 1.0, 1.0]]
+
+
+def test_the_oracle_learns_a_label_the_plan_decides() -> None:
+    # the label: no phase commands the row the label reads (samples k = 0..6, H = 2: rows
+    # 39..99 by 10; commanded at 49..79 -> k = 1..4 labelled 0). Seven training trials give
+    # both classes the 20 samples a leaf of the trees needs.
+    state = toy_state(8)
+    label = [1, 0, 0, 0, 0, 1, 1]
+    samples = pd.DataFrame({"horizon": 2, "trial": np.repeat(state["trial"], 7),
+                            "block": np.tile(np.arange(7), 8), "label": label * 8})
+    train, test = samples[samples["trial"] != "t7"], samples[samples["trial"] == "t7"]
+    result = hidden_state_oracle(state, train.iloc[::-1], test.iloc[::-1], 10)
+    assert result.name == "hidden_state" and result.block.tolist() == list(range(7))
+    assert result.predicted.tolist() == label == result.label.tolist()
+    with pytest.raises(ValueError, match="trial t9: not in the simulator's hidden-state"):
+        hidden_state_oracle(state, train.assign(trial="t9"), test, 10)
+
+
+def test_the_rows_model_reads_only_its_rows() -> None:
+    # 45 training samples (25 inhibited) and 20 test samples (10): row 1 is the label itself,
+    # row 0 the same everywhere. On row 1 the trees are right everywhere; on row 0 they can
+    # only predict the majority, C = 1: F1 C=1 = 2 * 25 / (2 * 25 + 20) on the training side,
+    # 2 * 10 / (2 * 10 + 10) on the test side.
+    def side(labels: list[int], trial: str) -> tuple[BlockSet, pd.DataFrame]:
+        values = np.full((len(labels), 2, 2), 0.5)
+        values[:, :, 1] = np.asarray(labels)[:, None]
+        samples = pd.DataFrame({"trial": trial, "block": np.arange(len(labels)),
+                                "image_index": np.arange(len(labels)), "label": labels})
+        return BlockSet(values, np.array([trial] * len(labels)), np.arange(len(labels))), samples
+
+    train, test = side([1] * 25 + [0] * 20, "a"), side([1] * 10 + [0] * 10, "b")
+    scaler = MinMaxScaler(np.zeros(2), np.ones(2), ("f0", "f1"))
+    assert rows_summary_f1(*train, *test, scaler, (1,)) == (1.0, 1.0)
+    assert rows_summary_f1(*train, *test, scaler, (0,)) == pytest.approx((50 / 70, 20 / 30))
 
 
 def test_persistence_predicts_each_sample_as_its_own_blocks_state() -> None:

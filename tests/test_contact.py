@@ -1,5 +1,6 @@
-"""The report's share of inhibited blocks caused by contact (kinodyn.report.contact), on a
-hand-made table of two trials of 40 rows (blocks of 10: three relative blocks each)."""
+"""The report's share of inhibited blocks caused by contact and their causes
+(kinodyn.report.contact), on hand-made tables: two trials of 40 rows (blocks of 10: three
+relative blocks each), and one of 70 rows whose six relative blocks have every cause."""
 
 from __future__ import annotations
 
@@ -9,7 +10,14 @@ import numpy as np
 import pytest
 
 from kinodyn.pipeline.artifacts import write_npz
-from kinodyn.report.contact import block_counts, contact_section, contact_shares, read_contact
+from kinodyn.report.contact import (
+    block_causes,
+    block_counts,
+    cause_table,
+    contact_section,
+    contact_shares,
+    read_contact,
+)
 
 
 def steps(levels: list[float]) -> np.ndarray:
@@ -27,6 +35,56 @@ TABLE = {
     "p_y_frictionless": np.stack([steps([0.0, 1e-3, 2e-3, 3e-3]),
                                   steps([0.0, 1e-3, 1.00005e-3, 2e-3])]),
 }
+
+
+def hidden_state(n_trials: int, n_rows: int) -> dict[str, np.ndarray]:
+    """A hidden state in which every box is stuck in one phase over every row."""
+    return {"stuck": np.ones((n_trials, n_rows), dtype=bool),
+            "box_velocity": np.zeros((n_trials, n_rows)),
+            "contact_force": np.zeros((n_trials, n_rows)),
+            "static_limit": np.ones((n_trials, n_rows)), "v_d": np.zeros((n_trials, n_rows)),
+            "phase": np.zeros((n_trials, n_rows), dtype=np.int8),
+            "ramp_end": np.zeros((n_trials, n_rows), dtype=bool)}
+
+
+TABLE.update(hidden_state(2, 40))
+
+
+def every_cause() -> dict[str, np.ndarray]:
+    """One trial of 70 rows. Relative block k (raw block k + 1) is read at row 10 k + 19:
+    inhibited are k = 0, 1 (levels 0, 0, 0), 3, 4, 5 (1 mm, then 0.05 mm on: under 0.08 mm);
+    k = 2 moves 1 mm. Rows 0-24 rest, the phase runs from 25 with its final ramp at 65-69; the
+    box is stuck at 0-30 (row 29: not slid since the phase began), slides at 31-40, is stuck
+    at 41-52 (row 49: after sliding) and slides from 53 (row 59)."""
+    state = hidden_state(1, 70)
+    state["phase"][0, :25] = -1
+    state["ramp_end"][0, 65:] = True
+    state["stuck"][0, 31:41] = False
+    state["stuck"][0, 53:] = False
+    levels = [0.0, 0.0, 0.0, 1e-3, 1e-3, 1.05e-3, 1.05e-3]
+    return {"trial": np.array(["05_10/01"]), "surface": np.array(["cork"]),
+            "added_mass_g": np.array([0], dtype=np.int64),
+            "p_y": np.repeat(levels, 10)[None, :], "p_y_frictionless": np.zeros((1, 70)),
+            **state}
+
+
+def test_each_inhibited_block_gets_its_cause() -> None:
+    assert block_causes(every_cause(), 0, 10, 8e-5).tolist() == [
+        "rest", "break-away", "", "re-stick", "slow sliding", "ramp end"]
+
+
+def test_the_cause_table_counts_blocks_and_runs_by_their_first_block() -> None:
+    table = cause_table(every_cause(), 10, 8e-5)
+    assert table["cause"].tolist() == ["rest", "ramp end", "break-away", "re-stick",
+                                       "slow sliding", "all"]
+    assert table["inhibited blocks"].tolist() == [1, 1, 1, 1, 1, 5]
+    assert table["share of inhibited"].tolist() == [0.2] * 5 + [1.0]
+    # two runs: blocks 0-1 (rest, 2 long) and 3-5 (re-stick, 3 long)
+    assert table["runs"].tolist() == [1, 0, 0, 1, 0, 2]
+    assert table.loc[[0, 3, 5], "median run"].tolist() == [2.0, 3.0, 2.5]
+    assert table.loc[5, "90 % run"] == pytest.approx(2.9)
+    assert table.loc[5, "single-block runs"] == 0.0
+    assert np.isnan(table.loc[1, "median run"])  # no run starts at a ramp end
 
 
 def test_block_counts_per_trial() -> None:
@@ -53,7 +111,11 @@ def test_a_group_without_inhibition_has_no_share() -> None:
 def test_the_section_reads_the_stage_file(tmp_path: Path) -> None:
     write_npz(tmp_path / "contact.npz", TABLE)
     lines = contact_section(read_contact(tmp_path / "contact.npz"), 10, 8e-5,
-                            ("sandpaper", "felt"))
+                            ("sandpaper", "felt"), lateral=(0.5, 0.25))
     text = "\n".join(lines)
-    assert "inhibited in 16.7% of their blocks, against 33.3% with it, and 50%" in text
+    assert "inhibited in 16.7% of their blocks, against 33.3% with it; 50%" in text
     assert "| sandpaper | 645 | 1 | 3 | 0.333 | 0.000 | 1.000 |" in text
+    # both inhibited blocks are read at row 29: stuck in the phase since it began
+    assert "| break-away | 2 | 1 | 2 | 1 | 1 | 1 |" in text
+    assert "the 2 runs last 1 blocks at the median" in text
+    assert ("training F1 C=1 of 0.50 and a test F1 C=1 of 0.25 (a gap of 0.25;" in text)

@@ -14,7 +14,14 @@
   the binning subsamples (200,000), the trees draw nothing at random: one fit stands for every
   seed (``random_state`` is fixed all the same).
 
-Both predict the samples the models predict (one per labelled block of the test side, the
+- **The hidden-state oracle** (simulated data only) is the same boosted trees on what only the
+  simulator knows (:func:`hidden_state_features`): whether the box is stuck at the end of block
+  k and for how much of it, its speed, the contact force against the force that would break it
+  away, and the commanded velocity now and at the row the label reads (the plan is the
+  robot's own). It says how far the labels are foreseeable at all; no image model can be
+  expected above it.
+
+All predict the samples the models predict (one per labelled block of the test side, the
 labels table's rows), so their F1 pairs with a model's on the same test trials.
 """
 
@@ -25,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.metrics import f1_score
 
 from kinodyn.data.blocks import BlockSet
 from kinodyn.data.labels import inhibited_blocks
@@ -100,27 +108,111 @@ def summary_model(train_blocks: BlockSet, train_samples: pd.DataFrame, test_bloc
                               test_samples["label"].to_numpy(), predicted)
 
 
+def rows_summary_f1(train_blocks: BlockSet, train_samples: pd.DataFrame, test_blocks: BlockSet,
+                    test_samples: pd.DataFrame, scaler: MinMaxScaler,
+                    rows: tuple[int, ...]) -> tuple[float, float]:
+    """``(train F1 C=1, test F1 C=1)`` of the block-summary model (:func:`summary_model`'s
+    trees) on the image rows ``rows`` of the scaled blocks alone: how well those rows let a
+    model learn the training trials, and how much of it carries over to the test trials (a
+    large gap: rows that identify trials rather than stalls)."""
+    def features(blocks: BlockSet, samples: pd.DataFrame) -> np.ndarray:
+        scaled = scaler.transform(blocks.values[samples["image_index"].to_numpy()])
+        return block_summaries(scaled[:, :, list(rows)])
+
+    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
+    model.fit(features(train_blocks, train_samples), train_samples["label"].to_numpy())
+    return tuple(float(f1_score(samples["label"].to_numpy(),
+                                model.predict(features(blocks, samples)), pos_label=1,
+                                zero_division=0.0))
+                 for blocks, samples in ((train_blocks, train_samples),
+                                         (test_blocks, test_samples)))  # type: ignore[return-value]
+
+
+#: The columns of :func:`hidden_state_features`.
+HIDDEN_STATE: tuple[str, ...] = ("stuck", "stuck_share", "box_velocity", "breakaway_ratio",
+                                 "v_d", "v_d_at_label", "commanded_at_label", "ramp_end_at_label")
+
+
+def hidden_state_features(state: dict[str, np.ndarray], index: int, blocks: np.ndarray,
+                          block_size: int, horizon: int) -> np.ndarray:
+    """``(N, 8)`` float64 :data:`HIDDEN_STATE` of trial ``index`` of the simulator's hidden-state
+    table (:func:`kinodyn.data.simulated_files.contact_table`, rows ``(R,)`` per trial) for the
+    samples of relative blocks ``blocks`` ``(N,)``: at block k's last row ``(k + 2) M - 1``
+    whether the box is stuck, the share of the block's rows it is stuck, its speed (m/s) and the
+    contact force over the static limit (0 where the limit is 0); the commanded velocity (m/s)
+    there and at the label's row ``(k + 2 + H) M - 1``, and whether a phase commands that row
+    and whether it is in a phase's final ramp."""
+    blocks = np.asarray(blocks, dtype=np.int64)
+    now = (blocks + 2) * block_size - 1
+    ahead = now + horizon * block_size
+    stuck = state["stuck"][index]
+    window = now[:, None] - np.arange(block_size)[None, :]
+    limit = state["static_limit"][index][now]
+    ratio = np.divide(state["contact_force"][index][now], limit, out=np.zeros(len(now)),
+                      where=limit > 0)
+    return np.column_stack([
+        stuck[now], stuck[window].mean(axis=1), state["box_velocity"][index][now], ratio,
+        state["v_d"][index][now], state["v_d"][index][ahead], state["phase"][index][ahead] >= 0,
+        state["ramp_end"][index][ahead]]).astype(np.float64)
+
+
+def hidden_state_oracle(state: dict[str, np.ndarray], train_samples: pd.DataFrame,
+                        test_samples: pd.DataFrame, block_size: int) -> BaselinePrediction:
+    """The hidden-state oracle (module docstring): boosted trees (:data:`BOOSTING`) on
+    :func:`hidden_state_features` of the training side's samples, applied to the test side's;
+    ``state`` the simulator's hidden-state table, whose ``trial`` names the samples' trials."""
+    position = {str(trial): i for i, trial in enumerate(state["trial"].tolist())}
+
+    def features(samples: pd.DataFrame) -> np.ndarray:
+        parts = [np.zeros((0, len(HIDDEN_STATE)))]
+        for trial, group in samples.groupby("trial", sort=False):
+            if str(trial) not in position:
+                raise ValueError(f"trial {trial}: not in the simulator's hidden-state table")
+            parts.append(hidden_state_features(state, position[str(trial)],
+                                               group["block"].to_numpy(), block_size,
+                                               int(group["horizon"].iloc[0])))
+        return np.concatenate(parts)
+
+    # sorted, each trial's samples are consecutive: the features come in the frame's order
+    train, test = (samples.sort_values(["trial", "block"], kind="stable")
+                   for samples in (train_samples, test_samples))
+    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
+    model.fit(features(train), train["label"].to_numpy())
+    predicted = model.predict(features(test)).astype(np.int64)
+    return BaselinePrediction("hidden_state", test["trial"].to_numpy(), test["block"].to_numpy(),
+                              test["label"].to_numpy(), predicted)
+
+
 @dataclass(frozen=True)
 class SplitBaselines:
-    """Both baselines' predictions of one split's test side."""
+    """The baselines' predictions of one split's test side (the oracle on simulated data)."""
 
     split: str
     persistence: BaselinePrediction
     block_summaries: BaselinePrediction
+    hidden_state: BaselinePrediction | None = None
 
     @property
     def by_name(self) -> dict[str, BaselinePrediction]:
         """The baselines by name, in the report's order."""
-        return {"persistence": self.persistence, "block_summaries": self.block_summaries}
+        found = {"persistence": self.persistence, "block_summaries": self.block_summaries}
+        if self.hidden_state is not None:
+            found["hidden_state"] = self.hidden_state
+        return found
 
 
 def split_baselines(split: str, blocks: dict[str, BlockSet], samples: pd.DataFrame,
-                    scaler: MinMaxScaler, row: int, threshold: float) -> SplitBaselines:
-    """Persistence and the block-summary model of one split: ``blocks`` its sides' relative
-    blocks ``(N, M, L)`` (:func:`kinodyn.data.splits.side_blocks`), ``samples`` its labels rows
-    (both sides, a ``side`` column), ``scaler`` its training scaler, ``row`` and ``threshold``
-    the label rule's feature row and threshold."""
+                    scaler: MinMaxScaler, row: int, threshold: float,
+                    state: dict[str, np.ndarray] | None = None) -> SplitBaselines:
+    """Persistence and the block-summary model of one split, and with the simulator's
+    hidden-state table ``state`` the oracle: ``blocks`` its sides' relative blocks ``(N, M, L)``
+    (:func:`kinodyn.data.splits.side_blocks`), ``samples`` its labels rows (both sides, a
+    ``side`` column), ``scaler`` its training scaler, ``row`` and ``threshold`` the label
+    rule's feature row and threshold."""
     sides = {side: samples[samples["side"] == side] for side in ("train", "test")}
+    block_size = blocks["test"].values.shape[1]
     return SplitBaselines(
         split, persistence(blocks["test"], sides["test"], row, threshold),
-        summary_model(blocks["train"], sides["train"], blocks["test"], sides["test"], scaler))
+        summary_model(blocks["train"], sides["train"], blocks["test"], sides["test"], scaler),
+        None if state is None else hidden_state_oracle(state, sides["train"], sides["test"],
+                                                       block_size))

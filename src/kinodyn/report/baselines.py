@@ -21,7 +21,12 @@ import pandas as pd
 
 from kinodyn.data.scaling import scalers_from_json
 from kinodyn.data.splits import side_blocks
-from kinodyn.learn.baselines import BaselinePrediction, SplitBaselines, split_baselines
+from kinodyn.learn.baselines import (
+    BaselinePrediction,
+    SplitBaselines,
+    rows_summary_f1,
+    split_baselines,
+)
 from kinodyn.names.architectures import model_title
 from kinodyn.pipeline.params import Params
 from kinodyn.report.intervals import (
@@ -37,26 +42,53 @@ from kinodyn.report.uncertainty import Resampling, interval
 
 #: How the report names each baseline.
 BASELINE_TITLES: dict[str, str] = {"persistence": "persistence",
-                                   "block_summaries": "block summaries (boosted trees)"}
+                                   "block_summaries": "block summaries (boosted trees)",
+                                   "hidden_state": "hidden-state oracle (SIMULATED)"}
 #: What each baseline is, in the report's words.
 BASELINE_TEXT: dict[str, str] = {
     "persistence": "each sample predicted as the state of its own block, which the model sees "
                    "in its image",
     "block_summaries": "boosted trees on five summaries per feature of the scaled block (mean, "
                        "standard deviation, minimum, maximum, change), no image",
+    "hidden_state": "the same trees on what only the simulator knows at the block's end (the "
+                    "box stuck or sliding and how fast, the contact force against the force "
+                    "that would break it away) and on the commanded velocity now and at the "
+                    "label's row: how far the labels can be foreseen at all",
 }
 
 
 def report_baselines(params: Params, rows: pd.DataFrame, splits: dict[str, Any],
-                     scalers: dict[str, Any], labels: pd.DataFrame,
-                     names: list[str]) -> dict[str, SplitBaselines]:
-    """Both baselines of each split in ``names``, from ingest's rows, splits.json, the scale
-    stage's scalers and the label stage's labels table."""
+                     scalers: dict[str, Any], labels: pd.DataFrame, names: list[str],
+                     state: dict[str, np.ndarray] | None = None) -> dict[str, SplitBaselines]:
+    """The baselines of each split in ``names``, from ingest's rows, splits.json, the scale
+    stage's scalers and the label stage's labels table; with the simulator's hidden-state
+    table ``state`` (:func:`kinodyn.report.contact.simulated_state`) the oracle too."""
     layout, label = params.dataset.layout, params.label
     return {split: split_baselines(
         split, side_blocks(rows, splits[split], params.encode.block_size, layout),
         labels[labels["split"] == split], scalers_from_json(scalers[split])[0],
-        layout.row(label.feature), label.threshold) for split in names}
+        layout.row(label.feature), label.threshold, state) for split in names}
+
+
+#: The rows a classifier of the lateral axes reads (the pushing axis is y).
+LATERAL_ROWS: tuple[str, ...] = ("p_x", "p_z", "F_x", "F_z")
+
+
+def lateral_f1(params: Params, rows: pd.DataFrame, splits: dict[str, Any],
+               scalers: dict[str, Any], labels: pd.DataFrame,
+               split: str) -> tuple[float, float] | None:
+    """``(train, test)`` F1 C=1 of the block-summary trees on :data:`LATERAL_ROWS` alone
+    (:func:`kinodyn.learn.baselines.rows_summary_f1`) on ``split``; None where the dataset's
+    layout lacks one of them."""
+    layout = params.dataset.layout
+    if not set(LATERAL_ROWS) <= set(layout.names):
+        return None
+    blocks = side_blocks(rows, splits[split], params.encode.block_size, layout)
+    samples = labels[labels["split"] == split]
+    return rows_summary_f1(blocks["train"], samples[samples["side"] == "train"], blocks["test"],
+                           samples[samples["side"] == "test"],
+                           scalers_from_json(scalers[split])[0],
+                           tuple(layout.row(name) for name in LATERAL_ROWS))
 
 
 def on_samples(baseline: BaselinePrediction, trial: np.ndarray,
@@ -159,8 +191,11 @@ def verdict_lines(numbers: BaselineNumbers, titles: dict[str, str]) -> list[str]
         parts = [f"{_listed(names)} {_verb(kind, len(names))}{' ' + where if where else ''}"
                  for kind in ("beats", "falls below", "level with", "mixed against")
                  for (found, where), names in groups.items() if found == kind]
-        answer = "Yes" if any(kind == "beats" for kind, _ in groups) else "No"
-        lines.append(f"**Does any model beat {BASELINE_TITLES[name]}?** {answer}: "
+        # the oracle is a ceiling: the question is whether a model reaches it
+        verb, reached = (("reach", ("beats", "level with")) if name == "hidden_state" else
+                         ("beat", ("beats",)))
+        answer = "Yes" if any(kind in reached for kind, _ in groups) else "No"
+        lines.append(f"**Does any model {verb} {BASELINE_TITLES[name]}?** {answer}: "
                      + "; ".join(parts) + f". ({BASELINE_TITLES[name].capitalize()}: "
                      f"{BASELINE_TEXT[name]}.)\n")
     return lines
@@ -195,11 +230,17 @@ def baseline_section(numbers: BaselineNumbers, resamples: int) -> list[str]:
     them."""
     if numbers.table.empty:
         return []
+    present = dict.fromkeys(name for split in numbers.metrics["splits"].values()
+                            for name in split)
+    floors = [name for name in present if name != "hidden_state"]
+    ceiling = ("" if "hidden_state" not in present else
+               f". What no image model can be expected to beat: **"
+               f"{BASELINE_TITLES['hidden_state']}**, {BASELINE_TEXT['hidden_state']}")
     return ["\n## Baselines beside Table I\n",
             "What a model must beat before its score says it learned anything: "
-            + "; ".join(f"**{BASELINE_TITLES[n]}**, {BASELINE_TEXT[n]}" for n in BASELINE_TITLES)
-            + ". Both predict the models' test samples (one per labelled block) of the same "
-            "split; neither has a seed. Test F1 with its trial-level 95 % interval "
+            + "; ".join(f"**{BASELINE_TITLES[n]}**, {BASELINE_TEXT[n]}" for n in floors)
+            + ceiling + ". Each predicts the models' test samples (one per labelled block) of "
+            "the same split; none has a seed. Test F1 with its trial-level 95 % interval "
             f"({resamples} resamples, as Table I):\n",
             markdown_table(numbers.table),
             "\nEach model minus each baseline, on the model's own test samples: its seed-mean "
