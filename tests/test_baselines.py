@@ -58,13 +58,19 @@ def toy_state(n_trials: int) -> dict[str, np.ndarray]:
 
 
 def test_the_hidden_state_features_of_a_sample() -> None:
-    # sample k = 2, H = 2: block k ends at row 39 (rows 30-39: all stuck), the label reads
-    # row 59 (in the phase, not in its ramp); k = 4 ends at row 59 (sliding) and reads row 79
-    # (the phase's last row, in its final ramp)
+    # sample k = 2, H = 2: block k ends at row 39 (rows 30-39: all stuck, force 1 N of 2 N, no
+    # rise), the plan over rows 40-59 commands 0.005 m/s everywhere, the label reads row 59
+    # (in the phase, not in its ramp); k = 4 ends at row 59 (sliding), the plan over rows 60-79
+    # commands 0.005 m/s, and the label reads row 79 (the phase's last row, in its final ramp)
     features = hidden_state_features(toy_state(1), 0, np.array([2, 4]), 10, 2)
-    assert len(HIDDEN_STATE) == features.shape[1] == 8
-    assert features.tolist() == [[1.0, 1.0, 0.0, 0.5, 0.0, 0.005, 1.0, 0.0],
-                                 [0.0, 0.0, 0.004, 0.5, 0.005, 0.005, 1.0, 1.0]]
+    assert len(HIDDEN_STATE) == features.shape[1] == 14
+    np.testing.assert_allclose(features, [  # means of 20 rows: to their last bit or so
+        [1.0, 1.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.005, 0.005, 0.005, 1.0, 0.005, 1.0, 0.0],
+        [0.0, 0.0, 0.004, 0.5, 1.0, 0.0, 0.005, 0.005, 0.005, 0.005, 1.0, 0.005, 1.0, 1.0]],
+        rtol=1e-12, atol=0)
+    # k = 5 ends at row 69 and looks over rows 70-89: half commanded (70-79), at 0.0025 m/s
+    [later] = hidden_state_features(toy_state(1), 0, np.array([5]), 10, 2)
+    np.testing.assert_allclose(later[7:11], [0.0025, 0.0, 0.005, 0.5], rtol=1e-12, atol=0)
 
 
 def test_the_oracle_learns_a_label_the_plan_decides() -> None:

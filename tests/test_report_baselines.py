@@ -13,6 +13,7 @@ from kinodyn.learn.baselines import BaselinePrediction, SplitBaselines
 from kinodyn.report.baselines import (
     BaselineNumbers,
     baseline_numbers,
+    baseline_section,
     on_samples,
     standing,
     verdict_lines,
@@ -98,3 +99,27 @@ def test_the_verdict_groups_the_models_by_standing_and_class() -> None:
     assert line.startswith("**Does any model beat persistence?** Yes: C1 and CLSTM beat it on "
                            "C=0; C2 beats it on both classes; Gen falls below it on C=1; "
                            "Gen carrot is above it on one class and below it on the other. (")
+
+
+def test_the_oracle_is_a_ceiling_a_model_reaches_when_level_with_it() -> None:
+    label, trial = [0, 1] * 3, ["A", "A", "B", "B", "C", "C"]
+    runs = {"p": [run("p", s, label, label, trial) for s in (0, 1)]}
+    scores = {"p": {"test_f1_0": {"mean": 1.0}, "test_f1_1": {"mean": 1.0}}}
+    baselines = {"random": SplitBaselines("random", prediction("persistence", [1, 0] * 3),
+                                          prediction("block_summaries", [1, 0] * 3),
+                                          prediction("hidden_state", label))}
+    numbers = baseline_numbers(baselines, runs, resamplings(runs, 200, 0), scores)
+    assert numbers.table["baseline"].tolist()[-1] == "hidden-state oracle (SIMULATED)"
+    assert numbers.metrics["versus"]["p"]["hidden_state"]["standing"] == "level with"
+    lines = verdict_lines(numbers, {"p": "EventNetP"})
+    assert lines[2].startswith("**Does any model reach the hidden-state oracle (SIMULATED)?** "
+                               "Yes: EventNetP is level with it. (")
+    text = "\n".join(baseline_section(numbers, 200))
+    assert ("no image. What no image model can be expected to beat: **hidden-state oracle "
+            "(SIMULATED)**, the same trees on what only the simulator knows") in text
+    # without the oracle, the section names only the two floors
+    floors = {"random": SplitBaselines("random", baselines["random"].persistence,
+                                       baselines["random"].block_summaries)}
+    plain = "\n".join(baseline_section(baseline_numbers(floors, runs, resamplings(runs, 200, 0),
+                                                        scores), 200))
+    assert "oracle" not in plain and "no image. Each predicts the models' test samples" in plain

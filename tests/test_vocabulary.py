@@ -28,9 +28,12 @@ from kinodyn.pipeline.params import (
 )
 
 CUTTING = compose_params(PROJECT_ROOT / "conf", ["dataset=cutting"])
-#: The simulation section (conf/config.yaml): the dataset and the robot calibrated on real data.
-CALIBRATED = SimulationParams(seed=0, n_trials=48, held_out="felt", kp=1.0, command_delay_s=0.04,
-                              force_noise_n=0.038, force_noise_rho=0.36, force_bias_n=0.45)
+#: The simulation section (conf/config.yaml): the dataset and the robot fitted on real data.
+CALIBRATED = SimulationParams(seed=0, n_trials=48, held_out="felt", kp=1.0, command_delay_s=0.05,
+                              velocity_lag_s=0.06, tracking_damping=400.0, viscous_friction=60.0,
+                              force_noise_n=(0.0119, 0.0578, 0.0119),
+                              force_noise_slope=(-1.7, -1.75, -2.35),
+                              position_noise_m=(2.5e-07, 3.0e-07, 4.5e-07), force_bias_n=0.45)
 
 
 def test_cutting_params_read_into_the_vocabulary() -> None:

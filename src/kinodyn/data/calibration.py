@@ -1,9 +1,13 @@
-"""What the authors' real trials say about their robot: the controller gain, the response delay,
-the sample spacing and the force sensor's noise (the numbers the pushing simulator is tuned to).
+"""What the authors' real trials say about their robot, pooled per trial: the controller gain, the
+response delay of the trials that move as commanded, the sample spacing and the force sensor's
+noise around a moving average.
 
 Run it as ``kinodyn calibrate [RAW_DIR] [DESCRIPTIONS]`` (default
 ``../shared/data/cutting_datasets`` and ``../shared/data/dataset_descriptions.csv``); it prints
-every number below, and ``conf/config.yaml`` (``simulation.calibration``) records them.
+every number below first. ``conf/config.yaml`` (``simulation``) records Kp and the force bias
+from here; the rest of the pushing simulator's robot is fitted to the per-axis, windowed
+estimators of :mod:`kinodyn.data.robot_fit`, which the tool prints next, for the real trials and
+(``--against``) for the simulated files alike.
 
 Controller gain. The real controller (paper Sec. III) writes ``f_ref`` with
 ``Ka f_ref = Kp (p - p_d) - dp_d/dt``; ``trajectory.txt`` holds the commanded sawing

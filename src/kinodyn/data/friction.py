@@ -10,14 +10,16 @@ with ``x`` the box's displacement from its start (m), ``r ~ N(1, sigma_r^2)`` on
 (the same surface is never quite the same twice: ``sigma_r = 0.08``), ``J = 4`` components of
 wavelength ``lambda_j ~ U(5, 40) mm``, phase ``theta_j ~ U(0, 2 pi)`` and amplitude
 ``a_j = sigma_x sqrt(2 / J) |z_j|``, ``z_j ~ N(0, 1)``, so that the field's standard deviation
-along the track is ``sigma_x = 0.12`` on average (rough patches and smooth ones a few
+along the track is ``sigma_x`` on average (``friction_spatial``: 0.04 in the pushing dataset,
+0.12 in the explanation benchmark's robot; rough patches and smooth ones a few
 centimetres apart). The numbers are chosen, not measured (the authors' surfaces never were):
 plausible magnitudes for paper, felt, cork and sandpaper under a cardboard box.
 
 Sliding friction follows a Stribeck curve (velocity weakening at low speed, the origin of
 stick-slip on real surfaces)::
 
-    mu(v) = mu_k + (mu_s - mu_k) exp(-(v / v_s)^2),    v_s = 2 mm/s (chosen)
+    mu(v) = mu_k + (mu_s - mu_k) exp(-(v / v_s)^2),    v_s = 0.5 mm/s (chosen; 2 mm/s in the
+                                                       explanation benchmark's robot)
 
 so a box that has just broken away feels ``mu_s`` and, once faster than a few ``v_s``, ``mu_k``.
 With ``mu_s == mu_k`` the curve is flat; with ``sigma_r = sigma_x = 0`` the field is 1.

@@ -21,45 +21,52 @@ trials (``kinodyn calibrate``: median of 42 of 43 trials, R² = 0.99996). The
 controller then acts on the box like a spring ``Kp/Ka = 200 N/m`` to ``p_d`` in parallel with a
 damper ``1/Ka = 200 N s/m``.
 
-Pusher: the command reaches the robot ``n_d`` ticks late (``command_delay_s = 0.04 s``, 8
+Pusher: the command reaches the robot ``n_d`` ticks late (``command_delay_s = 0.05 s``, 10
 ticks) and is held between ticks; the end effector follows it with a first-order lag
-``tau = 0.02 s``::
+``tau = 0.06 s`` and, on y, yields to the box's push back like a damper ``b = 400 N s/m``
+(``tracking_damping``: under a steady load ``F`` it settles at ``u - F / b``)::
 
-    d v_p/dt = (u_v(t - n_d / 200 s) - v_p) / tau,     d p/dt = v_p          (3 axes)
+    d v_p/dt = (u_v(t - n_d / 200 s) - (0, F_c / b, 0) - v_p) / tau,  d p/dt = v_p   (3 axes)
 
-Delay and lag together give a command-to-velocity delay of about 62 ms, measured on simulated
-trials by the fit that finds 62 ms on the real ones (:func:`kinodyn.data.calibration.fit_delay`).
+The windowed estimator of :mod:`kinodyn.data.robot_fit` measures the delay and the lag
+together as 82 ms on the default simulated files (80 ms on the real trials), and the motion
+made under load as 0.81 of the commanded (0.85 real): while the box slides, the contact force
+grows with its speed (the box's viscous friction below), and the end effector yields to it.
 
 Contact pusher -> box on y: a compliant spring-damper that can only push::
 
     delta = p_y - y_box;   F_c = max(0, k_c delta + c_c (v_p,y - v_box)) if delta > 0 else 0
 
 with ``k_c = 2500 N/m`` and ``c_c = 40 N s/m`` (chosen: the delayed loop's gain ``Ka k_c =
-12.5 1/s`` times the 62 ms delay is 0.78 rad, well inside the ``pi/2`` of a stable delay loop,
-and the box on the contact spring is damped at ``zeta = c_c / (2 sqrt(k_c m))`` = 0.44 to 0.92;
-a lightly damped contact rings at 9 Hz behind the 62 ms delay, and the box bounces).
+12.5 1/s`` times the 50 ms delay is 0.63 rad, inside the ``pi/2`` of a stable delay loop, and
+the box on the contact spring is damped at ``zeta = c_c / (2 sqrt(k_c m))`` = 0.44 to 0.92; a
+lightly damped contact rings at 9 Hz behind the delay, and the box bounces).
 ``y_box`` is the box face the pusher touches; the pusher starts touching it.
 
 Box on y (mass ``m`` = 0.190 kg + added weight, normal force ``m g``, ``g = 9.81 m/s^2``), with
-``phi(x)`` the trial's friction field at the box's displacement ``x`` and ``mu(v)`` the Stribeck
-curve (:mod:`kinodyn.data.friction`)::
+``phi(x)`` the trial's friction field at the box's displacement ``x``, ``mu(v)`` the Stribeck
+curve (:mod:`kinodyn.data.friction`) and ``c_v = 60 N s/m`` (``viscous_friction``) the rate
+dependence of a cardboard box dragged over paper, felt or cork, chosen with ``b`` so that the
+motion under load is the real robot's::
 
     stuck:    stays at rest while F_c <= phi mu_s m g; breaks away in the step where it exceeds it
-    sliding:  m d v_box/dt = F_c - phi mu(v_box) m g;  sticks again (v_box = 0) in the step
-              where v_box would cross zero while F_c <= phi mu_s m g
+    sliding:  m d v_box/dt = F_c - phi mu(v_box) m g - c_v v_box;  sticks again (v_box = 0) in
+              the step where v_box would cross zero while F_c <= phi mu_s m g
 
 Stick-slip is not scripted: it emerges from the compliant contact, the controller's compliance
 and the friction. While the box is stuck the contact holds the pusher almost still, so the
 stalls -- at each phase's start, on rough patches, after each slip -- are the "motion
 inhibited" blocks the labels look for; a frictionless replay of the same trial
-(:func:`frictionless`) is inhibited only in its short rests and ramp ends.
+(:func:`frictionless`) is inhibited only in its rests and ramp ends. The dataset's viscous
+friction damps the slips out: its stalls are the box breaking away at a phase's start and the
+rests between the phases, long and foreseeable (the pushing report's table of causes).
 
 On x and z the pusher feels small coupling forces (the pushing point is not exactly at the
 centre and the track walls rub): ``kappa_x, kappa_z ~ U(-0.03, 0.03)`` (per trial) of ``F_c``.
 
 Sensor (a wrist force sensor's sign): ``f_s = -F_c (kappa_x, 1, kappa_z) + bias + drift +
-low-pass noise``, ``p_measured = p + noise`` (:mod:`kinodyn.data.sensors`); ``f_r`` is computed
-from the measured position, and the recorded rows satisfy ``u_v = Ka (f_s - f_r)`` exactly.
+noise``, ``p_measured = p + noise``, both per axis (:mod:`kinodyn.data.sensors`); ``f_r`` is
+computed from the measured position, and the recorded rows satisfy ``u_v = Ka (f_s - f_r)`` exactly.
 
 Integration: semi-implicit Euler (exact exponential step for the lag) at 1 kHz -- five physics
 steps per controller tick -- vectorised over trials. Only elementwise IEEE arithmetic is used in

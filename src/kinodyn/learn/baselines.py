@@ -17,9 +17,9 @@
 - **The hidden-state oracle** (simulated data only) is the same boosted trees on what only the
   simulator knows (:func:`hidden_state_features`): whether the box is stuck at the end of block
   k and for how much of it, its speed, the contact force against the force that would break it
-  away, and the commanded velocity now and at the row the label reads (the plan is the
-  robot's own). It says how far the labels are foreseeable at all; no image model can be
-  expected above it.
+  away and how fast it rises, and the commanded velocity now, over the H blocks ahead and at
+  the row the label reads (the plan is the robot's own). It says how far the labels are
+  foreseeable at all; no image model can be expected above it.
 
 All predict the samples the models predict (one per labelled block of the test side, the
 labels table's rows), so their F1 pairs with a model's on the same test trials.
@@ -129,30 +129,39 @@ def rows_summary_f1(train_blocks: BlockSet, train_samples: pd.DataFrame, test_bl
 
 
 #: The columns of :func:`hidden_state_features`.
-HIDDEN_STATE: tuple[str, ...] = ("stuck", "stuck_share", "box_velocity", "breakaway_ratio",
-                                 "v_d", "v_d_at_label", "commanded_at_label", "ramp_end_at_label")
+HIDDEN_STATE: tuple[str, ...] = (
+    "stuck", "stuck_share", "box_velocity", "breakaway_ratio", "breakaway_margin", "force_rise",
+    "v_d", "plan_mean", "plan_min", "plan_max", "plan_commanded", "v_d_at_label",
+    "commanded_at_label", "ramp_end_at_label")
 
 
 def hidden_state_features(state: dict[str, np.ndarray], index: int, blocks: np.ndarray,
                           block_size: int, horizon: int) -> np.ndarray:
-    """``(N, 8)`` float64 :data:`HIDDEN_STATE` of trial ``index`` of the simulator's hidden-state
+    """``(N, 14)`` float64 :data:`HIDDEN_STATE` of trial ``index`` of the simulator's hidden-state
     table (:func:`kinodyn.data.simulated_files.contact_table`, rows ``(R,)`` per trial) for the
-    samples of relative blocks ``blocks`` ``(N,)``: at block k's last row ``(k + 2) M - 1``
-    whether the box is stuck, the share of the block's rows it is stuck, its speed (m/s) and the
-    contact force over the static limit (0 where the limit is 0); the commanded velocity (m/s)
-    there and at the label's row ``(k + 2 + H) M - 1``, and whether a phase commands that row
-    and whether it is in a phase's final ramp."""
+    samples of relative blocks ``blocks`` ``(N,)``.
+
+    The box at block k's last row ``r = (k + 2) M - 1``: whether it is stuck, the share of the
+    block's rows it is stuck, its speed (m/s), the contact force over the static limit (0 where
+    the limit is 0) and the limit minus the force (N), and the force's rise over the block
+    (N). The plan, which the robot knows ahead: the commanded velocity at ``r`` (m/s); over
+    the rows ``r + 1 .. r + H M`` its mean, minimum and maximum and the share of them a phase
+    commands; at the label's row ``r + H M`` the velocity, whether a phase commands it and
+    whether it is in a phase's final ramp."""
     blocks = np.asarray(blocks, dtype=np.int64)
     now = (blocks + 2) * block_size - 1
     ahead = now + horizon * block_size
-    stuck = state["stuck"][index]
+    stuck, force = state["stuck"][index], state["contact_force"][index]
+    limit, v_d = state["static_limit"][index][now], state["v_d"][index]
     window = now[:, None] - np.arange(block_size)[None, :]
-    limit = state["static_limit"][index][now]
-    ratio = np.divide(state["contact_force"][index][now], limit, out=np.zeros(len(now)),
-                      where=limit > 0)
+    coming = now[:, None] + np.arange(1, horizon * block_size + 1)[None, :]
+    ratio = np.divide(force[now], limit, out=np.zeros(len(now)), where=limit > 0)
+    commanded = state["phase"][index] >= 0
     return np.column_stack([
         stuck[now], stuck[window].mean(axis=1), state["box_velocity"][index][now], ratio,
-        state["v_d"][index][now], state["v_d"][index][ahead], state["phase"][index][ahead] >= 0,
+        limit - force[now], force[now] - force[now - block_size + 1], v_d[now],
+        v_d[coming].mean(axis=1), v_d[coming].min(axis=1), v_d[coming].max(axis=1),
+        commanded[coming].mean(axis=1), v_d[ahead], commanded[ahead],
         state["ramp_end"][index][ahead]]).astype(np.float64)
 
 

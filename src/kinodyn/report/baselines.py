@@ -52,8 +52,9 @@ BASELINE_TEXT: dict[str, str] = {
                        "standard deviation, minimum, maximum, change), no image",
     "hidden_state": "the same trees on what only the simulator knows at the block's end (the "
                     "box stuck or sliding and how fast, the contact force against the force "
-                    "that would break it away) and on the commanded velocity now and at the "
-                    "label's row: how far the labels can be foreseen at all",
+                    "that would break it away and its rise) and on the plan (the commanded "
+                    "velocity now, over the H blocks ahead and at the label's row): how far "
+                    "the labels can be foreseen at all",
 }
 
 
@@ -195,7 +196,8 @@ def verdict_lines(numbers: BaselineNumbers, titles: dict[str, str]) -> list[str]
         verb, reached = (("reach", ("beats", "level with")) if name == "hidden_state" else
                          ("beat", ("beats",)))
         answer = "Yes" if any(kind in reached for kind, _ in groups) else "No"
-        lines.append(f"**Does any model {verb} {BASELINE_TITLES[name]}?** {answer}: "
+        article = "the " if name == "hidden_state" else ""
+        lines.append(f"**Does any model {verb} {article}{BASELINE_TITLES[name]}?** {answer}: "
                      + "; ".join(parts) + f". ({BASELINE_TITLES[name].capitalize()}: "
                      f"{BASELINE_TEXT[name]}.)\n")
     return lines

@@ -6,9 +6,11 @@ at rest, force spectrum in motion, row spacing, the windowed delay and gain unde
 trials whose described Ka their motion contradicts, and how long the stalls last under the
 dataset's label rule (``conf/dataset/cutting.yaml``'s for the real trials).
 
-The first numbers are the ones recorded in ``conf/config.yaml`` (``simulation.calibration``)
-and used by the pushing simulator; ``--trials`` also prints the per-trial fits; ``--against
-DATASET`` runs the same per-axis estimators on that dataset's raw files (``dataset.raw_dir``,
+Of the first numbers, ``conf/config.yaml`` (``simulation``) records Kp and the force bias; the
+pushing simulator's other robot and sensor values are fitted so that the per-axis
+distributions it measures on the simulated files are the real ones. ``--trials`` also prints
+the per-trial fits; ``--against DATASET`` runs the same per-axis estimators on that dataset's
+raw files (``dataset.raw_dir``,
 ``descriptions`` and ``objects`` of ``conf/dataset/<DATASET>.yaml``, e.g. ``pushing`` once
 ``dvc repro simulate`` has written them) and prints both side by side.
 """
