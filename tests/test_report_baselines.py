@@ -122,4 +122,6 @@ def test_the_oracle_is_a_ceiling_a_model_reaches_when_level_with_it() -> None:
                                        baselines["random"].block_summaries)}
     plain = "\n".join(baseline_section(baseline_numbers(floors, runs, resamplings(runs, 200, 0),
                                                         scores), 200))
-    assert "oracle" not in plain and "no image. Each predicts the models' test samples" in plain
+    assert "oracle" not in plain and "no image. Both predict the models' test samples" in plain
+    assert "Each predicts the models' test samples (one per labelled block) of the same split; "\
+        "none has a seed." in text

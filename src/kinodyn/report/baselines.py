@@ -241,9 +241,10 @@ def baseline_section(numbers: BaselineNumbers, resamples: int) -> list[str]:
     return ["\n## Baselines beside Table I\n",
             "What a model must beat before its score says it learned anything: "
             + "; ".join(f"**{BASELINE_TITLES[n]}**, {BASELINE_TEXT[n]}" for n in floors)
-            + ceiling + ". Each predicts the models' test samples (one per labelled block) of "
-            "the same split; none has a seed. Test F1 with its trial-level 95 % interval "
-            f"({resamples} resamples, as Table I):\n",
+            + ceiling + f". {'Each predicts' if ceiling else 'Both predict'} the models' test "
+            "samples (one per labelled block) of the same split; "
+            f"{'none' if ceiling else 'neither'} has a seed. Test F1 with its trial-level 95 % "
+            f"interval ({resamples} resamples, as Table I):\n",
             markdown_table(numbers.table),
             "\nEach model minus each baseline, on the model's own test samples: its seed-mean "
             "test F1 minus the baseline's, with the paired trial-level 95 % interval (the same "
