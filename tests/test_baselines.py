@@ -23,6 +23,7 @@ from kinodyn.learn.baselines import (
     rows_summary_f1,
     shifted_labels,
     summary_model,
+    trees_f1,
 )
 from kinodyn.pipeline.artifacts import read_json, read_parquet
 from kinodyn.pipeline.params import load_params, read_params
@@ -103,8 +104,15 @@ def test_the_rows_model_reads_only_its_rows() -> None:
 
     train, test = side([1] * 25 + [0] * 20, "a"), side([1] * 10 + [0] * 10, "b")
     scaler = MinMaxScaler(np.zeros(2), np.ones(2), ("f0", "f1"))
-    assert rows_summary_f1(*train, *test, scaler, (1,)) == (1.0, 1.0)
-    assert rows_summary_f1(*train, *test, scaler, (0,)) == pytest.approx((50 / 70, 20 / 30))
+    assert rows_summary_f1(*train, *test, scaler, (1,))[0] == (1.0, 1.0)
+    rows, noise = rows_summary_f1(*train, *test, scaler, (0,))
+    assert rows == pytest.approx((50 / 70, 20 / 30))
+    # the noise reference: the same trees on default_rng(0)'s standard normal draws of the
+    # summaries' shape (45 x 5 for the training side, then 20 x 5), with the same labels
+    rng = np.random.default_rng(0)
+    labels = (train[1]["label"].to_numpy(), test[1]["label"].to_numpy())
+    assert noise == trees_f1((rng.standard_normal((45, 5)), labels[0]),
+                                   (rng.standard_normal((20, 5)), labels[1]))
 
 
 def test_persistence_predicts_each_sample_as_its_own_blocks_state() -> None:

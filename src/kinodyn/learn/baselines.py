@@ -108,24 +108,36 @@ def summary_model(train_blocks: BlockSet, train_samples: pd.DataFrame, test_bloc
                               test_samples["label"].to_numpy(), predicted)
 
 
+def trees_f1(train: tuple[np.ndarray, np.ndarray],
+                   test: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+    """``(train F1 C=1, test F1 C=1)`` of the boosted trees (:data:`BOOSTING`) fitted on
+    ``train`` = ``(features, labels)`` and applied to both sides."""
+    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
+    model.fit(*train)
+    first, second = (float(f1_score(labels, model.predict(features), pos_label=1,
+                                    zero_division=0.0)) for features, labels in (train, test))
+    return first, second
+
+
 def rows_summary_f1(train_blocks: BlockSet, train_samples: pd.DataFrame, test_blocks: BlockSet,
-                    test_samples: pd.DataFrame, scaler: MinMaxScaler,
-                    rows: tuple[int, ...]) -> tuple[float, float]:
-    """``(train F1 C=1, test F1 C=1)`` of the block-summary model (:func:`summary_model`'s
-    trees) on the image rows ``rows`` of the scaled blocks alone: how well those rows let a
-    model learn the training trials, and how much of it carries over to the test trials (a
-    large gap: rows that identify trials rather than stalls)."""
+                    test_samples: pd.DataFrame, scaler: MinMaxScaler, rows: tuple[int, ...],
+                    ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """How well the image rows ``rows`` alone let the block-summary model (:func:`summary_model`'s
+    trees) learn the training trials and how much of it carries over to the test trials:
+    ``(train F1 C=1, test F1 C=1)`` on :func:`block_summaries` of those rows of the scaled
+    blocks, then the same for the same trees on standard normal noise of the same shape (drawn
+    from ``default_rng(0)``, training side first) and the same labels. The noise's pair is the
+    gap the trees open by fitting noise; a gap beyond it is rows that tell the training trials
+    apart."""
     def features(blocks: BlockSet, samples: pd.DataFrame) -> np.ndarray:
         scaled = scaler.transform(blocks.values[samples["image_index"].to_numpy()])
         return block_summaries(scaled[:, :, list(rows)])
 
-    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
-    model.fit(features(train_blocks, train_samples), train_samples["label"].to_numpy())
-    return tuple(float(f1_score(samples["label"].to_numpy(),
-                                model.predict(features(blocks, samples)), pos_label=1,
-                                zero_division=0.0))
-                 for blocks, samples in ((train_blocks, train_samples),
-                                         (test_blocks, test_samples)))  # type: ignore[return-value]
+    train = (features(train_blocks, train_samples), train_samples["label"].to_numpy())
+    test = (features(test_blocks, test_samples), test_samples["label"].to_numpy())
+    rng = np.random.default_rng(0)
+    noise = [(rng.standard_normal(side[0].shape), side[1]) for side in (train, test)]
+    return trees_f1(train, test), trees_f1(noise[0], noise[1])
 
 
 #: The columns of :func:`hidden_state_features`.

@@ -77,10 +77,11 @@ LATERAL_ROWS: tuple[str, ...] = ("p_x", "p_z", "F_x", "F_z")
 
 def lateral_f1(params: Params, rows: pd.DataFrame, splits: dict[str, Any],
                scalers: dict[str, Any], labels: pd.DataFrame,
-               split: str) -> tuple[float, float] | None:
-    """``(train, test)`` F1 C=1 of the block-summary trees on :data:`LATERAL_ROWS` alone
+               split: str) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """``((train, test), (train, test))`` F1 C=1 of the block-summary trees on
+    :data:`LATERAL_ROWS` alone and on noise of their shape
     (:func:`kinodyn.learn.baselines.rows_summary_f1`) on ``split``; None where the dataset's
-    layout lacks one of them."""
+    layout lacks one of the rows."""
     layout = params.dataset.layout
     if not set(LATERAL_ROWS) <= set(layout.names):
         return None

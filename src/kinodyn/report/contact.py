@@ -144,10 +144,12 @@ def cause_table(table: dict[str, np.ndarray], block_size: int, threshold: float)
 
 def contact_section(table: dict[str, np.ndarray], block_size: int, threshold: float,
                     surfaces: tuple[str, ...],
-                    lateral: tuple[float, float] | None = None) -> list[str]:
+                    lateral: tuple[tuple[float, float], tuple[float, float]] | None = None,
+                    ) -> list[str]:
     """The report's section: how the simulation is tuned, the shares of contact, the causes of
     the inhibited blocks, and (``lateral``: train and test F1 C=1 of a classifier of the x and z
-    rows alone, :func:`kinodyn.report.baselines.lateral_f1`) what the lateral rows carry."""
+    rows alone and of the same on noise, :func:`kinodyn.report.baselines.lateral_f1`) what the
+    lateral rows carry."""
     shares = contact_shares(table, block_size, threshold, surfaces)
     causes = cause_table(table, block_size, threshold)
     overall, every = shares.iloc[-1], causes.iloc[-1]
@@ -179,12 +181,15 @@ def contact_section(table: dict[str, np.ndarray], block_size: int, threshold: fl
         "",
     ]
     if lateral is not None:
+        (train, test), (noise_train, noise_test) = lateral
         lines += [
-            "The lateral rows carry little of the task: boosted trees on the block summaries "
-            "of Δp_x, Δp_z, F_x and F_z alone reach a training F1 C=1 of "
-            f"{lateral[0]:.2f} and a test F1 C=1 of {lateral[1]:.2f} (a gap of "
-            f"{lateral[0] - lateral[1]:.2f}; a large gap would mean rows that tell the trials "
-            "apart rather than the stalls).\n", ""]
+            "What the lateral rows carry: boosted trees on the block summaries of Δp_x, Δp_z, "
+            f"F_x and F_z alone reach a training F1 C=1 of {train:.2f} and a test F1 C=1 of "
+            f"{test:.2f}, a gap of {train - test:.2f}. On standard normal noise of the same "
+            f"shape, with the same labels, the same trees reach {noise_train:.2f} and "
+            f"{noise_test:.2f}, a gap of {noise_train - noise_test:.2f}: the part of the gap "
+            "that is the trees fitting noise. A gap beyond it would be rows that tell the "
+            "training trials apart rather than the stalls.\n", ""]
     return lines
 
 
@@ -197,7 +202,8 @@ def simulated_state(params: Params, path: Path) -> dict[str, np.ndarray] | None:
 
 
 def report_section(params: Params, table: dict[str, np.ndarray] | None,
-                   lateral: tuple[float, float] | None) -> list[str]:
+                   lateral: tuple[tuple[float, float], tuple[float, float]] | None
+                   ) -> list[str]:
     """:func:`contact_section` of the hidden-state table (nothing where it is None)."""
     if table is None:
         return []
