@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "ed2b3586c2e4972a496edcab8ba7ec8b04475c7c3b81f6b42061af2e5953013a")
+        "a0e841a1002fc67f51a7305189b1f1a2a1804de9096831cc49b1dd5266c1c1ee")
 
 
 def test_override_keys_and_merging():
