@@ -82,6 +82,13 @@ def shifted_labels(samples: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     return mask, found.to_numpy()[mask].astype(np.int64)
 
 
+def fitted_trees(features: np.ndarray, labels: np.ndarray) -> HistGradientBoostingClassifier:
+    """The boosted trees of every baseline here (:data:`BOOSTING`), fitted on ``features``
+    ``(N, F)`` and ``labels`` ``(N,)``."""
+    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
+    return model.fit(features, labels)
+
+
 def block_summaries(values: np.ndarray) -> np.ndarray:
     """``(N, M, L)`` scaled relative blocks -> ``(N, L * 5)`` float64: per feature its
     :data:`SUMMARIES` over the block's rows, feature-major (feature 0's five, then 1's, ...)."""
@@ -100,8 +107,7 @@ def summary_model(train_blocks: BlockSet, train_samples: pd.DataFrame, test_bloc
         return block_summaries(scaler.transform(blocks.values[samples["image_index"]
                                                                .to_numpy()]))
 
-    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
-    model.fit(features(train_blocks, train_samples), train_samples["label"].to_numpy())
+    model = fitted_trees(features(train_blocks, train_samples), train_samples["label"].to_numpy())
     predicted = model.predict(features(test_blocks, test_samples)).astype(np.int64)
     return BaselinePrediction("block_summaries", test_samples["trial"].to_numpy(),
                               test_samples["block"].to_numpy(),
@@ -109,11 +115,10 @@ def summary_model(train_blocks: BlockSet, train_samples: pd.DataFrame, test_bloc
 
 
 def trees_f1(train: tuple[np.ndarray, np.ndarray],
-                   test: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
-    """``(train F1 C=1, test F1 C=1)`` of the boosted trees (:data:`BOOSTING`) fitted on
+             test: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+    """``(train F1 C=1, test F1 C=1)`` of the boosted trees (:func:`fitted_trees`) fitted on
     ``train`` = ``(features, labels)`` and applied to both sides."""
-    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
-    model.fit(*train)
+    model = fitted_trees(*train)
     first, second = (float(f1_score(labels, model.predict(features), pos_label=1,
                                     zero_division=0.0)) for features, labels in (train, test))
     return first, second
@@ -197,8 +202,7 @@ def hidden_state_oracle(state: dict[str, np.ndarray], train_samples: pd.DataFram
     # sorted, each trial's samples are consecutive: the features come in the frame's order
     train, test = (samples.sort_values(["trial", "block"], kind="stable")
                    for samples in (train_samples, test_samples))
-    model = HistGradientBoostingClassifier(**BOOSTING)  # type: ignore[arg-type]
-    model.fit(features(train), train["label"].to_numpy())
+    model = fitted_trees(features(train), train["label"].to_numpy())
     predicted = model.predict(features(test)).astype(np.int64)
     return BaselinePrediction("hidden_state", test["trial"].to_numpy(), test["block"].to_numpy(),
                               test["label"].to_numpy(), predicted)
