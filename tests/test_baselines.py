@@ -104,15 +104,50 @@ def test_the_rows_model_reads_only_its_rows() -> None:
 
     train, test = side([1] * 25 + [0] * 20, "a"), side([1] * 10 + [0] * 10, "b")
     scaler = MinMaxScaler(np.zeros(2), np.ones(2), ("f0", "f1"))
-    assert rows_summary_f1(*train, *test, scaler, (1,))[0] == (1.0, 1.0)
-    rows, noise = rows_summary_f1(*train, *test, scaler, (0,))
-    assert rows == pytest.approx((50 / 70, 20 / 30))
-    # the noise reference: the same trees on default_rng(0)'s standard normal draws of the
-    # summaries' shape (45 x 5 for the training side, then 20 x 5), with the same labels
-    rng = np.random.default_rng(0)
+    assert rows_summary_f1(*train, *test, scaler, (1,)).rows == (1.0, 1.0)
+    result = rows_summary_f1(*train, *test, scaler, (0,), permutations=3)
+    assert result.rows == pytest.approx((50 / 70, 20 / 30))
+    assert result.gap == pytest.approx(50 / 70 - 20 / 30)
+    # the chance level: the same trees on the same features, each side's labels permuted by
+    # default_rng([0, k]) (the training side first); a constant row predicts the majority
+    # whatever the order of the labels, so every permutation gives the rows' own pair
     labels = (train[1]["label"].to_numpy(), test[1]["label"].to_numpy())
-    assert noise == trees_f1((rng.standard_normal((45, 5)), labels[0]),
-                                   (rng.standard_normal((20, 5)), labels[1]))
+    for k, pair in enumerate(result.chance):
+        rng = np.random.default_rng([0, k])
+        permuted = rng.permutation(labels[0]), rng.permutation(labels[1])
+        assert not np.array_equal(permuted[0], labels[0])
+        assert pair == pytest.approx((50 / 70, 20 / 30))
+    assert len(result.chance) == 3 and result.beyond_chance == pytest.approx(0.0)
+
+
+def test_rows_that_tell_the_trials_apart_open_a_gap_beyond_chance() -> None:
+    # Four training trials of 40 samples, each with a row constant over the trial (its
+    # fingerprint 0.1, 0.2, 0.3, 0.4) and one label throughout (1, 0, 1, 0); the test trials
+    # carry the same fingerprints with the opposite labels. The trees learn the trials: F1 C=1
+    # 1.0 on the training side and 0.0 on the test side, a gap of 1. With the labels permuted
+    # each fingerprint's 40 samples hold both labels, so the trees cannot fit them and the gap
+    # beyond chance stays above 0.5.
+    def side(fingerprints: list[float], labels: list[int], name: str
+             ) -> tuple[BlockSet, pd.DataFrame]:
+        count = 40 * len(labels)
+        values = np.repeat(np.asarray(fingerprints), 40)[:, None, None] * np.ones((1, 2, 1))
+        samples = pd.DataFrame({"trial": np.repeat([f"{name}{i}" for i in range(4)], 40),
+                                "block": np.tile(np.arange(40), 4),
+                                "image_index": np.arange(count),
+                                "label": np.repeat(labels, 40)})
+        return BlockSet(values, samples["trial"].to_numpy(), samples["block"].to_numpy()), samples
+
+    fingerprints = [0.1, 0.2, 0.3, 0.4]
+    train, test = side(fingerprints, [1, 0, 1, 0], "a"), side(fingerprints, [0, 1, 0, 1], "b")
+    result = rows_summary_f1(*train, *test, MinMaxScaler(np.zeros(1), np.ones(1), ("f0",)), (0,))
+    assert result.rows == (1.0, 0.0) and len(result.chance) == 5
+    assert result.beyond_chance > 0.5
+    # permutation k is default_rng([0, k])'s, the training side's labels first
+    features = [block_summaries(part[0].values) for part in (train, test)]
+    labels = [part[1]["label"].to_numpy() for part in (train, test)]
+    rng = np.random.default_rng([0, 3])
+    permuted = rng.permutation(labels[0]), rng.permutation(labels[1])
+    assert result.chance[3] == trees_f1((features[0], permuted[0]), (features[1], permuted[1]))
 
 
 def test_persistence_predicts_each_sample_as_its_own_blocks_state() -> None:

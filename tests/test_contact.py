@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from kinodyn.learn.baselines import RowsF1
 from kinodyn.pipeline.artifacts import write_npz
 from kinodyn.report.contact import (
     block_causes,
@@ -111,13 +112,16 @@ def test_a_group_without_inhibition_has_no_share() -> None:
 def test_the_section_reads_the_stage_file(tmp_path: Path) -> None:
     write_npz(tmp_path / "contact.npz", TABLE)
     lines = contact_section(read_contact(tmp_path / "contact.npz"), 10, 8e-5,
-                            ("sandpaper", "felt"), lateral=((0.5, 0.25), (0.375, 0.125)))
+                            ("sandpaper", "felt"),
+                            lateral=RowsF1((0.5, 0.25), ((0.375, 0.125), (0.5, 0.125))))
     text = "\n".join(lines)
     assert "inhibited in 16.7% of their blocks, against 33.3% with it; 50%" in text
     assert "| sandpaper | 645 | 1 | 3 | 0.333 | 0.000 | 1.000 |" in text
     # both inhibited blocks are read at row 29: stuck in the phase since it began
     assert "| break-away | 2 | 1 | 2 | 1 | 1 | 1 |" in text
     assert "the 2 runs last 1 blocks at the median" in text
-    assert ("training F1 C=1 of 0.50 and a test F1 C=1 of 0.25, a gap of 0.25. On standard "
-            "normal noise of the same shape, with the same labels, the same trees reach 0.38 "
-            "and 0.12, a gap of 0.25:") in text
+    # the chance gaps 0.25 and 0.375: their mean 0.3125, beyond which the rows' 0.25 lies -0.06
+    assert ("training F1 C=1 of 0.50 and a test F1 C=1 of 0.25, a gap of 0.25. With the labels "
+            "permuted, so that no feature says anything of them, the same trees open a gap of "
+            "0.31 (0.25-0.38 over 2 permutations)") in text
+    assert "The gap beyond that chance level, -0.06, is what these rows" in text

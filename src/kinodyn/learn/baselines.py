@@ -124,25 +124,61 @@ def trees_f1(train: tuple[np.ndarray, np.ndarray],
     return first, second
 
 
+#: How many label permutations make the chance level of :func:`rows_summary_f1`.
+CHANCE_PERMUTATIONS = 5
+
+
+@dataclass(frozen=True)
+class RowsF1:
+    """What a few image rows alone let the block-summary trees learn (:func:`rows_summary_f1`):
+    ``(train F1 C=1, test F1 C=1)`` on the rows and the same pair for each label permutation."""
+
+    rows: tuple[float, float]
+    chance: tuple[tuple[float, float], ...]
+
+    @property
+    def gap(self) -> float:
+        """Train minus test F1 C=1 on the rows."""
+        return self.rows[0] - self.rows[1]
+
+    @property
+    def chance_gaps(self) -> np.ndarray:
+        """``(P,)``: the gap with the labels permuted, one per permutation."""
+        return np.array([train - test for train, test in self.chance])
+
+    @property
+    def beyond_chance(self) -> float:
+        """The gap minus its mean with the labels permuted: what the rows let the trees learn of
+        the training trials that neither carries over to the test trials nor is the trees
+        fitting anything at all."""
+        return self.gap - float(self.chance_gaps.mean())
+
+
 def rows_summary_f1(train_blocks: BlockSet, train_samples: pd.DataFrame, test_blocks: BlockSet,
                     test_samples: pd.DataFrame, scaler: MinMaxScaler, rows: tuple[int, ...],
-                    ) -> tuple[tuple[float, float], tuple[float, float]]:
+                    permutations: int = CHANCE_PERMUTATIONS) -> RowsF1:
     """How well the image rows ``rows`` alone let the block-summary model (:func:`summary_model`'s
-    trees) learn the training trials and how much of it carries over to the test trials:
-    ``(train F1 C=1, test F1 C=1)`` on :func:`block_summaries` of those rows of the scaled
-    blocks, then the same for the same trees on standard normal noise of the same shape (drawn
-    from ``default_rng(0)``, training side first) and the same labels. The noise's pair is the
-    gap the trees open by fitting noise; a gap beyond it is rows that tell the training trials
-    apart."""
+    trees) learn the training trials and how much of it carries over to the test trials: the
+    ``(train F1 C=1, test F1 C=1)`` pair on :func:`block_summaries` of those rows of the scaled
+    blocks, and its chance level: the same trees on the same features with each side's labels
+    permuted (permutation ``k`` from ``default_rng([0, k])``, training side first).
+
+    With the labels permuted no feature can say anything of them, so the chance pairs are the
+    gap the trees open by fitting whatever they are given; it depends on the trees' capacity and
+    on the share of inhibited samples, not on the rows. A gap beyond it is rows that tell the
+    training trials (or their stretches) apart rather than the stalls."""
     def features(blocks: BlockSet, samples: pd.DataFrame) -> np.ndarray:
         scaled = scaler.transform(blocks.values[samples["image_index"].to_numpy()])
         return block_summaries(scaled[:, :, list(rows)])
 
     train = (features(train_blocks, train_samples), train_samples["label"].to_numpy())
     test = (features(test_blocks, test_samples), test_samples["label"].to_numpy())
-    rng = np.random.default_rng(0)
-    noise = [(rng.standard_normal(side[0].shape), side[1]) for side in (train, test)]
-    return trees_f1(train, test), trees_f1(noise[0], noise[1])
+    chance = []
+    for k in range(permutations):
+        rng = np.random.default_rng([0, k])
+        chance.append(trees_f1((train[0], rng.permutation(train[1])),
+                               (test[0], rng.permutation(test[1]))))
+    return RowsF1(trees_f1(train, test), tuple(chance))
 
 
 #: The columns of :func:`hidden_state_features`.

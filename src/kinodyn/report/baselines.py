@@ -23,6 +23,7 @@ from kinodyn.data.scaling import scalers_from_json
 from kinodyn.data.splits import side_blocks
 from kinodyn.learn.baselines import (
     BaselinePrediction,
+    RowsF1,
     SplitBaselines,
     rows_summary_f1,
     split_baselines,
@@ -77,9 +78,8 @@ LATERAL_ROWS: tuple[str, ...] = ("p_x", "p_z", "F_x", "F_z")
 
 def lateral_f1(params: Params, rows: pd.DataFrame, splits: dict[str, Any],
                scalers: dict[str, Any], labels: pd.DataFrame,
-               split: str) -> tuple[tuple[float, float], tuple[float, float]] | None:
-    """``((train, test), (train, test))`` F1 C=1 of the block-summary trees on
-    :data:`LATERAL_ROWS` alone and on noise of their shape
+               split: str) -> RowsF1 | None:
+    """The block-summary trees' F1 C=1 on :data:`LATERAL_ROWS` alone and its chance level
     (:func:`kinodyn.learn.baselines.rows_summary_f1`) on ``split``; None where the dataset's
     layout lacks one of the rows."""
     layout = params.dataset.layout

@@ -29,6 +29,7 @@ import pandas as pd
 
 from kinodyn.data.blocks import relative_blocks
 from kinodyn.data.labels import inhibited_blocks
+from kinodyn.learn.baselines import RowsF1
 from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.params import Params
 from kinodyn.report.markdown import markdown_table
@@ -144,12 +145,10 @@ def cause_table(table: dict[str, np.ndarray], block_size: int, threshold: float)
 
 def contact_section(table: dict[str, np.ndarray], block_size: int, threshold: float,
                     surfaces: tuple[str, ...],
-                    lateral: tuple[tuple[float, float], tuple[float, float]] | None = None,
-                    ) -> list[str]:
+                    lateral: RowsF1 | None = None) -> list[str]:
     """The report's section: how the simulation is tuned, the shares of contact, the causes of
-    the inhibited blocks, and (``lateral``: train and test F1 C=1 of a classifier of the x and z
-    rows alone and of the same on noise, :func:`kinodyn.report.baselines.lateral_f1`) what the
-    lateral rows carry."""
+    the inhibited blocks, and (``lateral``: a classifier of the x and z rows alone and its chance
+    level, :func:`kinodyn.report.baselines.lateral_f1`) what the lateral rows carry."""
     shares = contact_shares(table, block_size, threshold, surfaces)
     causes = cause_table(table, block_size, threshold)
     overall, every = shares.iloc[-1], causes.iloc[-1]
@@ -181,15 +180,16 @@ def contact_section(table: dict[str, np.ndarray], block_size: int, threshold: fl
         "",
     ]
     if lateral is not None:
-        (train, test), (noise_train, noise_test) = lateral
+        (train, test), gaps = lateral.rows, lateral.chance_gaps
         lines += [
             "What the lateral rows carry: boosted trees on the block summaries of Δp_x, Δp_z, "
             f"F_x and F_z alone reach a training F1 C=1 of {train:.2f} and a test F1 C=1 of "
-            f"{test:.2f}, a gap of {train - test:.2f}. On standard normal noise of the same "
-            f"shape, with the same labels, the same trees reach {noise_train:.2f} and "
-            f"{noise_test:.2f}, a gap of {noise_train - noise_test:.2f}: the part of the gap "
-            "that is the trees fitting noise. A gap beyond it would be rows that tell the "
-            "training trials apart rather than the stalls.\n", ""]
+            f"{test:.2f}, a gap of {lateral.gap:.2f}. With the labels permuted, so that no "
+            f"feature says anything of them, the same trees open a gap of {gaps.mean():.2f} "
+            f"({gaps.min():.2f}-{gaps.max():.2f} over {len(gaps)} permutations): the trees "
+            "fitting whatever they are given. The gap beyond that chance level, "
+            f"{lateral.beyond_chance:.2f}, is what these rows let the trees learn of the "
+            "training trials that does not carry over to the test trials.\n", ""]
     return lines
 
 
@@ -202,8 +202,7 @@ def simulated_state(params: Params, path: Path) -> dict[str, np.ndarray] | None:
 
 
 def report_section(params: Params, table: dict[str, np.ndarray] | None,
-                   lateral: tuple[tuple[float, float], tuple[float, float]] | None
-                   ) -> list[str]:
+                   lateral: RowsF1 | None) -> list[str]:
     """:func:`contact_section` of the hidden-state table (nothing where it is None)."""
     if table is None:
         return []
