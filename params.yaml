@@ -21,6 +21,13 @@ simulation:
   - 3.0e-07
   - 4.5e-07
   force_bias_n: 0.45
+  row_period_s:
+  - 0.0044
+  - 0.005
+  row_period_spread: 0.2
+  row_period_time_s: 1.0
+  tick_clock_s: 0.003
+  missed_tick: 0.045
 diff:
   tolerance: 0.0
   numerics_tolerance: 0.1

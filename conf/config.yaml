@@ -48,6 +48,17 @@ simulation:
   force_noise_slope: [-1.7, -1.75, -2.35]
   position_noise_m: [2.5e-07, 3.0e-07, 4.5e-07]
   force_bias_n: 0.45
+  # When the controller ticks and writes a row (kinodyn.data.simulator.controller_ticks): the
+  # real rows lie on a 3 ms clock and their rate wanders within a trial. A trial's mean period
+  # (s) is drawn from this range, wanders with a log-std and a correlation time (s), each tick
+  # waits for the clock's next (s), and one in 22 is missed: per trial the real mean spacing
+  # (4.76 ms median), a 10-row block's spread of durations (CV 0.20), the share of one-tick
+  # spacings (47.5 %) and of spacings above 7.5 ms (4.6 %).
+  row_period_s: [0.0044, 0.0050]
+  row_period_spread: 0.2
+  row_period_time_s: 1.0
+  tick_clock_s: 0.003
+  missed_tick: 0.045
 # `python -m kinodyn.diff` (and CI) fail when a metric moves by more than `tolerance`; when
 # the two runs' numerics differ (kinodyn.numerics.record: another CPU kind, torch or NumPy),
 # by more than `numerics_tolerance`, and reports are then not compared byte for byte.

@@ -27,7 +27,11 @@ def push_params(settings: SimulationParams) -> PushParams:
                    viscous_friction=settings.viscous_friction,
                    force_noise_n=settings.force_noise_n,
                    force_noise_slope=settings.force_noise_slope,
-                   position_noise_m=settings.position_noise_m, force_bias_n=settings.force_bias_n)
+                   position_noise_m=settings.position_noise_m, force_bias_n=settings.force_bias_n,
+                   row_period_s=settings.row_period_s,
+                   row_period_spread=settings.row_period_spread,
+                   row_period_time_s=settings.row_period_time_s,
+                   tick_clock_s=settings.tick_clock_s, missed_tick=settings.missed_tick)
 
 
 def main(params: Params, root: Path, contact: Path) -> None:

@@ -71,7 +71,7 @@ def test_overrides_accumulate_replace_and_reset(workspace, caplog):
     # it says what it wrote: the overrides and the params hash of the committed reports
     assert caplog.messages[-1] == (
         f"{params}: overrides [], params SHA-256 "
-        "a0e841a1002fc67f51a7305189b1f1a2a1804de9096831cc49b1dd5266c1c1ee")
+        "ce6c2466b6d5e54d6b42d6beceb70376799c5da4a1d9d8821382871d412f4872")
 
 
 def test_override_keys_and_merging():

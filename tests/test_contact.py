@@ -30,6 +30,7 @@ TABLE = {
     "trial": np.array(["05_10/12", "05_10/03"]),
     "surface": np.array(["sandpaper", "felt"]),
     "added_mass_g": np.array([645, 0], dtype=np.int64),
+    "rows": np.array([40, 40], dtype=np.int64),
     # trial 0 stalls in relative block 1 (raw block 2) with friction only; trial 1 rests in
     # relative block 1 with and without friction
     "p_y": np.stack([steps([0.0, 1e-3, 1e-3, 2e-3]), steps([0.0, 1e-3, 1e-3, 2e-3])]),
@@ -64,7 +65,7 @@ def every_cause() -> dict[str, np.ndarray]:
     state["stuck"][0, 53:] = False
     levels = [0.0, 0.0, 0.0, 1e-3, 1e-3, 1.05e-3, 1.05e-3]
     return {"trial": np.array(["05_10/01"]), "surface": np.array(["cork"]),
-            "added_mass_g": np.array([0], dtype=np.int64),
+            "added_mass_g": np.array([0], dtype=np.int64), "rows": np.array([70]),
             "p_y": np.repeat(levels, 10)[None, :], "p_y_frictionless": np.zeros((1, 70)),
             **state}
 
@@ -92,6 +93,19 @@ def test_block_counts_per_trial() -> None:
     counts = block_counts(TABLE, 10, 8e-5)
     assert counts[["blocks", "inhibited", "frictionless", "caused"]].values.tolist() == [
         [3, 1, 0, 1], [3, 1, 1, 0]]
+
+
+def test_a_trial_shorter_than_the_table_counts_its_own_rows() -> None:
+    # trial 1 ticked 30 times: its last raw block is NaN padding, not a block; its relative
+    # blocks are 0 (raw block 1, 1 mm on) and 1 (raw block 2, the rest at 1 mm)
+    short = dict(TABLE, rows=np.array([40, 30]))
+    for name in ("p_y", "p_y_frictionless"):
+        short[name] = TABLE[name].copy()
+        short[name][1, 30:] = np.nan
+    counts = block_counts(short, 10, 8e-5)
+    assert counts[["blocks", "inhibited", "frictionless", "caused"]].values.tolist() == [
+        [3, 1, 0, 1], [2, 1, 1, 0]]
+    assert block_causes(short, 1, 10, 8e-5).tolist() == ["", "break-away"]
 
 
 def test_shares_per_surface_and_mass() -> None:

@@ -94,7 +94,7 @@ def test_arm_kinematics_round_trip_and_a_known_rotation() -> None:
     # holds still (noise-free generator: sigma is added to the exact differences)
     t = np.arange(N_ROWS) / 200.0
     circle = np.column_stack([0.6 * np.cos(0.5 * t), 0.6 * np.sin(0.5 * t), np.zeros(N_ROWS)])
-    states = joint_states(circle, np.random.default_rng(0))
+    states = joint_states(circle, t, np.random.default_rng(0))
     np.testing.assert_allclose(states[1:-1, 2], 0.5, atol=1e-3)
     np.testing.assert_allclose(states[1:-1, 3], 0.0, atol=1e-3)
     with pytest.raises(ValueError, match="out of the arm's reach"):

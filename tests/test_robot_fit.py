@@ -159,7 +159,14 @@ def test_calibrate_prints_each_quantity_side_by_side(real_fits) -> None:
     summary = robot_summary(*real_fits)
     lines = robot_lines({"real": summary, "again": summary})
     assert lines[0] == "per trial, median [25 %, 75 %] over trials; x / y / z:"
-    assert lines[5].startswith("command-to-motion delay (ms; windowed cross-correlation of "
+    # the rows' timing: their mean spacing, a block's spread of durations, the 3 ms clock
+    assert lines[5:8] == [
+        "row spacing (ms, each trial's mean): real 4.76 [4.63, 4.98]; again 4.76 [4.63, 4.98]",
+        "a 10-row block's duration: coefficient of variation within a trial: real 0.202 "
+        "[0.158, 0.214]; again 0.202 [0.158, 0.214]",
+        "share of spacings below 4.5 ms / above 7.5 ms: real 0.48 [0.40, 0.51] / 0.046 "
+        "[0.037, 0.050]; again 0.48 [0.40, 0.51] / 0.046 [0.037, 0.050]"]
+    assert lines[8].startswith("command-to-motion delay (ms; windowed cross-correlation of "
                                "u_y and dp_y/dt): real 80 [70, 120] (517 windows of 41 trials)"
                                "; again 80 [70, 120]")
     assert lines[-1] == ("again: 06_05/02: Ka 0.0001 described, 0.0048 in its motion (48.1x); "
@@ -195,6 +202,11 @@ def test_the_simulated_robot_measures_like_the_real_one(real_fits, simulated_tri
         assert abs(our_slope - real_slope) <= 0.3, (axis, our_slope, real_slope)
         real_position, our_position = (s["position_rest"][axis]["median"] for s in (real, ours))
         assert 0.5 <= our_position / real_position <= 2, (axis, our_position, real_position)
+    # the rows' timing (medians over trials): mean spacing within 0.2 ms, a block's spread of
+    # durations within 0.05, the shares of one-tick spacings within 0.1 and of long ones 0.02
+    for name, tolerance in (("mean_spacing_s", 0.0002), ("block_cv", 0.05),
+                            ("short_spacing", 0.1), ("long_spacing", 0.02)):
+        assert abs(ours[name]["median"] - real[name]["median"]) <= tolerance, (name, ours[name])
     assert abs(ours["delay_s"]["median"] - real["delay_s"]["median"]) <= 0.008
     assert 0.65 <= ours["gain"]["median"] <= 0.85
     assert ours["flagged"] == []  # every simulated trial moves as its Ka says

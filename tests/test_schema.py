@@ -87,6 +87,11 @@ def test_committed_params_are_valid():
      "three numbers (x, y, z), each >= 0, got [0.01, 0.05]"),
     ("simulation.force_noise_slope", [-1.7, 0.5, -2.0], "simulation.force_noise_slope must be "
      "a list of three numbers (x, y, z), each <= 0, got [-1.7, 0.5, -2.0]"),
+    ("simulation.row_period_s", [0.005, 0.004], "simulation.row_period_s must be a list of two "
+     "numbers [low, high], low <= high, each > 0, got [0.005, 0.004]"),
+    ("simulation.tick_clock_s", 0.0025, "simulation.tick_clock_s must be a multiple of 0.001 s "
+     "> 0, got 0.0025"),
+    ("simulation.missed_tick", 1.0, "simulation.missed_tick must be in [0, 1), got 1.0"),
 ])
 def test_bad_value_is_one_clear_line(key, value, message):
     with pytest.raises(ConfigError) as caught:

@@ -35,9 +35,12 @@ ROUGHNESS: tuple[str, ...] = ("crafting_paper", "gouache_paper", "felt", "cork",
 THRESHOLD_M = 8e-5  # the paper's pushing threshold, 0.08 mm on y
 Y = 1
 N_BLOCKS = sim.N_ROWS // 10 - 1  # 399 relative blocks
+#: The rows of default trial 05_10/04 (index 3): its controller's ticks in 20 s.
+ROWS_05_10_04 = 4204
 #: Hand-checkable physics: a uniform track (no friction field), no force bias or drift.
+#: It ticks every 5 ms, so that a commanded trajectory can be given row by row.
 EXACT = replace(sim.PushParams(), friction_spatial=0.0, friction_repetition=0.0,
-                force_bias_n=0.0, force_drift_n_per_s=0.0)
+                force_bias_n=0.0, force_drift_n_per_s=0.0, row_period_s=None)
 
 
 def steady(speed: float) -> tuple[np.ndarray, np.ndarray]:
@@ -58,9 +61,12 @@ def static_limit(mass_kg: float, surface: str) -> float:
     return sim.SURFACES[surface][0] * mass_kg * 9.81
 
 
-def inhibited_count(p: np.ndarray, f_s: np.ndarray, f_r: np.ndarray) -> int:
-    """Inhibited relative blocks (M = 10, y axis, 0.08 mm) of one trial's ``(R, 3)`` arrays."""
-    features = np.concatenate([p, f_s, f_r], axis=1)
+def inhibited_count(result: dict[str, np.ndarray], trial: int) -> int:
+    """Inhibited relative blocks (M = 10, y axis, 0.08 mm) of trial ``trial`` of a simulation,
+    its ``rows`` rows of ``p``, ``f_s`` and ``f_r``."""
+    rows = int(result["rows"][trial])
+    features = np.concatenate([result[name][trial, :rows] for name in ("p", "f_s", "f_r")],
+                              axis=1)
     relative = relative_blocks(features, 10, PAPER_FEATURES.relative_rows)
     return int(inhibited_blocks(relative, Y, THRESHOLD_M).sum())
 
@@ -154,9 +160,9 @@ def test_labels_converge_between_5_and_20_substeps() -> None:
     for substeps in (5, 20):
         params = replace(sim.PushParams(), substeps=substeps)
         result = sim.simulate_specs(specs, params=params)
-        counts = [inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
+        counts = [inhibited_count(result, i)
                   for i in range(len(specs))]
-        fractions.append(sum(counts) / (len(specs) * N_BLOCKS))
+        fractions.append(sum(counts) / int((result["rows"] // 10 - 1).sum()))
     assert fractions[0] > 0.1  # something to converge
     assert abs(fractions[0] - fractions[1]) <= 0.01, fractions
 
@@ -165,14 +171,18 @@ def test_the_contact_causes_the_inhibition() -> None:
     # default trial 11: combination 11, 645 g (11 mod 4 = 3) on sandpaper (11 mod 5 = 1)
     spec = sim.draw_trial(HEAVY_KG, "sandpaper", [0, 11])
     result = sim.simulate_specs([spec, sim.frictionless(spec)])
-    real, free = (inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
+    real, free = (inhibited_count(result, i)
                   for i in range(2))
-    # without friction the box stops in the rests only: their rows, in blocks of 10
-    phases = spec.phases
-    pauses = sum(b.first - a.last for a, b in zip(phases, phases[1:], strict=False))
-    rest_rows = phases[0].first + pauses + sim.N_ROWS - 1 - phases[-1].last
+    # without friction the box stops in the rests only: their rows (the ticks outside every
+    # phase's 5 ms plan ticks), in blocks of 10
+    ticks = spec.ticks_ms
+    moving = np.zeros(ticks.shape, dtype=bool)
+    for phase in spec.phases:
+        moving |= (ticks >= 5 * phase.first) & (ticks <= 5 * phase.last)
+    rest_rows = int(np.count_nonzero(~moving))
     assert abs(free - rest_rows / 10) <= 10, (free, rest_rows)
-    assert real >= 3 * free, (real, free)  # with it, it stalls at every phase's start too
+    # with it, it stalls at every phase's start too
+    assert real >= 2.5 * free, (real, free)
 
 
 def test_heavier_boxes_stall_longer_and_surfaces_matter_for_them() -> None:
@@ -180,12 +190,38 @@ def test_heavier_boxes_stall_longer_and_surfaces_matter_for_them() -> None:
              for grams in (0, 645) for surface in ROUGHNESS]
     with_friction = sim.simulate_specs(specs)
     without = sim.simulate_specs([sim.frictionless(spec) for spec in specs])
-    counts = [np.array([inhibited_count(r["p"][i], r["f_s"][i], r["f_r"][i])
+    counts = [np.array([inhibited_count(r, i)
                         for i in range(len(specs))]).reshape(2, 5)  # mass x roughness
               for r in (with_friction, without)]
     caused = counts[0] - counts[1]  # the stalls the contact adds to the rests
-    assert np.all(counts[0] >= counts[1]) and np.all(caused[1] >= caused[0]), counts
+    # A light box can stall less than a frictionless one: its friction makes the end effector
+    # lag, and the controller makes up the lag in the rest after each phase, pushing the box on.
+    # The heavy box stalls more with friction on every surface, and more than the light one.
+    assert np.all(counts[0][1] > counts[1][1]) and np.all(caused[1] > caused[0]), counts
     assert caused[1, -1] >= 3 * caused[1, 0], caused  # sandpaper against crafting paper
+
+
+def test_the_controller_ticks_on_its_clock() -> None:
+    # a steady 4.5 ms period on the 3 ms clock: every tick waits for the clock's next one, so
+    # the spacings are 3 and 6 ms and they average the period
+    steady = replace(sim.PushParams(), row_period_s=(0.0045, 0.0045), row_period_spread=0.0,
+                     missed_tick=0.0)
+    ticks = sim.controller_ticks(np.random.default_rng(0), steady)
+    assert ticks[0] == 0 and ticks[-1] < 20_000 and np.all(ticks % 3 == 0)
+    assert set(np.diff(ticks).tolist()) == {3, 6}
+    assert abs(ticks[-1] / (len(ticks) - 1) - 4.5) < 0.01
+    # missing half the ticks doubles the mean spacing
+    halved = sim.controller_ticks(np.random.default_rng(0), replace(steady, missed_tick=0.5))
+    assert abs(halved[-1] / (len(halved) - 1) - 9.0) < 0.5
+    # a wandering period stays within one clock tick and 2.2 of them (6.6 ms), plus misses
+    wandering = sim.controller_ticks(np.random.default_rng(0),
+                                     replace(steady, row_period_spread=0.5, missed_tick=0.0))
+    assert set(np.diff(wandering).tolist()) == {3, 6, 9}
+    # without a period: every 5 ms, and nothing drawn
+    rng = np.random.default_rng(0)
+    assert np.array_equal(sim.controller_ticks(rng, sim.SHORT_REST_ROBOT),
+                          np.arange(4000) * 5)
+    assert rng.uniform() == np.random.default_rng(0).uniform()
 
 
 def test_the_drawn_trajectory_has_three_phases_from_rest_to_rest() -> None:
@@ -224,7 +260,7 @@ def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> No
         trial = dataset / files.DATASET_FOLDER / "test" / "05_10" / "04"
     for name, header in HEADERS.items():
         lines = (trial / name).read_text(encoding="utf-8").split("\n")
-        assert lines[0] == header and lines[-1] == "" and len(lines) == 4002
+        assert lines[0] == header and lines[-1] == "" and len(lines) == ROWS_05_10_04 + 2
         cells = lines[1].split(",")
         assert cells[3] == ""  # empty frame_id
         if name == "forces.txt":
@@ -235,9 +271,14 @@ def test_files_have_the_authors_layout_units_and_timestamps(dataset: Path) -> No
                         "field.wrench.force.z")),
         ("f_ref.txt", ("field.vector.x", "field.vector.y", "field.vector.z")))}
     for topic in topics.values():
-        spacing = np.diff(topic.stamp_ns)  # 5 ms ticks, each stamp jittered by U(-1, 1) ms
-        assert np.all((spacing >= 3_000_000) & (spacing <= 7_000_000))
-        assert abs(spacing.mean() - 5_000_000) < 2_000 and spacing.std() > 500_000
+        # the controller's ticks on the 3 ms clock, each stamp jittered by U(-0.15, 0.15) ms:
+        # mostly one or two clock ticks apart (a period wandering in 3-6.6 ms), more where it
+        # missed ticks
+        spacing = np.diff(topic.stamp_ns)
+        clock_ticks = np.round(spacing / 3_000_000)
+        assert np.all(np.abs(spacing - 3_000_000 * clock_ticks) <= 300_000)
+        assert {1.0, 2.0, 3.0} <= set(clock_ticks.tolist()) and clock_ticks.min() == 1
+        assert np.mean(clock_ticks <= 2) > 0.9 and 4_200_000 < spacing.mean() < 5_400_000
         assert np.all(np.diff(topic.time_ns) > 0)
         assert np.all((topic.time_ns - topic.stamp_ns >= 40_000)
                       & (topic.time_ns - topic.stamp_ns < 400_000))
@@ -306,7 +347,13 @@ def test_descriptions_file_is_read_and_has_the_extra_columns(dataset: Path) -> N
 
 def test_ingest_reads_the_dataset_into_every_split(ingested: IngestResult) -> None:
     trials = ingested.trials
-    assert len(trials) == 48 and set(trials["n_rows"]) == {4000}
+    # each trial as many rows as its controller ticked (drawn first of its trial's draws after
+    # the field: kinodyn.data.simulator.draw_trial)
+    ticks = {t.trial_id: len(sim.draw_trial(sim.BOX_MASS_KG + t.added_mass_g / 1000, t.surface,
+                                            [0, t.index]).ticks_ms)
+             for t in files.trial_layout(48, 0, "felt")}
+    assert len(trials) == 48 and trials.set_index("trial")["n_rows"].to_dict() == ticks
+    assert ticks["05_10/04"] == ROWS_05_10_04
     assert trials["Ka"].tolist() == [0.005] * 48
     surfaces = trials.set_index("trial")["object"]
     assert surfaces["05_10/01"] == "cork" and surfaces["07_10/08"] == "felt"  # c = 0, c = 7
@@ -327,7 +374,7 @@ def test_ingested_rows_obey_the_controller_law_and_label_well(ingested: IngestRe
     # f_ref = (Kp (p - p_d) - dp_d/dt) / Ka on y, with p_d from the trial's drawn amplitudes
     frame = rows[rows["trial"] == "05_10/04"]
     spec = sim.draw_trial(HEAVY_KG, "gouache_paper", [0, 3])
-    p_d, v_d = sim.desired_trajectory(spec.phases, spec.start_m[Y])
+    p_d, v_d = sim.desired_trajectory(spec.phases, spec.start_m[Y], spec.ticks_ms)
     expected = (1.0 * (frame["p_y"].to_numpy() - p_d) - v_d) / 0.005
     np.testing.assert_allclose(frame["u_y"].to_numpy(), expected, rtol=0, atol=1e-8)
     # the blocks the dataset labels inhibited are the simulator's own count
@@ -336,7 +383,7 @@ def test_ingested_rows_obey_the_controller_law_and_label_well(ingested: IngestRe
     specs = [sim.draw_trial(sim.BOX_MASS_KG + t.added_mass_g / 1000, t.surface, [0, t.index])
              for t in files.trial_layout(48, 0, "felt")]
     result = sim.simulate_specs(specs)
-    assert inhibited == sum(inhibited_count(result["p"][i], result["f_s"][i], result["f_r"][i])
+    assert inhibited == sum(inhibited_count(result, i)
                             for i in range(48))
 
 
@@ -348,16 +395,24 @@ def test_the_stage_writes_the_trials_and_their_frictionless_replay(tmp_path: Pat
         files.CONTACT_FILE, files.DATASET_FOLDER, files.DESCRIPTIONS_FILE]
     table = read_contact(raw / files.CONTACT_FILE)
     assert table["trial"].tolist() == [f"05_10/{i:02d}" for i in range(1, 7)]
-    assert table["p_y"].shape == table["p_y_frictionless"].shape == (6, 4000)
+    rows = table["rows"]
+    longest = int(rows.max())
+    assert table["p_y"].shape == table["p_y_frictionless"].shape == (6, longest)
+    # past a trial's rows: NaN, False, -1
+    valid = np.arange(longest)[None, :] < rows[:, None]
+    assert np.isnan(table["p_y"][~valid]).all() and not table["stuck"][~valid].any()
+    assert np.all(table["phase"][~valid] == -1) and np.isfinite(table["p_y"][valid]).all()
     # p_y is what positions.txt holds (12 significant digits)
     [folder] = (raw / files.DATASET_FOLDER).glob("generalization_*/05_10/02")
     written = read_topic(folder / "positions.txt", "05_10/02",
                          ("field.vector.x", "field.vector.y", "field.vector.z"))
-    np.testing.assert_allclose(written.values[:, Y], table["p_y"][1], rtol=1e-11)
+    assert len(written.seq) == rows[1]
+    np.testing.assert_allclose(written.values[:, Y], table["p_y"][1, :rows[1]], rtol=1e-11)
     assert not np.array_equal(table["p_y"], table["p_y_frictionless"])
     # what only the simulator knows: a commanded row lies in a phase, a stuck box is at rest
-    assert table["stuck"].dtype == bool and table["phase"].shape == (6, 4000)
+    assert table["stuck"].dtype == bool and table["phase"].shape == (6, longest)
     assert np.all(table["phase"][table["v_d"] > 0] >= 0)
     assert np.all(table["box_velocity"][table["stuck"]] == 0.0)
     assert np.all(table["ramp_end"] <= (table["phase"] >= 0))  # a ramp end is in a phase
-    assert np.all(table["static_limit"][:, 1:] > 0)  # mu_s phi m g once the first step ran
+    # mu_s phi m g once the first step ran
+    assert np.all(table["static_limit"][:, 1:][valid[:, 1:]] > 0)

@@ -33,7 +33,9 @@ CALIBRATED = SimulationParams(seed=0, n_trials=48, held_out="felt", kp=1.0, comm
                               velocity_lag_s=0.06, tracking_damping=400.0, viscous_friction=60.0,
                               force_noise_n=(0.0119, 0.0578, 0.0119),
                               force_noise_slope=(-1.7, -1.75, -2.35),
-                              position_noise_m=(2.5e-07, 3.0e-07, 4.5e-07), force_bias_n=0.45)
+                              position_noise_m=(2.5e-07, 3.0e-07, 4.5e-07), force_bias_n=0.45,
+                              row_period_s=(0.0044, 0.0050), row_period_spread=0.2,
+                              row_period_time_s=1.0, tick_clock_s=0.003, missed_tick=0.045)
 
 
 def test_cutting_params_read_into_the_vocabulary() -> None:

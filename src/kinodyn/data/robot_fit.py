@@ -19,7 +19,10 @@ quartiles), never pooled into one number:
   :data:`SPECTRUM_ROWS` rows, Hann window, linear detrend; scipy), averaged over the runs, and
   the slope of log power against log frequency fitted over :data:`SPECTRUM_BAND_HZ` (5-50 Hz,
   inside the Nyquist band of 3 ms and 6 ms rows alike): -1 for 1/f noise, 0 for white noise.
-- **Row spacing**: each trial's median difference of consecutive header stamps.
+- **Row spacing**: per trial the median and the mean difference of consecutive header stamps,
+  the shares of the differences below :data:`SHORT_SPACING_S` (one tick of the real rows'
+  3 ms clock) and above :data:`LONG_SPACING_S` (a missed tick), and the coefficient of
+  variation of a block's duration (its rows' last stamp minus the previous block's last).
 - **Command-to-motion delay and gain**: on a 2 ms grid, the y velocity (the position smoothed
   by a centred 10 ms mean, then differentiated) against the commanded velocity
   ``u = Ka (f_s - f_ref)`` (y) smoothed alike (so the smoothing scales neither), in 1 s
@@ -63,6 +66,9 @@ SPEED_BLOCKS = 3
 REST_SPEED_M_S = 2e-4
 MOTION_SPEED_M_S = 1e-3
 MIN_REST_BLOCKS = 3
+#: A spacing below it is one tick of the real rows' 3 ms clock; above the other, a missed tick (s).
+SHORT_SPACING_S = 0.0045
+LONG_SPACING_S = 0.0075
 SPECTRUM_ROWS = 256
 SPECTRUM_BAND_HZ = (5.0, 50.0)
 GRID_S = 0.002
@@ -252,8 +258,21 @@ def inhibition_summary(trials: Sequence[RobotTrial], axis: int,
             "p90": float(np.percentile(runs, 90)), "single": float(np.mean(runs == 1))}
 
 
+def spacing(stamp_s: np.ndarray) -> dict[str, float]:
+    """One trial's row spacing from its ``(R,)`` stamps (s): ``spacing_s`` (median) and
+    ``mean_spacing_s`` (s), ``short_spacing`` and ``long_spacing`` (the shares of the spacings
+    below :data:`SHORT_SPACING_S` and above :data:`LONG_SPACING_S`) and ``block_cv`` (the
+    standard deviation of the durations of its :data:`BLOCK_ROWS`-row blocks over their mean)."""
+    spacings = np.diff(stamp_s)
+    durations = np.diff(stamp_s[BLOCK_ROWS - 1::BLOCK_ROWS])
+    return {"spacing_s": float(np.median(spacings)), "mean_spacing_s": float(spacings.mean()),
+            "short_spacing": float(np.mean(spacings < SHORT_SPACING_S)),
+            "long_spacing": float(np.mean(spacings > LONG_SPACING_S)),
+            "block_cv": float(durations.std() / durations.mean())}
+
+
 def robot_fits(trials: Sequence[RobotTrial]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Per trial (``trial``, ``ka``, ``spacing_s``, ``rest_blocks``, ``force_rest_<axis>``,
+    """Per trial (``trial``, ``ka``, :func:`spacing`'s four, ``rest_blocks``, ``force_rest_<axis>``,
     ``position_rest_<axis>``, ``slope_<axis>``, ``windows``, ``delay_s``, ``gain``, ``ka_motion``,
     ``flagged``) and every counted window (``trial`` and :func:`delay_windows`' columns)."""
     rows, windows = [], []
@@ -266,8 +285,7 @@ def robot_fits(trials: Sequence[RobotTrial]) -> tuple[pd.DataFrame, pd.DataFrame
         windows.append(found)
         gain = float(found["gain"].median()) if len(found) else np.nan
         row: dict[str, Any] = {"trial": trial.trial_id, "ka": trial.ka,
-                               "spacing_s": float(np.median(np.diff(trial.stamp_s))),
-                               "rest_blocks": n_rest}
+                               **spacing(trial.stamp_s), "rest_blocks": n_rest}
         for i, axis in enumerate(AXES):
             row[f"force_rest_{axis}"] = float(force[i])
             row[f"position_rest_{axis}"] = float(position[i])
@@ -302,6 +320,8 @@ def robot_summary(per_trial: pd.DataFrame, windows: pd.DataFrame) -> dict[str, A
     summary["spacing_s"] = {**distribution(per_trial["spacing_s"]),
                             "min": float(per_trial["spacing_s"].min()),
                             "max": float(per_trial["spacing_s"].max())}
+    for name in ("mean_spacing_s", "short_spacing", "long_spacing", "block_cv"):
+        summary[name] = distribution(per_trial[name])
     flagged = per_trial.loc[per_trial["flagged"], "trial"].tolist()
     summary["delay_s"] = {**distribution(windows["delay_s"]),
                           "trials": int(windows["trial"].nunique())}

@@ -27,11 +27,11 @@ same AR(1) noise on every axis, ``n_k = rho n_(k-1) + sqrt(1 - rho^2) sigma w_k`
 0.038 N and rho = 0.36 (the real residual around an 11-row moving average and its lag-1
 autocorrelation, pooled), and white position noise of 5 um.
 
-Timestamps: the controller ticks every 5 ms; each row's ``field.header.stamp`` is its tick plus
-a jitter ``U(-1, 1) ms`` (the same on the trial's files), so the spacing runs from 3 to 7 ms
-around 5 ms like the real data's 5-95 % range (2.9-7.0 ms, median 5.8 ms pooled). The real
-trials' own spacing differs from trial to trial (medians about 3 or 6 ms); the simulated ones
-all tick at 5 ms.
+Timestamps: each row's ``field.header.stamp`` is its controller tick
+(:func:`kinodyn.data.simulator.controller_ticks`: on a 3 ms clock, a rate wandering within the
+trial like the real robot's) plus a jitter ``U(-0.15, 0.15) ms`` (the same on the trial's
+files), the real one-tick spacings' spread (3.005 +- 0.125 ms). The pushing dataset's force
+noise is drawn at 1 kHz and read at the ticks (``sample_at``).
 """
 
 from __future__ import annotations
@@ -64,19 +64,41 @@ def force_noise(rng: np.random.Generator, n_rows: int, sigma: np.ndarray, rho: f
     return offset + slope * time + noise
 
 
+def _block_residual_variance(covariance: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``(3,)``: the expected variance, per axis, of a noise about its own straight line in time
+    over blocks of :data:`BLOCK_ROWS` consecutive samples at ``times`` ``(R,)`` (in samples of
+    the noise's grid), averaged over the blocks; ``covariance`` ``(L, 3)`` its autocovariance
+    at lags ``0 .. L - 1``. For one block with covariance ``C`` it is ``trace(P C) / (M - 2)``,
+    ``P`` the projection off a line in the block's times."""
+    count = len(times) // BLOCK_ROWS
+    blocks = np.asarray(times[:count * BLOCK_ROWS], dtype=np.int64).reshape(count, BLOCK_ROWS)
+    lags = np.abs(blocks[:, :, None] - blocks[:, None, :])  # (B, M, M)
+    centred = blocks - blocks.mean(axis=1, keepdims=True)
+    unit = centred / np.linalg.norm(centred, axis=1, keepdims=True)
+    off_line = (np.eye(BLOCK_ROWS)[None] - 1.0 / BLOCK_ROWS
+                - unit[:, :, None] * unit[:, None, :])  # (B, M, M)
+    traces = np.einsum("bij,bjia->ba", off_line, covariance[lags])
+    return traces.mean(axis=0) / (BLOCK_ROWS - 2)
+
+
 def power_law_noise(rng: np.random.Generator, n_rows: int, sigma: np.ndarray, slope: np.ndarray,
-                    corner_hz: float, rate_hz: float) -> np.ndarray:
+                    corner_hz: float, rate_hz: float,
+                    sample_at: np.ndarray | None = None) -> np.ndarray:
     """``(n_rows, 3)`` noise whose power spectrum falls as ``f^slope`` per axis above
     ``corner_hz`` and rises as ``f^2`` below it (the sensor's slow error is its bias and drift),
     scaled so that its expected standard deviation, within a block of :data:`BLOCK_ROWS` rows
     about its own straight line in time, is ``sigma`` ``(3,)``: the statistic ``kinodyn
-    calibrate`` measures at rest (:mod:`kinodyn.data.robot_fit`).
+    calibrate`` measures at rest (:mod:`kinodyn.data.robot_fit`). With ``sample_at`` ``(R,)``
+    (indices into the ``n_rows`` samples at ``rate_hz``, increasing) the noise is read at those
+    samples only, ``(R, 3)``, and the blocks are ten of them: the rows of a controller that does
+    not tick at the noise's rate.
 
     White noise ``(n_rows, 3)`` drawn from ``rng`` is shaped in the frequency domain (numpy's
     FFT) by the amplitude ``(f / corner)^(slope / 2)`` above the corner, ``f / corner`` below.
     The scale is exact, not fitted: the shaped noise's autocovariance is the inverse FFT of the
     squared amplitude, and the residual's expected variance is ``trace(R C) / (M - 2)`` with
-    ``C`` its ``M x M`` covariance and ``R`` the projection off a line.
+    ``C`` its ``M x M`` covariance and ``R`` the projection off a line (with ``sample_at``, the
+    mean of that over the sampled blocks).
     """
     sigma, slope = np.asarray(sigma, dtype=np.float64), np.asarray(slope, dtype=np.float64)
     white = rng.standard_normal((n_rows, 3))
@@ -84,6 +106,10 @@ def power_law_noise(rng: np.random.Generator, n_rows: int, sigma: np.ndarray, sl
     ratio = (frequency / corner_hz)[:, None]
     amplitude = np.where(ratio >= 1.0, np.maximum(ratio, 1.0) ** (slope[None, :] / 2), ratio)
     shaped = np.fft.irfft(np.fft.rfft(white, axis=0) * amplitude, n=n_rows, axis=0)
+    if sample_at is not None:
+        at = np.asarray(sample_at, dtype=np.int64)
+        covariance = np.fft.irfft(amplitude**2, n=n_rows, axis=0)
+        return shaped[at] * (sigma / np.sqrt(_block_residual_variance(covariance, at)))
     covariance = np.fft.irfft(amplitude**2, n=n_rows, axis=0)[:BLOCK_ROWS]  # lags 0..M-1
     lags = np.abs(np.subtract.outer(np.arange(BLOCK_ROWS), np.arange(BLOCK_ROWS)))
     line = np.column_stack([np.ones(BLOCK_ROWS), np.arange(BLOCK_ROWS, dtype=np.float64)])
@@ -94,14 +120,16 @@ def power_law_noise(rng: np.random.Generator, n_rows: int, sigma: np.ndarray, sl
 
 def power_law_force_error(rng: np.random.Generator, n_rows: int, sigma: np.ndarray,
                           slope: np.ndarray, corner_hz: float, bias: float, drift_per_s: float,
-                          rate_hz: float) -> np.ndarray:
-    """``(n_rows, 3)`` additive force error (N): bias + drift + :func:`power_law_noise`.
+                          rate_hz: float, sample_at: np.ndarray | None = None) -> np.ndarray:
+    """``(n_rows, 3)`` additive force error (N): bias + drift + :func:`power_law_noise` (with
+    ``sample_at``, ``(R, 3)`` at those samples).
 
     Draws, in order: the bias ``(3,)``, the drift ``(3,)``, the noise's white noise."""
     offset = bias * rng.standard_normal(3)
     drift = drift_per_s * rng.standard_normal(3)
-    noise = power_law_noise(rng, n_rows, sigma, slope, corner_hz, rate_hz)
-    return offset + drift * (np.arange(n_rows)[:, None] / rate_hz) + noise
+    noise = power_law_noise(rng, n_rows, sigma, slope, corner_hz, rate_hz, sample_at)
+    at = np.arange(n_rows) if sample_at is None else np.asarray(sample_at, dtype=np.int64)
+    return offset + drift * (at[:, None] / rate_hz) + noise
 
 
 def stamp_jitter_ns(rng: np.random.Generator, n_rows: int, jitter_s: float) -> np.ndarray:

@@ -26,7 +26,6 @@ from kinodyn.data.simulator import (
     BOX_MASS_KG,
     CONTROL_RATE_HZ,
     N_COMBINATIONS,
-    N_ROWS,
     PHASE_DURATION_S,
     SURFACE_LABELS,
     SURFACE_NAMES,
@@ -49,12 +48,12 @@ DESCRIPTIONS_FILE = "pushing_descriptions.csv"
 #: The frictionless replay beside the trials (:func:`write_pushing_dataset` with ``replay``).
 CONTACT_FILE = "pushing_contact.npz"
 #: Half-width of the uniform jitter of each row's stamp (s): kinodyn.data.sensors.
-STAMP_JITTER_S = 0.001
+STAMP_JITTER_S = 0.00015
 DEFAULT_HELD_OUT = "felt"
 TEST_FRACTION = 0.25
 FIRST_DAY = datetime.date(2020, 10, 5)
 SEQ_RANGE: tuple[int, int] = (100, 2000)
-ROW_NS = 1_000_000_000 // CONTROL_RATE_HZ  # 5 ms
+MS_NS = 1_000_000
 #: ``field.header.stamp`` offset of each file within a controller tick (ns).
 STAMP_OFFSET_NS: dict[str, int] = {"positions.txt": 0, "forces.txt": 120_000,
                                    "f_ref.txt": 240_000, "joint_states.txt": 360_000}
@@ -131,15 +130,16 @@ def planar_arm_joints(xy: np.ndarray, links: tuple[float, float] = ARM_LINKS_M) 
     return np.column_stack([shoulder, elbow])
 
 
-def joint_states(p_true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def joint_states(p_true: np.ndarray, time_s: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """``(R, 4)`` q1, q2 (rad) and their velocities (rad/s) of a trial's true positions.
 
-    ``p_true`` is ``(R, 3)``; velocities are central differences of the unwrapped q at the
-    control rate (one-sided at the ends) plus N(0, JOINT_VELOCITY_NOISE^2) noise drawn from ``rng``.
+    ``p_true`` is ``(R, 3)`` at the times ``time_s`` ``(R,)``; velocities are central
+    differences of the unwrapped q in those times (one-sided at the ends) plus
+    N(0, JOINT_VELOCITY_NOISE^2) noise drawn from ``rng``.
     """
     q = planar_arm_joints(p_true[:, :2])
     # differences of the unwrapped angles: a shoulder passing +-pi turns on, it does not jump
-    velocity = np.gradient(np.unwrap(q, axis=0), 1.0 / CONTROL_RATE_HZ, axis=0)
+    velocity = np.gradient(np.unwrap(q, axis=0), time_s, axis=0)
     velocity = velocity + rng.normal(0.0, JOINT_VELOCITY_NOISE, velocity.shape)
     return np.column_stack([q, velocity])
 
@@ -148,9 +148,10 @@ def trial_files(result: dict[str, np.ndarray], row: int, trial: DatasetTrial,
                 seed: int) -> dict[str, bytes]:
     """The bytes of ``positions.txt``, ``forces.txt``, ``f_ref.txt`` and ``joint_states.txt``.
 
-    Timestamps: stamp of row k = trial start (10:00 UTC of its day + 90 s per trial) + k * 5 ms
-    + a jitter ``U(-1, 1) ms`` (the same on every file, :mod:`kinodyn.data.sensors`) + a
-    per-file offset; ``%time`` = stamp + a latency; both from ``default_rng([seed, index, 2])``;
+    Timestamps: stamp of row k = trial start (10:00 UTC of its day + 90 s per trial) + the
+    controller's tick k (:func:`kinodyn.data.simulator.controller_ticks`) + a jitter
+    ``U(-0.15, 0.15) ms`` (the same on every file, :mod:`kinodyn.data.sensors`) + a per-file
+    offset; ``%time`` = stamp + a latency; both from ``default_rng([seed, index, 2])``;
     ``field.header.seq`` counts up from a drawn start, the same on every file. The joint states
     (:func:`joint_states`, the paper's nine features do not use them) draw their noise and
     latencies from ``default_rng([seed, index, 3])``, so the other three files are what they
@@ -161,23 +162,25 @@ def trial_files(result: dict[str, np.ndarray], row: int, trial: DatasetTrial,
     midnight = datetime.datetime(day.year, day.month, day.day, tzinfo=datetime.timezone.utc)
     start_s = int(midnight.timestamp()) + 10 * 3600 + 90 * (trial.index % N_COMBINATIONS)
     start_ns = start_s * 1_000_000_000
-    seq = rng.integers(*SEQ_RANGE) + np.arange(N_ROWS, dtype=np.int64)
-    ticks = start_ns + ROW_NS * np.arange(N_ROWS, dtype=np.int64)
-    ticks = ticks + stamp_jitter_ns(rng, N_ROWS, STAMP_JITTER_S)
+    n_rows = int(result["rows"][row])
+    time_s = result["time"][row, :n_rows]
+    seq = rng.integers(*SEQ_RANGE) + np.arange(n_rows, dtype=np.int64)
+    ticks = start_ns + MS_NS * np.round(time_s * 1000).astype(np.int64)
+    ticks = ticks + stamp_jitter_ns(rng, n_rows, STAMP_JITTER_S)
     files = {}
     for name, header, values, suffix in (
-        ("positions.txt", VECTOR_HEADER, result["p"][row], ""),
-        ("forces.txt", WRENCH_HEADER, result["f_s"][row], ",0.0,0.0,0.0"),
-        ("f_ref.txt", VECTOR_HEADER, result["f_r"][row], ""),
+        ("positions.txt", VECTOR_HEADER, result["p"][row, :n_rows], ""),
+        ("forces.txt", WRENCH_HEADER, result["f_s"][row, :n_rows], ",0.0,0.0,0.0"),
+        ("f_ref.txt", VECTOR_HEADER, result["f_r"][row, :n_rows], ""),
     ):
         stamps = ticks + STAMP_OFFSET_NS[name]
-        times = stamps + rng.integers(*LATENCY_NS, size=N_ROWS)
+        times = stamps + rng.integers(*LATENCY_NS, size=n_rows)
         files[name] = _vector_text(header, seq, stamps, times, values, suffix)
     joint_rng = np.random.default_rng([seed, trial.index, 3])
     name = "joint_states.txt"
-    values = joint_states(result["p_true"][row], joint_rng)
+    values = joint_states(result["p_true"][row, :n_rows], time_s, joint_rng)
     stamps = ticks + STAMP_OFFSET_NS[name]
-    times = stamps + joint_rng.integers(*LATENCY_NS, size=N_ROWS)
+    times = stamps + joint_rng.integers(*LATENCY_NS, size=n_rows)
     files[name] = _vector_text(JOINT_HEADER, seq, stamps, times, values)
     return files
 
@@ -259,15 +262,20 @@ def write_pushing_dataset(
 
 def phase_rows(specs: Sequence[TrialSpec]) -> dict[str, np.ndarray]:
     """Where each trial's rows lie in its plan: ``phase`` ``(N, R)`` int8 (the phase commanding
-    the row, -1 in a rest) and ``ramp_end`` ``(N, R)`` bool (the row is in a phase's final ramp,
-    the command slowing to 0)."""
-    phase = np.full((len(specs), N_ROWS), -1, dtype=np.int8)
-    ramp_end = np.zeros((len(specs), N_ROWS), dtype=bool)
+    the row, -1 in a rest or past the trial's rows) and ``ramp_end`` ``(N, R)`` bool (the row
+    is in a phase's final ramp, the command slowing to 0); R the most rows of a trial."""
+    n_rows = max(len(spec.ticks_ms) for spec in specs)
+    phase = np.full((len(specs), n_rows), -1, dtype=np.int8)
+    ramp_end = np.zeros((len(specs), n_rows), dtype=bool)
+    step_ms = 1000 // CONTROL_RATE_HZ
     for index, spec in enumerate(specs):
+        ticks = spec.ticks_ms
         for number, item in enumerate(spec.phases):
-            phase[index, item.first:item.last + 1] = number
-            ramp_start = item.last - round(item.ramp_s * CONTROL_RATE_HZ)
-            ramp_end[index, ramp_start:item.last + 1] = True
+            last_ms = item.last * step_ms
+            inside = np.flatnonzero((ticks >= item.first * step_ms) & (ticks <= last_ms))
+            phase[index, inside] = number
+            ramp_ms = (item.last - round(item.ramp_s * CONTROL_RATE_HZ)) * step_ms
+            ramp_end[index, inside[ticks[inside] >= ramp_ms]] = True
     return {"phase": phase, "ramp_end": ramp_end}
 
 
@@ -277,14 +285,16 @@ def contact_table(layout: Sequence[DatasetTrial], specs: Sequence[TrialSpec],
     """The trials' hidden state and their frictionless replay, for the report's causes of
     inhibition and its hidden-state oracle (:mod:`kinodyn.report.contact`,
     :func:`kinodyn.learn.baselines.hidden_state_oracle`): ``trial``, ``surface`` ``(N,)`` str,
-    ``added_mass_g`` ``(N,)`` int64; ``(N, R)`` at the controller's rows: ``p_y`` and
-    ``p_y_frictionless`` float64, the measured y (m) the label reads, with friction (as written
-    to positions.txt) and without; what only the simulator knows: ``stuck`` bool, the box's
-    ``box_velocity`` (m/s), the ``contact_force`` (N) and the ``static_limit`` that breaks the
-    box away (N), the commanded ``v_d`` (m/s), and :func:`phase_rows`."""
+    ``added_mass_g`` and ``rows`` (each trial's) ``(N,)`` int64; ``(N, R)`` at the controller's
+    rows, past a trial's rows NaN, False or -1: ``p_y`` and ``p_y_frictionless`` float64, the
+    measured y (m) the label reads, with friction (as written to positions.txt) and without;
+    what only the simulator knows: ``stuck`` bool, the box's ``box_velocity`` (m/s), the
+    ``contact_force`` (N) and the ``static_limit`` that breaks the box away (N), the commanded
+    ``v_d`` (m/s), and :func:`phase_rows`."""
     return {"trial": np.array([t.trial_id for t in layout]),
             "surface": np.array([t.surface for t in layout]),
             "added_mass_g": np.array([t.added_mass_g for t in layout], dtype=np.int64),
+            "rows": result["rows"],
             "p_y": result["p"][:, :, 1], "p_y_frictionless": replayed["p"][:, :, 1],
             "stuck": result["stuck"], "box_velocity": result["box_velocity"],
             "contact_force": result["contact_force"], "static_limit": result["static_limit"],

@@ -10,7 +10,9 @@ are :mod:`kinodyn.data.trajectories`, the friction :mod:`kinodyn.data.friction`,
 
 Units: SI throughout -- metres, seconds, kilograms, newtons. +y is the pushing direction.
 
-Controller (the paper's, at 200 Hz on the *measured* position and force)::
+Controller (the paper's, on the *measured* position and force, at each of its ticks: about
+every 4.8 ms, on a 3 ms clock, its rate wandering like the real robot's, :func:`controller_ticks`;
+each tick writes a row)::
 
     e   = p - p_d                              position error                         (m)
     f_r = Ka^-1 (Kp e - dp_d/dt)               reference force, written to f_ref.txt  (N)
@@ -21,12 +23,12 @@ trials (``kinodyn calibrate``: median of 42 of 43 trials, R² = 0.99996). The
 controller then acts on the box like a spring ``Kp/Ka = 200 N/m`` to ``p_d`` in parallel with a
 damper ``1/Ka = 200 N s/m``.
 
-Pusher: the command reaches the robot ``n_d`` ticks late (``command_delay_s = 0.05 s``, 10
-ticks) and is held between ticks; the end effector follows it with a first-order lag
+Pusher: the command reaches the robot ``command_delay_s = 0.05 s`` late and is held until the
+next tick's; the end effector follows it with a first-order lag
 ``tau = 0.06 s`` and, on y, yields to the box's push back like a damper ``b = 400 N s/m``
 (``tracking_damping``: under a steady load ``F`` it settles at ``u - F / b``)::
 
-    d v_p/dt = (u_v(t - n_d / 200 s) - (0, F_c / b, 0) - v_p) / tau,  d p/dt = v_p   (3 axes)
+    d v_p/dt = (u_v(t - 0.05 s) - (0, F_c / b, 0) - v_p) / tau,  d p/dt = v_p   (3 axes)
 
 The windowed estimator of :mod:`kinodyn.data.robot_fit` measures the delay and the lag
 together as 82 ms on the default simulated files (80 ms on the real trials), and the motion
@@ -68,9 +70,10 @@ Sensor (a wrist force sensor's sign): ``f_s = -F_c (kappa_x, 1, kappa_z) + bias 
 noise``, ``p_measured = p + noise``, both per axis (:mod:`kinodyn.data.sensors`); ``f_r`` is
 computed from the measured position, and the recorded rows satisfy ``u_v = Ka (f_s - f_r)`` exactly.
 
-Integration: semi-implicit Euler (exact exponential step for the lag) at 1 kHz -- five physics
-steps per controller tick -- vectorised over trials. Only elementwise IEEE arithmetic is used in
-the loop, so a trial's numbers do not depend on the batch around it, bit for bit.
+Integration: semi-implicit Euler (exact exponential step for the lag) at 1 kHz, the grid the
+ticks lie on, vectorised over trials (each trial's rows are its own ticks). Only elementwise
+IEEE arithmetic is used in the loop, so a trial's numbers do not depend on the batch around
+it, bit for bit.
 
 Surfaces (``SURFACES``): mean static/kinetic coefficients of a cardboard box on each material,
 plausible literature-like values, not measured on the authors' setup (static 1.25-1.5 times
@@ -104,11 +107,15 @@ from kinodyn.data.trajectories import (
     PhasePlan,
     desired_trajectory,
     draw_phases,
+    uniform_ticks,
 )
 
 logger = logging.getLogger(__name__)
 
 __all__ = ["CONTROL_RATE_HZ", "DURATION_S", "N_ROWS", "Phase", "PhasePlan", "desired_trajectory"]
+
+#: The trial's length in milliseconds, the grid the controller's ticks lie on.
+DURATION_MS = round(DURATION_S * 1000)
 
 GRAVITY = 9.81  # m/s^2
 BOX_MASS_KG = 0.190
@@ -123,6 +130,8 @@ SURFACES: dict[str, tuple[float, float]] = {
     "crafting_paper": (0.28, 0.22),
 }
 SURFACE_NAMES: tuple[str, ...] = tuple(SURFACES)
+#: The controller's longest period, in ticks of its clock (6.6 ms on the 3 ms clock).
+LONGEST_PERIOD_TICKS = 2.2
 #: Human-readable surface names (the descriptions file's ``Surface`` column).
 SURFACE_LABELS: dict[str, str] = {
     "cork": "cork",
@@ -160,7 +169,7 @@ class PushParams:
     viscous_friction: float = 60.0  #: c_v, N s/m: the sliding box's friction grows by c_v v
     friction_spatial: float = 0.04  #: sigma_x of the friction field along the track
     friction_repetition: float = 0.08  #: sigma_r of the factor per trial
-    substeps: int = 5  #: physics steps per controller tick (5 -> 1 kHz)
+    substeps: int = 5  #: physics steps per 5 ms (5 -> 1 kHz; a multiple of 5)
     #: the F/T noise's std within a 10-row block about its line, N, per axis
     force_noise_n: tuple[float, float, float] = (0.0119, 0.0578, 0.0119)
     #: its power spectrum's log-log slope above the corner, per axis (None: AR(1) of rho)
@@ -171,15 +180,30 @@ class PushParams:
     force_drift_n_per_s: float = DRIFT_N_PER_S  #: sigma of the per-trial drift, N/s
     position_noise_m: tuple[float, float, float] = (0.25e-6, 0.3e-6, 0.45e-6)  #: sigma_p, m
     lateral_coupling: float = 0.03  #: kappa_x, kappa_z ~ U(-c, c)
+    #: the trial's mean controller period ~ U(low, high), s, its ticks on :attr:`tick_clock_s`
+    #: (:func:`controller_ticks`); None: a tick every 5 ms
+    row_period_s: tuple[float, float] | None = (0.0044, 0.0050)
+    row_period_spread: float = 0.2  #: s, the log-std of the period within a trial
+    row_period_time_s: float = 1.0  #: the correlation time of the period's wandering, s
+    tick_clock_s: float = 0.003  #: the clock the ticks are quantised to, s (a multiple of 1 ms)
+    missed_tick: float = 0.045  #: the probability that the controller misses a tick
     gravity: float = GRAVITY
 
     @property
-    def delay_ticks(self) -> int:
+    def steps_per_ms(self) -> int:
+        """Physics steps per millisecond (``substeps`` per 5 ms tick, a multiple of 5)."""
+        if self.substeps < 5 or self.substeps % 5:
+            raise ValueError(f"substeps must be a multiple of 5, got {self.substeps}")
+        return self.substeps // 5
+
+    @property
+    def delay_steps(self) -> int:
+        """The command's delay in physics steps."""
         ticks = self.command_delay_s * CONTROL_RATE_HZ
         if ticks < 0 or abs(ticks - round(ticks)) > 1e-9:
             raise ValueError(f"command_delay_s must be a multiple of 5 ms >= 0, got "
                              f"{self.command_delay_s}")
-        return round(ticks)
+        return round(ticks) * self.substeps
 
 
 #: The first simulator's robot: short rests, a stiff end effector, Stribeck speed 2 mm/s, a
@@ -188,13 +212,56 @@ SHORT_REST_ROBOT = PushParams(
     plan=SHORT_REST_PLAN, command_delay_s=0.04, velocity_lag_s=0.02, tracking_damping=0.0,
     stribeck_speed=0.002, viscous_friction=0.0, friction_spatial=0.12,
     force_noise_n=(0.038, 0.038, 0.038), force_noise_slope=None,
-    position_noise_m=(5e-6, 5e-6, 5e-6))
+    position_noise_m=(5e-6, 5e-6, 5e-6), row_period_s=None)
+
+
+def controller_ticks(rng: np.random.Generator, params: PushParams) -> np.ndarray:
+    """``(R,)`` int64: the ms (from the trial's start, the first 0) at which the controller
+    ticks and a row is written.
+
+    The real trials' rows lie on a 3 ms clock, one to four of its ticks apart, and their rate
+    wanders within a trial (one trial runs at 6 ms, then at 3.3 ms): per trial the mean spacing
+    is 4.63 / 4.76 / 4.98 ms (25 / 50 / 75 % over the 43 described trials), a 10-row block
+    lasts its trial's mean within a coefficient of variation of 0.20, 47.5 % of the spacings
+    are one clock tick and 4.6 % exceed 7.5 ms (``kinodyn calibrate``). So the controller's
+    period is ``T_n = T exp(s x_n - s^2 / 2)`` (at least one clock tick, at most
+    :data:`LONGEST_PERIOD_TICKS` of them), ``T ~ U(row_period_s)`` the trial's, ``s =
+    row_period_spread`` and ``x`` an AR(1) of unit variance whose correlation time is
+    ``row_period_time_s``; its nominal ticks start at ``u T``, ``u ~ U(0, 1)``, each one waits
+    for the clock's next tick, and a nominal tick is missed with probability ``missed_tick``.
+    Draws, in order: ``T``, ``u``, the AR(1)'s innovations and the misses (one per possible
+    tick). Without ``row_period_s``: every 5 ms
+    (:func:`kinodyn.data.trajectories.uniform_ticks`), no draws."""
+    if params.row_period_s is None:
+        return uniform_ticks()
+    clock_ms = params.tick_clock_s * 1000
+    mean_ms = rng.uniform(*params.row_period_s) * 1000
+    start = rng.uniform() * mean_ms
+    possible = math.floor(DURATION_MS / clock_ms) + 2
+    innovations = rng.standard_normal(possible)
+    missed = rng.uniform(size=possible) < params.missed_tick
+    spread, memory_ms = params.row_period_spread, params.row_period_time_s * 1000
+    nominal, time_ms, state = [], start, float(innovations[0])
+    for index in range(possible):
+        if time_ms >= DURATION_MS + clock_ms:
+            break
+        if not missed[index]:
+            nominal.append(time_ms)
+        period = min(max(mean_ms * math.exp(spread * state - spread * spread / 2), clock_ms),
+                     LONGEST_PERIOD_TICKS * clock_ms)
+        decay = math.exp(-period / memory_ms)
+        state = decay * state + math.sqrt(1.0 - decay * decay) * float(innovations[index])
+        time_ms += period
+    ticks = np.unique(np.ceil(np.array(nominal) / clock_ms).astype(np.int64)) * round(clock_ms)
+    ticks = ticks - ticks[0]
+    return ticks[ticks < DURATION_MS]
 
 
 @dataclass(frozen=True)
 class TrialSpec:
     """One trial's setup and draws: phases, start ``(3,)``, coupling ``(2,)``, friction field
-    ``(1 + 3 J,)`` (:func:`kinodyn.data.friction.draw_field`), noise arrays ``(N_ROWS, 3)``."""
+    ``(1 + 3 J,)`` (:func:`kinodyn.data.friction.draw_field`), the controller's ticks ``(R,)``
+    (ms, :func:`controller_ticks`) and the noise arrays at them ``(R, 3)``."""
 
     mass_kg: float
     mu_static: float
@@ -203,6 +270,7 @@ class TrialSpec:
     start_m: tuple[float, float, float]
     coupling: tuple[float, float]
     field: np.ndarray
+    ticks_ms: np.ndarray
     position_noise: np.ndarray
     force_noise: np.ndarray
 
@@ -221,19 +289,27 @@ def draw_trial(mass_kg: float, surface: str | tuple[float, float], seed: int | S
     start = np.asarray(START_POSITION_M) + rng.uniform(-START_JITTER_M, START_JITTER_M, 3)
     coupling = rng.uniform(-params.lateral_coupling, params.lateral_coupling, 2)
     field = draw_field(rng, params.friction_spatial, params.friction_repetition)
-    position_noise = rng.normal(0.0, np.asarray(params.position_noise_m), (N_ROWS, 3))
+    ticks = controller_ticks(rng, params)
+    position_noise = rng.normal(0.0, np.asarray(params.position_noise_m), (len(ticks), 3))
     sigma = np.asarray(params.force_noise_n)
-    if params.force_noise_slope is None:
+    if params.force_noise_slope is None:  # AR(1) per row: the rows must be the 5 ms ticks
+        if params.row_period_s is not None:
+            raise ValueError("the AR(1) force noise needs row_period_s None (5 ms ticks)")
         forces = force_noise(rng, N_ROWS, sigma, params.force_noise_rho, params.force_bias_n,
                              params.force_drift_n_per_s, CONTROL_RATE_HZ)
-    else:
+    elif params.row_period_s is None:
         forces = power_law_force_error(rng, N_ROWS, sigma, np.asarray(params.force_noise_slope),
                                        params.force_noise_corner_hz, params.force_bias_n,
                                        params.force_drift_n_per_s, CONTROL_RATE_HZ)
+    else:  # the sensor's noise at 1 kHz, read at the ticks
+        forces = power_law_force_error(rng, DURATION_MS, sigma,
+                                       np.asarray(params.force_noise_slope),
+                                       params.force_noise_corner_hz, params.force_bias_n,
+                                       params.force_drift_n_per_s, 1000.0, ticks)
     return TrialSpec(
         mass_kg=float(mass_kg), mu_static=float(mu_s), mu_kinetic=float(mu_k), phases=phases,
         start_m=(float(start[0]), float(start[1]), float(start[2])),
-        coupling=(float(coupling[0]), float(coupling[1])), field=field,
+        coupling=(float(coupling[0]), float(coupling[1])), field=field, ticks_ms=ticks,
         position_noise=position_noise, force_noise=forces)
 
 
@@ -278,25 +354,42 @@ _VECTORS = ("p", "f_s", "f_r", "p_true", "u_v")
 _SCALARS = ("box", "box_velocity", "contact_force", "static_limit")
 
 
+def _tick_events(specs: Sequence[TrialSpec], steps_per_ms: int) -> dict[int, np.ndarray]:
+    """Physics step -> ``(K,)`` the trials whose controller ticks at it."""
+    steps = np.concatenate([spec.ticks_ms * steps_per_ms for spec in specs])
+    trials = np.concatenate([np.full(len(spec.ticks_ms), i) for i, spec in enumerate(specs)])
+    order = np.lexsort((trials, steps))
+    steps, trials = steps[order], trials[order]
+    edges = np.flatnonzero(np.diff(steps)) + 1
+    return {int(group_steps[0]): group_trials for group_steps, group_trials in
+            zip(np.split(steps, edges), np.split(trials, edges), strict=True)}
+
+
 def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
                    params: PushParams = PushParams()) -> dict[str, np.ndarray]:
     """Simulate N trials at once (the physics of the module docstring).
 
-    ``p_d``, ``v_d`` ``(N, R)``: desired y position (m) and velocity (m/s) at 200 Hz. Returns
-    arrays at the controller's rows (row k = state at time k / 200 s, before that tick's
-    command is computed): ``p``, ``f_s``, ``f_r``, ``p_true``, ``u_v`` ``(N, R, 3)`` (measured
-    position m, sensed force N, reference force N, true position m, commanded velocity m/s);
-    ``box``, ``box_velocity``, ``contact_force``, ``static_limit`` ``(N, R)`` (m, m/s, N, N: the
-    force that breaks the box away where it is, 0 before the first step); ``stuck`` ``(N, R)``.
+    ``p_d``, ``v_d`` ``(N, R)``: desired y position (m) and velocity (m/s) at each trial's
+    ticks (``spec.ticks_ms``; R the most rows of a trial, a shorter trial's tail unread).
+    Returns arrays at the controller's rows (row k = state at tick k, before that tick's command
+    is computed), ``(N, R)`` with a shorter trial's tail NaN (False for ``stuck``): ``p``,
+    ``f_s``, ``f_r``, ``p_true``, ``u_v`` ``(N, R, 3)`` (measured position m, sensed force N,
+    reference force N, true position m, commanded velocity m/s); ``box``, ``box_velocity``,
+    ``contact_force``, ``static_limit`` ``(N, R)`` (m, m/s, N, N: the force that breaks the box
+    away where it is, 0 before the first step); ``stuck`` ``(N, R)``; ``rows`` ``(N,)`` int64.
     """
-    n_trials, n_rows = p_d.shape
+    n_trials = len(specs)
+    rows = np.array([len(spec.ticks_ms) for spec in specs], dtype=np.int64)
+    n_rows = int(rows.max())
     if any(s.mu_static < s.mu_kinetic for s in specs):
         raise ValueError("mu_static must be >= mu_kinetic")
     start = np.array([s.start_m for s in specs], dtype=np.float64)
     direction = np.ones((n_trials, 3))
     direction[:, [0, 2]] = np.array([s.coupling for s in specs])
-    position_noise = np.stack([s.position_noise for s in specs])
-    sensor_noise = np.stack([s.force_noise for s in specs])
+    position_noise, sensor_noise = (np.zeros((n_trials, n_rows, 3)) for _ in range(2))
+    for index, spec in enumerate(specs):
+        position_noise[index, :rows[index]] = spec.position_noise
+        sensor_noise[index, :rows[index]] = spec.force_noise
     mass = np.array([s.mass_kg for s in specs])
     box = _Box(mass=mass, weight=mass * params.gravity,
                mu_s=np.array([s.mu_static for s in specs]),
@@ -307,37 +400,46 @@ def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
     dt = 1.0 / (CONTROL_RATE_HZ * params.substeps)
     decay = math.exp(-dt / params.velocity_lag_s)
     ka, kp, k_c, c_c = params.ka, params.kp, params.contact_stiffness, params.contact_damping
-    pending = [np.zeros((n_trials, 3)) for _ in range(params.delay_ticks)]
+    events, delay = _tick_events(specs, params.steps_per_ms), params.delay_steps
+    # the command held since the trial's last tick, as it was at each of the last delay steps
+    held, history = np.zeros((n_trials, 3)), np.zeros((delay + 1, n_trials, 3))
+    counter = np.zeros(n_trials, dtype=np.int64)
     p, v_p, contact = start.copy(), np.zeros((n_trials, 3)), np.zeros(n_trials)
-    target, target_v = start.copy(), np.zeros((n_trials, 3))
-    out = {name: np.empty((n_trials, n_rows, 3)) for name in _VECTORS}
-    out.update({name: np.empty((n_trials, n_rows)) for name in _SCALARS})
-    out["stuck"] = np.empty((n_trials, n_rows), dtype=bool)
-    for row in range(n_rows):
-        measured = p + position_noise[:, row]
-        sensed = -contact[:, None] * direction + sensor_noise[:, row]
-        target[:, 1], target_v[:, 1] = p_d[:, row], v_d[:, row]
-        reference = (kp * (measured - target) - target_v) / ka
-        command = ka * (sensed - reference)
-        for name, value in zip(_VECTORS, (measured, sensed, reference, p, command), strict=True):
-            out[name][:, row] = value
-        for name, value in zip(_SCALARS, (box.y, box.v, contact, box.static_limit),
-                               strict=True):
-            out[name][:, row] = value
-        out["stuck"][:, row] = box.stuck
-        pending.append(command)
-        acting = pending.pop(0)
-        for _ in range(params.substeps):
-            settling = acting
-            if params.tracking_damping > 0.0:  # the load slows the end effector down
-                settling = acting.copy()
-                settling[:, 1] -= contact / params.tracking_damping
-            v_p = settling + (v_p - settling) * decay
-            p = p + v_p * dt
-            compression = p[:, 1] - box.y
-            contact = np.where(compression > 0.0, np.maximum(
-                k_c * compression + c_c * (v_p[:, 1] - box.v), 0.0), 0.0)
-            box.step(contact, dt, params.stribeck_speed, params.viscous_friction)
+    out = {name: np.full((n_trials, n_rows, 3), np.nan) for name in _VECTORS}
+    out.update({name: np.full((n_trials, n_rows), np.nan) for name in _SCALARS})
+    out["stuck"] = np.zeros((n_trials, n_rows), dtype=bool)
+    for step in range(DURATION_MS * params.steps_per_ms):
+        ticking = events.get(step)
+        if ticking is not None:
+            row = counter[ticking]
+            measured = p[ticking] + position_noise[ticking, row]
+            sensed = -contact[ticking, None] * direction[ticking] + sensor_noise[ticking, row]
+            target, target_v = start[ticking].copy(), np.zeros((len(ticking), 3))
+            target[:, 1], target_v[:, 1] = p_d[ticking, row], v_d[ticking, row]
+            reference = (kp * (measured - target) - target_v) / ka
+            command = ka * (sensed - reference)
+            for name, value in zip(_VECTORS, (measured, sensed, reference, p[ticking], command),
+                                   strict=True):
+                out[name][ticking, row] = value
+            for name, value in zip(_SCALARS, (box.y, box.v, contact, box.static_limit),
+                                   strict=True):
+                out[name][ticking, row] = value[ticking]
+            out["stuck"][ticking, row] = box.stuck[ticking]
+            held[ticking] = command
+            counter[ticking] += 1
+        history[step % (delay + 1)] = held
+        acting = history[(step - delay) % (delay + 1)] if step >= delay else history[-1] * 0.0
+        settling = acting
+        if params.tracking_damping > 0.0:  # the load slows the end effector down
+            settling = acting.copy()
+            settling[:, 1] -= contact / params.tracking_damping
+        v_p = settling + (v_p - settling) * decay
+        p = p + v_p * dt
+        compression = p[:, 1] - box.y
+        contact = np.where(compression > 0.0, np.maximum(
+            k_c * compression + c_c * (v_p[:, 1] - box.v), 0.0), 0.0)
+        box.step(contact, dt, params.stribeck_speed, params.viscous_friction)
+    out["rows"] = rows
     return out
 
 
@@ -349,22 +451,30 @@ def simulate_specs(
     """Simulate several trials in one vectorised run; see :func:`simulate_batch` for outputs.
 
     ``desired`` optionally replaces every trial's drawn trajectory by one given ``(p_d, v_d)``
-    pair of ``(N_ROWS,)`` arrays, relative to each trial's start (so ``p_d[0]`` should be 0).
-    Adds ``time`` ``(R,)`` (s), ``p_d`` and ``v_d`` ``(N, R)``.
+    pair of ``(N_ROWS,)`` arrays at the 5 ms ticks, relative to each trial's start (so
+    ``p_d[0]`` should be 0); every trial must then tick every 5 ms. Adds ``time`` (s), ``p_d``
+    and ``v_d`` ``(N, R)`` (NaN past a trial's rows).
     """
     starts = np.array([spec.start_m for spec in specs])
+    rows = [len(spec.ticks_ms) for spec in specs]
+    n_rows = max(rows)
     if desired is None:
-        pairs = [desired_trajectory(spec.phases, spec.start_m[1]) for spec in specs]
-        p_d = np.stack([pair[0] for pair in pairs])
-        v_d = np.stack([pair[1] for pair in pairs])
+        pairs = [desired_trajectory(spec.phases, spec.start_m[1], spec.ticks_ms)
+                 for spec in specs]
     else:
         relative, velocity = (np.asarray(a, dtype=np.float64) for a in desired)
         if relative.shape != (N_ROWS,) or velocity.shape != (N_ROWS,):
             raise ValueError(f"desired p_d and v_d must be ({N_ROWS},) arrays")
-        p_d = starts[:, 1:2] + relative[None, :]
-        v_d = np.tile(velocity, (len(specs), 1))
+        if any(not np.array_equal(spec.ticks_ms, uniform_ticks()) for spec in specs):
+            raise ValueError("a desired trajectory needs trials that tick every 5 ms "
+                             "(row_period_s None)")
+        pairs = [(start[1] + relative, velocity) for start in starts]
+    p_d, v_d, time = (np.full((len(specs), n_rows), np.nan) for _ in range(3))
+    for index, (spec, (position, velocity)) in enumerate(zip(specs, pairs, strict=True)):
+        p_d[index, :rows[index]], v_d[index, :rows[index]] = position, velocity
+        time[index, :rows[index]] = spec.ticks_ms / 1000
     result = simulate_batch(specs, p_d, v_d, params)
-    result["time"] = np.arange(N_ROWS) / CONTROL_RATE_HZ
+    result["time"] = time
     result["p_d"] = p_d
     result["v_d"] = v_d
     return result
@@ -378,8 +488,8 @@ def simulate_trial(
     desired: tuple[np.ndarray, np.ndarray] | None = None,
     params: PushParams = PushParams(),
 ) -> dict[str, np.ndarray]:
-    """Simulate one trial (R = 4000 rows at 200 Hz); the outputs of :func:`simulate_specs`
-    for one trial: ``time`` ``(R,)``, the vectors ``(R, 3)``, the rest ``(R,)``."""
+    """Simulate one trial; the outputs of :func:`simulate_specs` for one trial: the vectors
+    ``(R, 3)``, ``rows`` an int, the rest ``(R,)``."""
     spec = draw_trial(mass_kg, surface, seed, params)
     batch = simulate_specs([spec], desired, params)
-    return {name: values if name == "time" else values[0] for name, values in batch.items()}
+    return {name: values[0] for name, values in batch.items()}

@@ -101,30 +101,40 @@ def _ramp_length(speed: float, ramp_s: float, t: np.ndarray) -> np.ndarray:
     return speed / 2 * (t - ramp_s / np.pi * np.sin(np.pi * t / ramp_s))
 
 
-def desired_trajectory(phases: Sequence[Phase],
-                       start_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """``p_d`` and ``dp_d/dt`` of the phases at the controller's rows: each ``(N_ROWS,)``
-    float64 (m, m/s), row ``k`` at time ``k / 200 s``."""
-    rows = np.arange(N_ROWS)
-    p_d = np.full(N_ROWS, float(start_m))
-    v_d = np.zeros(N_ROWS)
+def uniform_ticks() -> np.ndarray:
+    """``(N_ROWS,)`` int64: the controller's ticks every 5 ms over the trial (ms from its start)."""
+    return np.arange(N_ROWS, dtype=np.int64) * (1000 // CONTROL_RATE_HZ)
+
+
+def desired_trajectory(phases: Sequence[Phase], start_m: float = 0.0,
+                       ticks_ms: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``p_d`` and ``dp_d/dt`` of the phases at the controller's ticks ``ticks_ms`` ``(R,)``
+    (ms from the trial's start; None: :func:`uniform_ticks`, row ``k`` at ``k / 200 s``): each
+    ``(R,)`` float64 (m, m/s). A phase's rows are the ticks from its first plan tick's time to
+    its last's, inclusive (plan tick ``j`` lies at ``5 j`` ms)."""
+    ticks = uniform_ticks() if ticks_ms is None else np.asarray(ticks_ms, dtype=np.int64)
+    step_ms = 1000 // CONTROL_RATE_HZ
+    p_d = np.full(ticks.shape, float(start_m))
+    v_d = np.zeros(ticks.shape)
     offset = float(start_m)
     for phase in phases:
         if phase.last - phase.first < 2 * phase.ramp_s * CONTROL_RATE_HZ:
             raise ValueError(f"phase rows {phase.first}..{phase.last} shorter than its ramps")
-        inside = rows[phase.first:phase.last + 1]
-        since = (inside - phase.first) / CONTROL_RATE_HZ
-        until = (phase.last - inside) / CONTROL_RATE_HZ
+        first_ms, last_ms = phase.first * step_ms, phase.last * step_ms
+        inside = (ticks >= first_ms) & (ticks <= last_ms)
+        # whole milliseconds over 1000: on the 5 ms ticks exactly (k - first) / 200
+        since = (ticks[inside] - first_ms) / 1000
+        until = (last_ms - ticks[inside]) / 1000
         edge = np.minimum(since, until)
         in_ramp = edge < phase.ramp_s
-        speed = np.full(inside.shape, phase.speed)
+        speed = np.full(since.shape, phase.speed)
         speed[in_ramp] = phase.speed / 2 * (1 - np.cos(np.pi * edge[in_ramp] / phase.ramp_s))
         moved = phase.speed * (since - phase.ramp_s / 2)
         rising, falling = in_ramp & (since < until), in_ramp & (since >= until)
         moved[rising] = _ramp_length(phase.speed, phase.ramp_s, since[rising])
         moved[falling] = phase.length_m - _ramp_length(phase.speed, phase.ramp_s, until[falling])
-        p_d[phase.first:phase.last + 1] = offset + moved
-        v_d[phase.first:phase.last + 1] = speed
+        p_d[inside] = offset + moved
+        v_d[inside] = speed
         offset += phase.length_m
-        p_d[phase.last + 1:] = offset
+        p_d[ticks > last_ms] = offset
     return p_d, v_d

@@ -35,6 +35,7 @@ from kinodyn.pipeline.rules import (
     colormap_name,
     dataset_name,
     integer,
+    low_high,
     names_from,
     number,
     object_fold,
@@ -274,6 +275,12 @@ class SimulationParams:
     force_noise_slope: tuple[float, float, float] = setting(per_axis(lambda v: v <= 0, "<= 0"))
     position_noise_m: tuple[float, float, float] = setting(per_axis(lambda v: v >= 0, ">= 0"))
     force_bias_n: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+    row_period_s: tuple[float, float] = setting(low_high(lambda v: v > 0, "> 0"))
+    row_period_spread: float = setting(number(lambda v: v >= 0, "a number >= 0"))
+    row_period_time_s: float = setting(number(lambda v: v > 0, "a number > 0"))
+    tick_clock_s: float = setting(number(lambda v: v > 0 and abs(v * 1000 - round(v * 1000))
+                                         < 1e-9, "a multiple of 0.001 s > 0"))
+    missed_tick: float = setting(number(lambda v: 0 <= v < 1, "in [0, 1)"))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -76,6 +76,19 @@ def per_axis(test: Callable[[float], bool], rule: str) -> Rule:
     return check
 
 
+def low_high(test: Callable[[float], bool], rule: str) -> Rule:
+    """Two numbers ``[low, high]``, ``low <= high``, each one for which ``test`` holds, as a
+    tuple of floats (the range of a uniform draw)."""
+    def check(key: str, value: Any) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2 or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and test(v)
+                for v in value) or value[0] > value[1]:
+            raise ConfigError(f"{key} must be a list of two numbers [low, high], low <= high, "
+                              f"each {rule}, got {value!r}")
+        return (float(value[0]), float(value[1]))
+    return check
+
+
 def one_of(allowed: tuple[str, ...]) -> Rule:
     def check(key: str, value: Any) -> str:
         if value not in allowed:

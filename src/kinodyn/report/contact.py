@@ -34,7 +34,7 @@ from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.params import Params
 from kinodyn.report.markdown import markdown_table
 
-CONTACT_ARRAYS = ("trial", "surface", "added_mass_g", "p_y", "p_y_frictionless", "stuck",
+CONTACT_ARRAYS = ("trial", "surface", "added_mass_g", "rows", "p_y", "p_y_frictionless", "stuck",
                   "box_velocity", "contact_force", "static_limit", "v_d", "phase", "ramp_end")
 CAUSES = ("rest", "ramp end", "break-away", "re-stick", "slow sliding")
 CAUSE_COLUMNS = ("cause", "inhibited blocks", "share of inhibited", "runs", "median run",
@@ -60,8 +60,9 @@ def block_counts(table: dict[str, np.ndarray], block_size: int,
     frictionless (inhibited in the replay), caused (inhibited with friction only)."""
     rows = []
     for index, trial in enumerate(table["trial"].tolist()):
-        real = _inhibited(table["p_y"][index], block_size, threshold)
-        free = _inhibited(table["p_y_frictionless"][index], block_size, threshold)
+        n_rows = int(table["rows"][index])
+        real = _inhibited(table["p_y"][index, :n_rows], block_size, threshold)
+        free = _inhibited(table["p_y_frictionless"][index, :n_rows], block_size, threshold)
         rows.append({"trial": trial, "surface": str(table["surface"][index]),
                      "added_mass_g": int(table["added_mass_g"][index]), "blocks": real.size,
                      "inhibited": int(real.sum()), "frictionless": int(free.sum()),
@@ -101,8 +102,9 @@ def block_causes(table: dict[str, np.ndarray], index: int, block_size: int,
                  threshold: float) -> np.ndarray:
     """``(n,)`` str: the cause (:data:`CAUSES`, module docstring) of each inhibited relative
     block of trial ``index`` of the contact table, ``""`` where the block is not inhibited."""
-    inhibited = _inhibited(table["p_y"][index], block_size, threshold)
-    stuck, phase = table["stuck"][index], table["phase"][index]
+    n_rows = int(table["rows"][index])
+    inhibited = _inhibited(table["p_y"][index, :n_rows], block_size, threshold)
+    stuck, phase = table["stuck"][index, :n_rows], table["phase"][index, :n_rows]
     slid = np.zeros(stuck.shape, dtype=bool)  # the box has slid since its phase began
     for number in np.unique(phase[phase >= 0]):
         rows = np.flatnonzero(phase == number)

@@ -29,7 +29,9 @@ from kinodyn.data.calibration import GAIN_TOLERANCE, MIN_R2, calibrate, real_tri
 from kinodyn.data.robot_fit import (
     AXES,
     KA_FACTOR,
+    LONG_SPACING_S,
     REST_SPEED_M_S,
+    SHORT_SPACING_S,
     SPECTRUM_BAND_HZ,
     inhibition_summary,
     robot_fits,
@@ -94,6 +96,13 @@ def robot_lines(summaries: dict[str, dict[str, Any]]) -> list[str]:
         line("row spacing (ms, each trial's median)",
              lambda s: f"{_spread(s['spacing_s'], 1000, 2)}, {1000 * s['spacing_s']['min']:.2f}"
                        f"-{1000 * s['spacing_s']['max']:.2f} ({s['spacing_s']['n']} trials)"),
+        line("row spacing (ms, each trial's mean)",
+             lambda s: _spread(s["mean_spacing_s"], 1000, 2)),
+        line("a 10-row block's duration: coefficient of variation within a trial",
+             lambda s: _spread(s["block_cv"], 1, 3)),
+        line(f"share of spacings below {1000 * SHORT_SPACING_S:.1f} ms / above "
+             f"{1000 * LONG_SPACING_S:.1f} ms",
+             lambda s: f"{_spread(s['short_spacing'], 1, 2)} / {_spread(s['long_spacing'], 1, 3)}"),
         line("command-to-motion delay (ms; windowed cross-correlation of u_y and dp_y/dt)",
              lambda s: f"{_spread(s['delay_s'], 1000, 0)} ({s['delay_s']['n']} windows of "
                        f"{s['delay_s']['trials']} trials)"),
