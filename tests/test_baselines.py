@@ -46,9 +46,11 @@ def toy() -> tuple[BlockSet, pd.DataFrame]:
 def toy_state(n_trials: int) -> dict[str, np.ndarray]:
     """A hidden state of ``n_trials`` trials of 100 rows (M = 10): trial i's box is stuck at
     rows 0-39, slides at 0.004 m/s from row 40; contact force 1 N against a static limit of
-    2 N; a phase commands 0.005 m/s at rows 40-79 (its final ramp 75-79), rest elsewhere."""
+    2 N; a phase commands 0.005 m/s at rows 40-79 (its final ramp 75-79), rest elsewhere; the
+    rows tick every 5 ms up to row 50, every 3 ms from there."""
     rows = np.arange(100)
-    one = {"stuck": rows < 40, "box_velocity": np.where(rows < 40, 0.0, 0.004),
+    one = {"time_s": np.where(rows <= 50, rows * 0.005, 0.25 + (rows - 50) * 0.003),
+           "stuck": rows < 40, "box_velocity": np.where(rows < 40, 0.0, 0.004),
            "contact_force": np.ones(100), "static_limit": np.full(100, 2.0),
            "v_d": np.where((rows >= 40) & (rows < 80), 0.005, 0.0),
            "phase": np.where((rows >= 40) & (rows < 80), 0, -1).astype(np.int8),
@@ -62,13 +64,16 @@ def test_the_hidden_state_features_of_a_sample() -> None:
     # sample k = 2, H = 2: block k ends at row 39 (rows 30-39: all stuck, force 1 N of 2 N, no
     # rise), the plan over rows 40-59 commands 0.005 m/s everywhere, the label reads row 59
     # (in the phase, not in its ramp); k = 4 ends at row 59 (sliding), the plan over rows 60-79
-    # commands 0.005 m/s, and the label reads row 79 (the phase's last row, in its final ramp)
+    # commands 0.005 m/s, and the label reads row 79 (the phase's last row, in its final ramp).
+    # The label's block: rows 50-59 (k = 2), 1 row of 5 ms and 9 of 3 ms, 0.032 s; rows 70-79
+    # (k = 4), 0.030 s; the travel over it at the box's speed (0, 0.004 m/s) and the command's
     features = hidden_state_features(toy_state(1), 0, np.array([2, 4]), 10, 2)
-    assert len(HIDDEN_STATE) == features.shape[1] == 14
+    assert len(HIDDEN_STATE) == features.shape[1] == 17
     np.testing.assert_allclose(features, [  # means of 20 rows: to their last bit or so
-        [1.0, 1.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.005, 0.005, 0.005, 1.0, 0.005, 1.0, 0.0],
-        [0.0, 0.0, 0.004, 0.5, 1.0, 0.0, 0.005, 0.005, 0.005, 0.005, 1.0, 0.005, 1.0, 1.0]],
-        rtol=1e-12, atol=0)
+        [1.0, 1.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.005, 0.005, 0.005, 1.0, 0.005, 1.0, 0.0,
+         0.032, 0.0, 0.005 * 0.032],
+        [0.0, 0.0, 0.004, 0.5, 1.0, 0.0, 0.005, 0.005, 0.005, 0.005, 1.0, 0.005, 1.0, 1.0,
+         0.030, 0.004 * 0.030, 0.005 * 0.030]], rtol=1e-12, atol=1e-15)
     # k = 5 ends at row 69 and looks over rows 70-89: half commanded (70-79), at 0.0025 m/s
     [later] = hidden_state_features(toy_state(1), 0, np.array([5]), 10, 2)
     np.testing.assert_allclose(later[7:11], [0.0025, 0.0, 0.005, 0.5], rtol=1e-12, atol=0)

@@ -41,7 +41,8 @@ TABLE = {
 
 def hidden_state(n_trials: int, n_rows: int) -> dict[str, np.ndarray]:
     """A hidden state in which every box is stuck in one phase over every row."""
-    return {"stuck": np.ones((n_trials, n_rows), dtype=bool),
+    return {"time_s": np.tile(np.arange(n_rows) * 0.005, (n_trials, 1)),
+            "stuck": np.ones((n_trials, n_rows), dtype=bool),
             "box_velocity": np.zeros((n_trials, n_rows)),
             "contact_force": np.zeros((n_trials, n_rows)),
             "static_limit": np.ones((n_trials, n_rows)), "v_d": np.zeros((n_trials, n_rows)),

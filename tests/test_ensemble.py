@@ -4,6 +4,7 @@ selection), to float rounding; checkpoints keep the EventNetC layout."""
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -76,6 +77,23 @@ def test_eventnet_c_members_equal_their_own_three_step_loops() -> None:
     before = members[0].model.state_dict()["conv1.weight"].clone()
     _assert_members_equal_their_own_loops(members, _data(5, (3, 4, 9), seed=7)[0])
     assert not torch.allclose(members[0].model.state_dict()["conv1.weight"], before)
+
+
+def test_a_member_trains_bit_for_bit_as_it_would_alone_in_the_ensemble() -> None:
+    # Members of 1, 3 and 2 epochs: from epoch 2 on the first sits out and is not computed,
+    # from epoch 3 the third too. Each member's weights and losses are bit for bit those of an
+    # ensemble of that member alone: the others' presence changes none of its arithmetic.
+    members = _members("eventnet_c", (3, 4, 9), [24, 20, 17])
+    members = [replace(m, config=replace(m.config, epochs=e, selection="last"))
+               for m, e in zip(members, (1, 3, 2), strict=True)]
+    together = train_ensemble(members)
+    for k, member in enumerate(members):
+        [alone] = train_ensemble([member])
+        assert [len(r.history) for r in (alone, together[k])] == [member.config.epochs] * 2
+        for name, value in alone.state_dict.items():
+            assert torch.equal(together[k].state_dict[name], value), (k, name)
+        assert [e["train_loss"] for e in together[k].history] == [
+            e["train_loss"] for e in alone.history]
 
 
 def test_batched_forward_is_each_members_forward() -> None:

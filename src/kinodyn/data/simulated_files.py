@@ -286,7 +286,8 @@ def contact_table(layout: Sequence[DatasetTrial], specs: Sequence[TrialSpec],
     inhibition and its hidden-state oracle (:mod:`kinodyn.report.contact`,
     :func:`kinodyn.learn.baselines.hidden_state_oracle`): ``trial``, ``surface`` ``(N,)`` str,
     ``added_mass_g`` and ``rows`` (each trial's) ``(N,)`` int64; ``(N, R)`` at the controller's
-    rows, past a trial's rows NaN, False or -1: ``p_y`` and ``p_y_frictionless`` float64, the
+    rows, past a trial's rows NaN, False or -1: ``time_s`` (s from the trial's start, its
+    ticks), ``p_y`` and ``p_y_frictionless`` float64, the
     measured y (m) the label reads, with friction (as written to positions.txt) and without;
     what only the simulator knows: ``stuck`` bool, the box's ``box_velocity`` (m/s), the
     ``contact_force`` (N) and the ``static_limit`` that breaks the box away (N), the commanded
@@ -294,7 +295,7 @@ def contact_table(layout: Sequence[DatasetTrial], specs: Sequence[TrialSpec],
     return {"trial": np.array([t.trial_id for t in layout]),
             "surface": np.array([t.surface for t in layout]),
             "added_mass_g": np.array([t.added_mass_g for t in layout], dtype=np.int64),
-            "rows": result["rows"],
+            "rows": result["rows"], "time_s": result["time"],
             "p_y": result["p"][:, :, 1], "p_y_frictionless": replayed["p"][:, :, 1],
             "stuck": result["stuck"], "box_velocity": result["box_velocity"],
             "contact_force": result["contact_force"], "static_limit": result["static_limit"],

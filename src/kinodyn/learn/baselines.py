@@ -17,9 +17,10 @@
 - **The hidden-state oracle** (simulated data only) is the same boosted trees on what only the
   simulator knows (:func:`hidden_state_features`): whether the box is stuck at the end of block
   k and for how much of it, its speed, the contact force against the force that would break it
-  away and how fast it rises, and the commanded velocity now, over the H blocks ahead and at
-  the row the label reads (the plan is the robot's own). It says how far the labels are
-  foreseeable at all; no image model can be expected above it.
+  away and how fast it rises, the commanded velocity now, over the H blocks ahead and at
+  the row the label reads (the plan is the robot's own), and how long the block the label
+  reads lasts (its rows are the controller's ticks, whose rate wanders). It says how far the
+  labels are foreseeable at all; no image model can be expected above it.
 
 All predict the samples the models predict (one per labelled block of the test side, the
 labels table's rows), so their F1 pairs with a model's on the same test trials.
@@ -185,7 +186,8 @@ def rows_summary_f1(train_blocks: BlockSet, train_samples: pd.DataFrame, test_bl
 HIDDEN_STATE: tuple[str, ...] = (
     "stuck", "stuck_share", "box_velocity", "breakaway_ratio", "breakaway_margin", "force_rise",
     "v_d", "plan_mean", "plan_min", "plan_max", "plan_commanded", "v_d_at_label",
-    "commanded_at_label", "ramp_end_at_label")
+    "commanded_at_label", "ramp_end_at_label", "label_block_s", "sliding_travel",
+    "commanded_travel")
 
 
 def hidden_state_features(state: dict[str, np.ndarray], index: int, blocks: np.ndarray,
@@ -200,7 +202,10 @@ def hidden_state_features(state: dict[str, np.ndarray], index: int, blocks: np.n
     (N). The plan, which the robot knows ahead: the commanded velocity at ``r`` (m/s); over
     the rows ``r + 1 .. r + H M`` its mean, minimum and maximum and the share of them a phase
     commands; at the label's row ``r + H M`` the velocity, whether a phase commands it and
-    whether it is in a phase's final ramp."""
+    whether it is in a phase's final ramp. The controller's clock (``time_s``, each row's
+    time): how long the block the label reads lasts (s; its rows are ticks, not a fixed
+    time), and that duration times the box's speed now and times the velocity commanded at the
+    label's row (m): the travel the label's threshold is held against."""
     blocks = np.asarray(blocks, dtype=np.int64)
     now = (blocks + 2) * block_size - 1
     ahead = now + horizon * block_size
@@ -210,12 +215,16 @@ def hidden_state_features(state: dict[str, np.ndarray], index: int, blocks: np.n
     coming = now[:, None] + np.arange(1, horizon * block_size + 1)[None, :]
     ratio = np.divide(force[now], limit, out=np.zeros(len(now)), where=limit > 0)
     commanded = state["phase"][index] >= 0
+    time_s = state["time_s"][index]
+    label_block_s = time_s[ahead] - time_s[ahead - block_size]
+    speed = state["box_velocity"][index][now]
     return np.column_stack([
-        stuck[now], stuck[window].mean(axis=1), state["box_velocity"][index][now], ratio,
+        stuck[now], stuck[window].mean(axis=1), speed, ratio,
         limit - force[now], force[now] - force[now - block_size + 1], v_d[now],
         v_d[coming].mean(axis=1), v_d[coming].min(axis=1), v_d[coming].max(axis=1),
         commanded[coming].mean(axis=1), v_d[ahead], commanded[ahead],
-        state["ramp_end"][index][ahead]]).astype(np.float64)
+        state["ramp_end"][index][ahead], label_block_s, speed * label_block_s,
+        v_d[ahead] * label_block_s]).astype(np.float64)
 
 
 def hidden_state_oracle(state: dict[str, np.ndarray], train_samples: pd.DataFrame,

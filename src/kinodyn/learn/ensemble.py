@@ -261,22 +261,33 @@ def _train_epoch(forward: BatchedForward, stacked: StackedParameters, optimiser:
                  generators: list[torch.Generator], config: TrainConfig,
                  running: list[bool]) -> list[float]:
     """One epoch of every ``running`` member (the others get no step); each member's summed
-    (not averaged) training loss."""
+    (not averaged) training loss.
+
+    Only the running members are computed, and only the steps in which one of them has a
+    sample: a member's forward pass, loss and gradient are its own (batched matrix products,
+    one member a matrix), so leaving the others out changes none of its bits."""
     index, weight = (t.to(train_x.device) for t in _epoch_table(sizes, generators,
                                                                  config.batch_size))
-    weight = weight * torch.tensor(running, dtype=weight.dtype, device=weight.device)[:, None]
     members, batch_size = len(sizes), config.batch_size
+    on = torch.tensor([k for k, r in enumerate(running) if r], dtype=torch.int64,
+                      device=train_x.device)
+    everyone = len(on) == members
+    index, weight = index[on], weight[on]
     loss_sums = torch.zeros(members, dtype=torch.float64, device=train_x.device)
-    for start in range(0, index.shape[1], batch_size):
+    steps = max(math.ceil(sizes[k] / batch_size) for k in on.tolist()) if len(on) else 0
+    for start in range(0, steps * batch_size, batch_size):
         batch, w = index[:, start : start + batch_size], weight[:, start : start + batch_size]
         counts = w.sum(1)
         views = stacked.views(requires_grad=True)
+        chosen = views if everyone else {name: view[on] for name, view in views.items()}
         with training_autocast(config.precision, train_x.device):
-            logits = forward(views, train_x[batch])
+            logits = forward(chosen, train_x[batch])
         losses = functional.cross_entropy(logits.float().flatten(0, 1), train_y[batch].flatten(),
-                                          reduction="none").view(members, -1)
+                                          reduction="none").view(len(on), -1)
         member_loss = (losses * w).sum(1) / counts.clamp(min=1)
         member_loss.sum().backward()
-        optimiser.step(stacked.gradient(views), counts > 0)
-        loss_sums += member_loss.detach().double() * counts.double()
+        active = torch.zeros(members, dtype=torch.bool, device=train_x.device)
+        active[on] = counts > 0
+        optimiser.step(stacked.gradient(views), active)
+        loss_sums[on] += member_loss.detach().double() * counts.double()
     return loss_sums.tolist()

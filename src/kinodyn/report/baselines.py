@@ -53,9 +53,10 @@ BASELINE_TEXT: dict[str, str] = {
                        "standard deviation, minimum, maximum, change), no image",
     "hidden_state": "the same trees on what only the simulator knows at the block's end (the "
                     "box stuck or sliding and how fast, the contact force against the force "
-                    "that would break it away and its rise) and on the plan (the commanded "
-                    "velocity now, over the H blocks ahead and at the label's row): how far "
-                    "the labels can be foreseen at all",
+                    "that would break it away and its rise), on the plan (the commanded "
+                    "velocity now, over the H blocks ahead and at the label's row) and on the "
+                    "controller's clock (how long the label's block lasts): how far the labels "
+                    "can be foreseen at all",
 }
 
 

@@ -34,8 +34,9 @@ from kinodyn.pipeline.artifacts import read_npz
 from kinodyn.pipeline.params import Params
 from kinodyn.report.markdown import markdown_table
 
-CONTACT_ARRAYS = ("trial", "surface", "added_mass_g", "rows", "p_y", "p_y_frictionless", "stuck",
-                  "box_velocity", "contact_force", "static_limit", "v_d", "phase", "ramp_end")
+CONTACT_ARRAYS = ("trial", "surface", "added_mass_g", "rows", "time_s", "p_y",
+                  "p_y_frictionless", "stuck", "box_velocity", "contact_force", "static_limit",
+                  "v_d", "phase", "ramp_end")
 CAUSES = ("rest", "ramp end", "break-away", "re-stick", "slow sliding")
 CAUSE_COLUMNS = ("cause", "inhibited blocks", "share of inhibited", "runs", "median run",
                  "90 % run", "single-block runs")
