@@ -99,6 +99,7 @@ from kinodyn.data.friction import FrictionField, draw_field, stack_fields, strib
 from kinodyn.data.sensors import DRIFT_N_PER_S, force_noise, power_law_force_error
 from kinodyn.data.trajectories import (
     CONTROL_RATE_HZ,
+    DURATION_MS,
     DURATION_S,
     N_ROWS,
     PAPER_PLAN,
@@ -107,15 +108,14 @@ from kinodyn.data.trajectories import (
     PhasePlan,
     desired_trajectory,
     draw_phases,
+    draw_ticks,
+    tick_events,
     uniform_ticks,
 )
 
 logger = logging.getLogger(__name__)
 
 __all__ = ["CONTROL_RATE_HZ", "DURATION_S", "N_ROWS", "Phase", "PhasePlan", "desired_trajectory"]
-
-#: The trial's length in milliseconds, the grid the controller's ticks lie on.
-DURATION_MS = round(DURATION_S * 1000)
 
 GRAVITY = 9.81  # m/s^2
 BOX_MASS_KG = 0.190
@@ -130,8 +130,6 @@ SURFACES: dict[str, tuple[float, float]] = {
     "crafting_paper": (0.28, 0.22),
 }
 SURFACE_NAMES: tuple[str, ...] = tuple(SURFACES)
-#: The controller's longest period, in ticks of its clock (6.6 ms on the 3 ms clock).
-LONGEST_PERIOD_TICKS = 2.2
 #: Human-readable surface names (the descriptions file's ``Surface`` column).
 SURFACE_LABELS: dict[str, str] = {
     "cork": "cork",
@@ -181,7 +179,7 @@ class PushParams:
     position_noise_m: tuple[float, float, float] = (0.25e-6, 0.3e-6, 0.45e-6)  #: sigma_p, m
     lateral_coupling: float = 0.03  #: kappa_x, kappa_z ~ U(-c, c)
     #: the trial's mean controller period ~ U(low, high), s, its ticks on :attr:`tick_clock_s`
-    #: (:func:`controller_ticks`); None: a tick every 5 ms
+    #: (:func:`kinodyn.data.trajectories.draw_ticks`); None: a tick every 5 ms
     row_period_s: tuple[float, float] | None = (0.0044, 0.0050)
     row_period_spread: float = 0.2  #: s, the log-std of the period within a trial
     row_period_time_s: float = 1.0  #: the correlation time of the period's wandering, s
@@ -216,45 +214,12 @@ SHORT_REST_ROBOT = PushParams(
 
 
 def controller_ticks(rng: np.random.Generator, params: PushParams) -> np.ndarray:
-    """``(R,)`` int64: the ms (from the trial's start, the first 0) at which the controller
-    ticks and a row is written.
-
-    The real trials' rows lie on a 3 ms clock, one to four of its ticks apart, and their rate
-    wanders within a trial (one trial runs at 6 ms, then at 3.3 ms): per trial the mean spacing
-    is 4.63 / 4.76 / 4.98 ms (25 / 50 / 75 % over the 43 described trials), a 10-row block
-    lasts its trial's mean within a coefficient of variation of 0.20, 47.5 % of the spacings
-    are one clock tick and 4.6 % exceed 7.5 ms (``kinodyn calibrate``). So the controller's
-    period is ``T_n = T exp(s x_n - s^2 / 2)`` (at least one clock tick, at most
-    :data:`LONGEST_PERIOD_TICKS` of them), ``T ~ U(row_period_s)`` the trial's, ``s =
-    row_period_spread`` and ``x`` an AR(1) of unit variance whose correlation time is
-    ``row_period_time_s``; its nominal ticks start at ``u T``, ``u ~ U(0, 1)``, each one waits
-    for the clock's next tick, and a nominal tick is missed with probability ``missed_tick``.
-    Draws, in order: ``T``, ``u``, the AR(1)'s innovations and the misses (one per possible
-    tick). Without ``row_period_s``: every 5 ms
-    (:func:`kinodyn.data.trajectories.uniform_ticks`), no draws."""
+    """``(R,)`` int64: the ms at which a trial's controller ticks (:func:`draw_ticks` of
+    ``params.row_period_s`` and the keys after it; without it every 5 ms, no draws)."""
     if params.row_period_s is None:
         return uniform_ticks()
-    clock_ms = params.tick_clock_s * 1000
-    mean_ms = rng.uniform(*params.row_period_s) * 1000
-    start = rng.uniform() * mean_ms
-    possible = math.floor(DURATION_MS / clock_ms) + 2
-    innovations = rng.standard_normal(possible)
-    missed = rng.uniform(size=possible) < params.missed_tick
-    spread, memory_ms = params.row_period_spread, params.row_period_time_s * 1000
-    nominal, time_ms, state = [], start, float(innovations[0])
-    for index in range(possible):
-        if time_ms >= DURATION_MS + clock_ms:
-            break
-        if not missed[index]:
-            nominal.append(time_ms)
-        period = min(max(mean_ms * math.exp(spread * state - spread * spread / 2), clock_ms),
-                     LONGEST_PERIOD_TICKS * clock_ms)
-        decay = math.exp(-period / memory_ms)
-        state = decay * state + math.sqrt(1.0 - decay * decay) * float(innovations[index])
-        time_ms += period
-    ticks = np.unique(np.ceil(np.array(nominal) / clock_ms).astype(np.int64)) * round(clock_ms)
-    ticks = ticks - ticks[0]
-    return ticks[ticks < DURATION_MS]
+    return draw_ticks(rng, params.row_period_s, params.row_period_spread,
+                      params.row_period_time_s, params.tick_clock_s, params.missed_tick)
 
 
 @dataclass(frozen=True)
@@ -354,17 +319,6 @@ _VECTORS = ("p", "f_s", "f_r", "p_true", "u_v")
 _SCALARS = ("box", "box_velocity", "contact_force", "static_limit")
 
 
-def _tick_events(specs: Sequence[TrialSpec], steps_per_ms: int) -> dict[int, np.ndarray]:
-    """Physics step -> ``(K,)`` the trials whose controller ticks at it."""
-    steps = np.concatenate([spec.ticks_ms * steps_per_ms for spec in specs])
-    trials = np.concatenate([np.full(len(spec.ticks_ms), i) for i, spec in enumerate(specs)])
-    order = np.lexsort((trials, steps))
-    steps, trials = steps[order], trials[order]
-    edges = np.flatnonzero(np.diff(steps)) + 1
-    return {int(group_steps[0]): group_trials for group_steps, group_trials in
-            zip(np.split(steps, edges), np.split(trials, edges), strict=True)}
-
-
 def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
                    params: PushParams = PushParams()) -> dict[str, np.ndarray]:
     """Simulate N trials at once (the physics of the module docstring).
@@ -400,7 +354,8 @@ def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
     dt = 1.0 / (CONTROL_RATE_HZ * params.substeps)
     decay = math.exp(-dt / params.velocity_lag_s)
     ka, kp, k_c, c_c = params.ka, params.kp, params.contact_stiffness, params.contact_damping
-    events, delay = _tick_events(specs, params.steps_per_ms), params.delay_steps
+    events = tick_events([spec.ticks_ms for spec in specs], params.steps_per_ms)
+    delay = params.delay_steps
     # the command held since the trial's last tick, as it was at each of the last delay steps
     held, history = np.zeros((n_trials, 3)), np.zeros((delay + 1, n_trials, 3))
     counter = np.zeros(n_trials, dtype=np.int64)

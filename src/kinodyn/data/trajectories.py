@@ -27,6 +27,7 @@ length is ``A = V (D - T)`` and ``p_d`` is the exact integral. Phase boundaries 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -36,6 +37,10 @@ CONTROL_RATE_HZ = 200
 DURATION_S = 20.0
 N_ROWS = int(DURATION_S * CONTROL_RATE_HZ)  # 4000
 N_PHASES = 3
+#: The trial's length in milliseconds, the grid the controller's ticks lie on.
+DURATION_MS = round(DURATION_S * 1000)
+#: The controller's longest period, in ticks of its clock (6.6 ms on the 3 ms clock).
+LONGEST_PERIOD_TICKS = 2.2
 
 
 @dataclass(frozen=True)
@@ -104,6 +109,57 @@ def _ramp_length(speed: float, ramp_s: float, t: np.ndarray) -> np.ndarray:
 def uniform_ticks() -> np.ndarray:
     """``(N_ROWS,)`` int64: the controller's ticks every 5 ms over the trial (ms from its start)."""
     return np.arange(N_ROWS, dtype=np.int64) * (1000 // CONTROL_RATE_HZ)
+
+
+def draw_ticks(rng: np.random.Generator, period_s: tuple[float, float], spread: float,
+               memory_s: float, clock_s: float, missed: float) -> np.ndarray:
+    """``(R,)`` int64: the ms (from the trial's start, the first 0) at which the controller
+    ticks and a row is written.
+
+    The real trials' rows lie on a 3 ms clock, one to four of its ticks apart, and their rate
+    wanders within a trial (one trial runs at 6 ms, then at 3.3 ms): per trial the mean spacing
+    is 4.63 / 4.76 / 4.98 ms (25 / 50 / 75 % over the 43 described trials), a 10-row block
+    lasts its trial's mean within a coefficient of variation of 0.20, 47.5 % of the spacings
+    are one clock tick and 4.6 % exceed 7.5 ms (``kinodyn calibrate``). So the controller's
+    period is ``T_n = T exp(s x_n - s^2 / 2)`` (at least one clock tick of ``clock_s``, at
+    most :data:`LONGEST_PERIOD_TICKS` of them), ``T ~ U(period_s)`` the trial's, ``s =
+    spread`` and ``x`` an AR(1) of unit variance whose correlation time is ``memory_s``; its
+    nominal ticks start at ``u T``, ``u ~ U(0, 1)``, each one waits for the clock's next tick,
+    and a nominal tick is missed with probability ``missed``. Draws, in order: ``T``, ``u``,
+    the AR(1)'s innovations and the misses (one per possible tick)."""
+    clock_ms = clock_s * 1000
+    mean_ms = rng.uniform(*period_s) * 1000
+    start = rng.uniform() * mean_ms
+    possible = math.floor(DURATION_MS / clock_ms) + 2
+    innovations = rng.standard_normal(possible)
+    skipped = rng.uniform(size=possible) < missed
+    memory_ms = memory_s * 1000
+    nominal, time_ms, state = [], start, float(innovations[0])
+    for index in range(possible):
+        if time_ms >= DURATION_MS + clock_ms:
+            break
+        if not skipped[index]:
+            nominal.append(time_ms)
+        period = min(max(mean_ms * math.exp(spread * state - spread * spread / 2), clock_ms),
+                     LONGEST_PERIOD_TICKS * clock_ms)
+        decay = math.exp(-period / memory_ms)
+        state = decay * state + math.sqrt(1.0 - decay * decay) * float(innovations[index])
+        time_ms += period
+    ticks = np.unique(np.ceil(np.array(nominal) / clock_ms).astype(np.int64)) * round(clock_ms)
+    ticks = ticks - ticks[0]
+    return ticks[ticks < DURATION_MS]
+
+
+def tick_events(ticks_ms: Sequence[np.ndarray], steps_per_ms: int) -> dict[int, np.ndarray]:
+    """Physics step (``steps_per_ms`` a millisecond) -> ``(K,)`` the trials whose controller
+    ticks at it, of each trial's ticks ``ticks_ms[i]`` ``(R_i,)`` (ms)."""
+    steps = np.concatenate([ticks * steps_per_ms for ticks in ticks_ms])
+    trials = np.concatenate([np.full(len(ticks), i) for i, ticks in enumerate(ticks_ms)])
+    order = np.lexsort((trials, steps))
+    steps, trials = steps[order], trials[order]
+    edges = np.flatnonzero(np.diff(steps)) + 1
+    return {int(group_steps[0]): group_trials for group_steps, group_trials in
+            zip(np.split(steps, edges), np.split(trials, edges), strict=True)}
 
 
 def desired_trajectory(phases: Sequence[Phase], start_m: float = 0.0,

@@ -160,14 +160,15 @@ def contact_section(table: dict[str, np.ndarray], block_size: int, threshold: fl
         "The simulated robot is fitted on the authors' real one, so that `kinodyn calibrate "
         "--against pushing` measures on these files what it measures on the real cutting "
         "trials: the controller's Kp = 1.0 1/s, the command-to-motion delay and the motion "
-        "under load, and per axis the force sensor's noise (its size at rest and its 1/f-like "
-        "spectrum in motion) and the position noise. Each trial pushes the box in three phases "
-        "with a rest of 0.5-1 s at each end and pauses of 1.5-3 s between them, on a surface "
-        "whose friction varies a little along the track and between repetitions and falls "
-        "with speed (Stribeck). Replayed without friction, the same trials are inhibited in "
-        f"{overall['frictionless']:.1%} of their blocks, against {overall['inhibited']:.1%} "
-        f"with it; {overall['caused by contact']:.0%} of the inhibited blocks are inhibited "
-        "only because of the contact.\n",
+        "under load, per axis the force sensor's noise (its size at rest and its 1/f-like "
+        "spectrum in motion) and the position noise, and the rows' timing (they lie on a 3 ms "
+        "clock, one to four ticks apart, at a rate that wanders within a trial). Each trial "
+        "pushes the box in three phases with a rest of 0.5-1 s at each end and pauses of "
+        "1.5-3 s between them, on a surface whose friction varies a little along the track "
+        "and between repetitions and falls with speed (Stribeck). Replayed without friction, "
+        f"the same trials are inhibited in {overall['frictionless']:.1%} of their blocks, "
+        f"against {overall['inhibited']:.1%} with it; {overall['caused by contact']:.0%} of "
+        "the inhibited blocks are inhibited only because of the contact.\n",
         f"Shares of the relative blocks (M = {block_size}, |Δp_y| <= {threshold} m at the "
         "block's last row), per surface and added mass:\n",
         markdown_table(shares, float_format="{:.3f}".format),
