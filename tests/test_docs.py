@@ -3,6 +3,7 @@ every command the README tells a newcomer to run is run by something named here.
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 from pathlib import Path
@@ -10,6 +11,7 @@ from pathlib import Path
 from conftest import PROJECT_ROOT
 
 from kinodyn.cli import BY_NAME
+from kinodyn.numerics.record import COMPUTING_PACKAGES
 
 README = PROJECT_ROOT / "README.md"
 DOCS = PROJECT_ROOT / "docs"
@@ -151,3 +153,16 @@ def test_the_folders_that_commands_write_by_default_are_ignored_at_the_root():
          "predictions/06_05_01.csv", "src/export/x.py"],
         cwd=PROJECT_ROOT, capture_output=True, text=True, check=False).stdout.split()
     assert ignored == ["dvc_plots/index.html", "export/c1.onnx", "predictions/06_05_01.csv"]
+
+
+def test_ci_pins_the_computing_packages_the_default_report_was_made_with():
+    # .ci/report-numerics.txt: one ``name==version`` per computing package, each the version
+    # the committed default report's numerics record names (torch without its +cpu label)
+    text = (PROJECT_ROOT / ".ci" / "report-numerics.txt").read_text()
+    pins = dict(line.split("==") for line in text.splitlines()
+                if line and not line.startswith("#"))
+    recorded = json.loads((PROJECT_ROOT / "reports" / "pushing" / "provenance.json").read_text())
+    packages = recorded["numerics"]["packages"]
+    assert sorted(pins) == sorted(COMPUTING_PACKAGES) == sorted(packages)
+    assert pins == {name: version.split("+")[0] for name, version in packages.items()}
+    assert "python -m pip install -q -r .ci/report-numerics.txt" in (PROJECT_ROOT / CI).read_text()
