@@ -383,7 +383,8 @@ def simulate_batch(specs: Sequence[TrialSpec], p_d: np.ndarray, v_d: np.ndarray,
             held[ticking] = command
             counter[ticking] += 1
         history[step % (delay + 1)] = held
-        acting = history[(step - delay) % (delay + 1)] if step >= delay else history[-1] * 0.0
+        # before the first delay steps the slot read is one not yet written: zeros
+        acting = history[(step - delay) % (delay + 1)]
         settling = acting
         if params.tracking_damping > 0.0:  # the load slows the end effector down
             settling = acting.copy()
